@@ -1,0 +1,77 @@
+//! Throughput measurement on settled packings (`bimix bench`, `benches/engine.rs`).
+//!
+//! A settled packing is made by the real protocol with loose tolerances (this is a speed
+//! measurement, not a physics result); the clock then runs a fixed number of steps on it.
+
+use crate::dim::{Dim, Linear};
+use crate::engine::Simulation;
+use crate::error::Result;
+use crate::protocol::{build::build, compress::compress, deposit::deposit, Silent};
+use crate::scene::{CountRule, Scene};
+use serde::Serialize;
+use std::time::Instant;
+
+/// A scene of about `n` particles (P = 50 %, fill rule) in a box sized to hold them.
+pub fn bench_scene(dim: u32, alpha: f64, n: usize) -> Scene {
+    let mut s = Scene::default_for(dim, alpha, 50.0);
+    s.mixture.count_rule = CountRule::Fill;
+    s.mixture.n_total = n;
+    // Box side so that n particles fill it at the fill fraction: solve with a probe plan.
+    let probe = crate::mixture::MixturePlan::from_scene(&{
+        let mut t = s.clone();
+        t.mixture.n_total = 0;
+        t
+    })
+    .expect("default scene is valid");
+    let n0 = (probe.n_small + probe.n_large) as f64;
+    let b = s.box_.width.value() * (n as f64 / n0).powf(1.0 / dim as f64);
+    s.box_.width = crate::scene::units::Quantity::new((b * 1e3 * 10.0).round() / 10.0, "mm");
+    s.deposit.unbalanced_tolerance = 0.05;
+    s.compress.stress_tolerance = 0.05;
+    s.compress.unbalanced_tolerance = 0.05;
+    s
+}
+
+pub fn settled<D: Dim>(s: &Scene) -> Result<Simulation<D>> {
+    let mut sim = build::<D>(s)?;
+    deposit(&mut sim, s, &Silent)?;
+    compress(&mut sim, s, &Silent)?;
+    Ok(sim)
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct Rate {
+    pub threads: usize,
+    pub particles: usize,
+    pub steps: u64,
+    pub wall_seconds: f64,
+    pub particle_steps_per_second: f64,
+}
+
+/// Run `steps` steps of a copy of `sim` on `threads` threads; returns the rate and the final
+/// positions (to check that thread counts agree bit for bit).
+pub fn rate<D: Dim>(sim: &Simulation<D>, steps: u64, threads: usize) -> Result<(Rate, Vec<f64>)>
+where
+    Simulation<D>: Clone,
+{
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
+    let mut s = sim.clone();
+    pool.install(|| -> Result<_> {
+        s.run(10)?; // warm caches and lists
+        let t = Instant::now();
+        s.run(steps)?;
+        let secs = t.elapsed().as_secs_f64();
+        let n = s.particles.len();
+        let flat = s.particles.pos.iter().flat_map(|x| (0..D::D).map(move |k| x.comp(k))).collect();
+        Ok((
+            Rate {
+                threads,
+                particles: n,
+                steps,
+                wall_seconds: secs,
+                particle_steps_per_second: n as f64 * steps as f64 / secs,
+            },
+            flat,
+        ))
+    })
+}

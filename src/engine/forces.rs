@@ -1,0 +1,225 @@
+//! Contact force passes: one force slot per candidate pair (and per particle-wall candidate),
+//! computed in parallel; the integrator gathers them per particle in a fixed order.
+
+use crate::dim::{Dim, Linear};
+use crate::engine::neighbour::NeighbourList;
+use crate::engine::state::Particles;
+use crate::engine::walls::Wall;
+use crate::model::{ContactLaw, ContactModel, ContactType, PairInput};
+use rayon::prelude::*;
+
+/// Force (on i) and torques (on i and on j) of one contact slot.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Slot<D: Dim> {
+    pub f: D::Vec,
+    pub ti: D::Spin,
+    pub tj: D::Spin,
+}
+
+/// The largest overlap seen, relative to the smaller radius, with where it happened.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct OverlapPeak {
+    pub ratio: f64,
+    pub i: usize,
+    pub j: usize,
+}
+
+impl OverlapPeak {
+    /// Deterministic max: larger ratio wins, ties go to the smaller pair.
+    fn max(a: Self, b: Self) -> Self {
+        if b.ratio > a.ratio || (b.ratio == a.ratio && (b.i, b.j) < (a.i, a.j)) {
+            b
+        } else {
+            a
+        }
+    }
+}
+
+const CHUNK: usize = 1024;
+
+/// Particle-particle forces for all candidate pairs.
+pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
+    law: &L,
+    p: &Particles<D>,
+    nl: &mut NeighbourList<D>,
+    model: &ContactModel,
+    dt: f64,
+    out: &mut Vec<Slot<D>>,
+) -> OverlapPeak {
+    let np = nl.pairs.len();
+    out.resize(np, Slot::default());
+    let need_v = law.needs_velocity(model.viscous_ratio);
+    let pairs = &nl.pairs;
+    let compute = |k: usize, shear: &mut D::Vec, slot: &mut Slot<D>, peak: &mut OverlapPeak| {
+        let (i, j) = (pairs[k].0 as usize, pairs[k].1 as usize);
+        let (ri, rj) = (p.radius[i], p.radius[j]);
+        let dx = p.pos[j] - p.pos[i];
+        let d2 = dx.norm_sq();
+        let reach = ri + rj;
+        if d2 >= reach * reach {
+            *slot = Slot::default();
+            if L::TANGENTIAL {
+                *shear = D::Vec::ZERO; // contact lost: the spring is released
+            }
+            return;
+        }
+        let d = d2.sqrt();
+        let n = dx * (1.0 / d);
+        let overlap = reach - d;
+        let ratio = overlap / ri.min(rj);
+        if ratio > peak.ratio {
+            *peak = OverlapPeak { ratio, i, j };
+        }
+        let (kn, ks) = model.stiffness.pair(ri, rj);
+        let mu = if L::TANGENTIAL { model.friction.get(ContactType::of(p.kind[i], p.kind[j])) } else { 0.0 };
+        let (ai, aj) = (ri - 0.5 * overlap, rj - 0.5 * overlap);
+        let dv = if need_v {
+            let vi = p.vel[i] + if L::TANGENTIAL { D::spin_cross(p.spin[i], n * ai) } else { D::Vec::ZERO };
+            let vj = p.vel[j] - if L::TANGENTIAL { D::spin_cross(p.spin[j], n * aj) } else { D::Vec::ZERO };
+            vj - vi
+        } else {
+            D::Vec::ZERO
+        };
+        let m_eff = effective_mass(p.inv_mass[i], p.inv_mass[j]);
+        let c = PairInput { n, overlap, kn, ks, mu, dv, m_eff, beta: model.viscous_ratio };
+        let o = law.force(&c, shear, dt);
+        let f = o.force_on_i(n);
+        if L::TANGENTIAL {
+            let t = D::torque(n, o.fs);
+            *slot = Slot { f, ti: t * ai, tj: t * aj };
+        } else {
+            slot.f = f;
+        }
+    };
+    if L::TANGENTIAL {
+        nl.shear.resize(np, D::Vec::ZERO);
+        out.par_chunks_mut(CHUNK)
+            .zip(nl.shear.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(c, (slots, shears))| {
+                let mut peak = OverlapPeak::default();
+                for (m, (slot, sh)) in slots.iter_mut().zip(shears.iter_mut()).enumerate() {
+                    compute(c * CHUNK + m, sh, slot, &mut peak);
+                }
+                peak
+            })
+            .reduce(OverlapPeak::default, OverlapPeak::max)
+    } else {
+        out.par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(c, slots)| {
+                let mut peak = OverlapPeak::default();
+                let mut dummy = D::Vec::ZERO;
+                for (m, slot) in slots.iter_mut().enumerate() {
+                    compute(c * CHUNK + m, &mut dummy, slot, &mut peak);
+                }
+                peak
+            })
+            .reduce(OverlapPeak::default, OverlapPeak::max)
+    }
+}
+
+#[inline]
+fn effective_mass(inv_a: f64, inv_b: f64) -> f64 {
+    let s = inv_a + inv_b;
+    if s > 0.0 {
+        1.0 / s
+    } else {
+        0.0
+    }
+}
+
+/// Particle-wall forces for all wall candidates; then each wall's total force and contact
+/// stiffness, summed in candidate order (deterministic). `j` in the peak is the wall index.
+pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
+    law: &L,
+    p: &Particles<D>,
+    nl: &mut NeighbourList<D>,
+    walls: &mut [Wall<D>],
+    model: &ContactModel,
+    dt: f64,
+    out: &mut Vec<Slot<D>>,
+) -> OverlapPeak {
+    let nw = nl.wall_pairs.len();
+    out.resize(nw, Slot::default());
+    if L::TANGENTIAL {
+        nl.wall_shear.resize(nw, D::Vec::ZERO);
+    }
+    let need_v = law.needs_velocity(model.viscous_ratio);
+    let mu = model.friction.get(ContactType::PW);
+    let wp = &nl.wall_pairs;
+    let walls_ro: &[Wall<D>] = walls;
+    let mut empty: Vec<D::Vec> = Vec::new();
+    let shear: &mut Vec<D::Vec> = if L::TANGENTIAL { &mut nl.wall_shear } else { &mut empty };
+    let compute = |k: usize, shear: Option<&mut D::Vec>, slot: &mut Slot<D>, peak: &mut OverlapPeak| {
+        let (i, w) = (wp[k].0 as usize, wp[k].1 as usize);
+        let wall = &walls_ro[w];
+        let r = p.radius[i];
+        let h = wall.height(p.pos[i]);
+        if h >= r || !wall.covers(p.pos[i], 0.0) {
+            *slot = Slot::default();
+            if let Some(s) = shear {
+                *s = D::Vec::ZERO;
+            }
+            return;
+        }
+        let overlap = r - h;
+        if overlap / r > peak.ratio {
+            *peak = OverlapPeak { ratio: overlap / r, i, j: w };
+        }
+        let n = -wall.normal(); // from the particle into the wall
+        let (kn, ks) = model.stiffness.wall(r);
+        let a = r - overlap; // lever arm to the contact point on the plane
+        let dv = if need_v {
+            let vi = p.vel[i] + if L::TANGENTIAL { D::spin_cross(p.spin[i], n * a) } else { D::Vec::ZERO };
+            wall.velocity - vi
+        } else {
+            D::Vec::ZERO
+        };
+        let m_eff = if p.inv_mass[i] > 0.0 { 1.0 / p.inv_mass[i] } else { 0.0 };
+        let c = PairInput { n, overlap, kn, ks, mu, dv, m_eff, beta: model.viscous_ratio };
+        let mut dummy = D::Vec::ZERO;
+        let o = law.force(&c, shear.unwrap_or(&mut dummy), dt);
+        let f = o.force_on_i(n);
+        *slot = Slot { f, ti: if L::TANGENTIAL { D::torque(n, o.fs) * a } else { D::Spin::ZERO }, tj: D::Spin::ZERO };
+    };
+    let peak = if L::TANGENTIAL {
+        out.par_chunks_mut(CHUNK)
+            .zip(shear.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(c, (slots, sh))| {
+                let mut peak = OverlapPeak::default();
+                for (m, (slot, s)) in slots.iter_mut().zip(sh.iter_mut()).enumerate() {
+                    compute(c * CHUNK + m, Some(s), slot, &mut peak);
+                }
+                peak
+            })
+            .reduce(OverlapPeak::default, OverlapPeak::max)
+    } else {
+        out.par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(c, slots)| {
+                let mut peak = OverlapPeak::default();
+                for (m, slot) in slots.iter_mut().enumerate() {
+                    compute(c * CHUNK + m, None, slot, &mut peak);
+                }
+                peak
+            })
+            .reduce(OverlapPeak::default, OverlapPeak::max)
+    };
+    for w in walls.iter_mut() {
+        w.force = D::Vec::ZERO;
+        w.stiffness_sum = 0.0;
+        w.contacts = 0;
+    }
+    for (k, &(i, w)) in nl.wall_pairs.iter().enumerate() {
+        let f = out[k].f;
+        if f != D::Vec::ZERO {
+            let wall = &mut walls[w as usize];
+            wall.force -= f;
+            wall.stiffness_sum += model.stiffness.wall(p.radius[i as usize]).0;
+            wall.contacts += 1;
+        }
+    }
+    peak
+}

@@ -1,0 +1,182 @@
+//! Law of motion: gather contact forces per particle (fixed CSR order), add gravity, apply PFC's
+//! local non-viscous damping, and advance with central differences (leapfrog, PFC's scheme):
+//! v(t + dt/2) = v(t - dt/2) + F_d(t) / m dt,  x(t + dt) = x(t) + v(t + dt/2) dt.
+
+use crate::dim::{Dim, Linear};
+use crate::engine::forces::Slot;
+use crate::engine::neighbour::{NeighbourList, AS_J};
+use crate::engine::state::Particles;
+use rayon::prelude::*;
+
+/// What the integration pass saw, reduced deterministically (max is order-independent).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct MotionStats {
+    /// Largest displacement since the last neighbour rebuild.
+    pub max_disp: f64,
+    pub max_speed: f64,
+    pub fastest: usize,
+    /// First particle (lowest index) whose state became non-finite.
+    pub non_finite: Option<usize>,
+}
+
+impl MotionStats {
+    fn merge(a: Self, b: Self) -> Self {
+        let (max_speed, fastest) = if b.max_speed > a.max_speed || (b.max_speed == a.max_speed && b.fastest < a.fastest) {
+            (b.max_speed, b.fastest)
+        } else {
+            (a.max_speed, a.fastest)
+        };
+        MotionStats {
+            max_disp: a.max_disp.max(b.max_disp),
+            max_speed,
+            fastest,
+            non_finite: match (a.non_finite, b.non_finite) {
+                (Some(x), Some(y)) => Some(x.min(y)),
+                (x, y) => x.or(y),
+            },
+        }
+    }
+}
+
+/// PFC local damping: each component of the force is reduced by alpha |F| against the velocity.
+#[inline]
+pub fn local_damping<V: Linear>(f: V, v: V, alpha: f64) -> V {
+    if alpha == 0.0 {
+        return f;
+    }
+    f.map2(v, |fk, vk| {
+        let s = if vk > 0.0 {
+            1.0
+        } else if vk < 0.0 {
+            -1.0
+        } else {
+            0.0
+        };
+        fk - alpha * fk.abs() * s
+    })
+}
+
+pub struct Step<'a, D: Dim> {
+    pub nl: &'a NeighbourList<D>,
+    pub pair_slots: &'a [Slot<D>],
+    pub wall_slots: &'a [Slot<D>],
+    pub gravity: D::Vec,
+    pub alpha: f64,
+    pub dt: f64,
+    /// Integrate rotations (only when the law produces torques).
+    pub rotations: bool,
+}
+
+/// One leapfrog step for every particle. When `unbalanced` is given, it receives |F| (undamped
+/// resultant incl. gravity) per particle for the equilibrium criterion.
+pub fn advance<D: Dim>(p: &mut Particles<D>, s: &Step<'_, D>, unbalanced: Option<&mut Vec<f64>>) -> MotionStats {
+    let n = p.len();
+    let mut ub_store = Vec::new();
+    let ub: &mut Vec<f64> = match unbalanced {
+        Some(v) => {
+            v.resize(n, 0.0);
+            v
+        }
+        None => &mut ub_store,
+    };
+    let want_ub = !ub.is_empty();
+    let (nl, pairs, wslots) = (s.nl, s.pair_slots, s.wall_slots);
+    let Particles { pos, vel, spin, mass, inv_mass, inv_inertia, .. } = p;
+    let (mass, inv_mass, inv_inertia) = (&*mass, &*inv_mass, &*inv_inertia);
+    let body = |i: usize, x: &mut D::Vec, v: &mut D::Vec, w: &mut D::Spin, u: Option<&mut f64>, st: &mut MotionStats| {
+        let mut f = s.gravity * mass[i];
+        let mut t = D::Spin::ZERO;
+        for &e in &nl.adj[nl.adj_start[i] as usize..nl.adj_start[i + 1] as usize] {
+            let slot = &pairs[(e & !AS_J) as usize];
+            if e & AS_J == 0 {
+                f += slot.f;
+                if s.rotations {
+                    t += slot.ti;
+                }
+            } else {
+                f -= slot.f;
+                if s.rotations {
+                    t += slot.tj;
+                }
+            }
+        }
+        for k in nl.wall_start[i] as usize..nl.wall_start[i + 1] as usize {
+            f += wslots[k].f;
+            if s.rotations {
+                t += wslots[k].ti;
+            }
+        }
+        if let Some(u) = u {
+            *u = if inv_mass[i] > 0.0 { f.norm() } else { 0.0 };
+        }
+        let im = inv_mass[i];
+        if im > 0.0 {
+            *v += local_damping(f, *v, s.alpha) * (im * s.dt);
+            *x += *v * s.dt;
+        }
+        if s.rotations && inv_inertia[i] > 0.0 {
+            *w += local_damping(t, *w, s.alpha) * (inv_inertia[i] * s.dt);
+        }
+        let disp = (*x - nl.ref_pos[i]).norm_sq();
+        let speed = v.norm_sq();
+        if !(x.all_finite() && v.all_finite()) && st.non_finite.is_none() {
+            st.non_finite = Some(i);
+        }
+        st.max_disp = st.max_disp.max(disp);
+        if speed > st.max_speed {
+            st.max_speed = speed;
+            st.fastest = i;
+        }
+    };
+    const CH: usize = 512;
+    let stats = if want_ub {
+        pos.par_chunks_mut(CH)
+            .zip(vel.par_chunks_mut(CH))
+            .zip(spin.par_chunks_mut(CH))
+            .zip(ub.par_chunks_mut(CH))
+            .enumerate()
+            .map(|(c, (((xs, vs), ws), us))| {
+                let mut st = MotionStats::default();
+                for m in 0..xs.len() {
+                    body(c * CH + m, &mut xs[m], &mut vs[m], &mut ws[m], Some(&mut us[m]), &mut st);
+                }
+                st
+            })
+            .reduce(MotionStats::default, MotionStats::merge)
+    } else {
+        pos.par_chunks_mut(CH)
+            .zip(vel.par_chunks_mut(CH))
+            .zip(spin.par_chunks_mut(CH))
+            .enumerate()
+            .map(|(c, ((xs, vs), ws))| {
+                let mut st = MotionStats::default();
+                for m in 0..xs.len() {
+                    body(c * CH + m, &mut xs[m], &mut vs[m], &mut ws[m], None, &mut st);
+                }
+                st
+            })
+            .reduce(MotionStats::default, MotionStats::merge)
+    };
+    MotionStats { max_disp: stats.max_disp.sqrt(), max_speed: stats.max_speed.sqrt(), ..stats }
+}
+
+/// Sum in fixed-size chunks added in order: the same bits for any thread count.
+pub fn ordered_sum(v: &[f64]) -> f64 {
+    const CH: usize = 4096;
+    let parts: Vec<f64> = v.par_chunks(CH).map(|c| c.iter().sum::<f64>()).collect();
+    parts.iter().sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn local_damping_opposes_velocity_per_component() {
+        let f = glam::DVec2::new(10.0, -10.0);
+        let v = glam::DVec2::new(1.0, 1.0);
+        let d = local_damping(f, v, 0.7);
+        assert!((d.x - 3.0).abs() < 1e-12 && (d.y + 17.0).abs() < 1e-12, "{d}");
+        assert_eq!(local_damping(f, glam::DVec2::ZERO, 0.7), f);
+    }
+}

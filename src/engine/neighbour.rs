@@ -1,0 +1,386 @@
+//! Neighbour search: a hierarchical cell grid (one level per factor 2 in radius, as MercuryDPM's
+//! HGrid) feeding Verlet lists with a skin, with contact history carried across rebuilds.
+//!
+//! Why a hierarchy: with alpha = 9.5 a uniform grid sized by the largest particle holds ~100 small
+//! particles per cell (2D), so every small particle would test ~900 candidates. Here a particle
+//! is binned in its own level, tests its own level with a 3^d stencil (j > i) and every finer level
+//! over the box its reach covers, so each pair is found once, by its larger member.
+//!
+//! Determinism: pairs are sorted by (i, j); the per-particle adjacency (CSR) lists pair indices in
+//! that order, so force gathering sums in a fixed order whatever the thread count.
+
+use crate::dim::{Dim, Linear};
+use crate::engine::walls::Wall;
+use rayon::prelude::*;
+
+/// Marks an adjacency entry where the particle is the `j` of the pair (receives -F).
+pub const AS_J: u32 = 1 << 31;
+
+#[derive(Clone, Debug)]
+struct Level {
+    cell: f64,
+    r_max: f64,
+    lo: [f64; 3],
+    dims: [usize; 3],
+    start: Vec<u32>,
+    items: Vec<u32>,
+}
+
+impl Level {
+    #[inline]
+    fn coord(&self, x: f64, k: usize) -> usize {
+        let c = ((x - self.lo[k]) / self.cell).floor();
+        (c.max(0.0) as usize).min(self.dims[k] - 1)
+    }
+    #[inline]
+    fn flat(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct NeighbourList<D: Dim> {
+    /// Candidate pairs (i < j) within r_i + r_j + skin at the last rebuild, sorted.
+    pub pairs: Vec<(u32, u32)>,
+    /// Tangential spring per pair (force on i); empty when the law keeps no history.
+    pub shear: Vec<D::Vec>,
+    /// CSR adjacency: entries adj[adj_start[i]..adj_start[i+1]] are pair indices (| AS_J).
+    pub adj_start: Vec<u32>,
+    pub adj: Vec<u32>,
+    /// Particle-wall candidates (particle, wall), sorted by particle then wall.
+    pub wall_pairs: Vec<(u32, u32)>,
+    pub wall_shear: Vec<D::Vec>,
+    pub wall_start: Vec<u32>,
+    /// Positions at the last rebuild (Verlet displacement test).
+    pub ref_pos: Vec<D::Vec>,
+    pub ref_wall: Vec<D::Vec>,
+    pub skin: f64,
+    pub rebuilds: u64,
+    level_of: Vec<u8>,
+    levels: Vec<Level>,
+    keep_history: bool,
+}
+
+impl<D: Dim> NeighbourList<D> {
+    pub fn new(radius: &[f64], skin: f64) -> Self {
+        // Levels: particle i goes to level floor(log2(r_i / r_min)); empty levels are dropped.
+        let r_min = radius.iter().cloned().fold(f64::INFINITY, f64::min);
+        let raw: Vec<usize> = radius
+            .iter()
+            .map(|&r| ((r / r_min).log2().floor().max(0.0) as usize).min(30))
+            .collect();
+        let mut used: Vec<usize> = raw.clone();
+        used.sort_unstable();
+        used.dedup();
+        let level_of: Vec<u8> = raw.iter().map(|l| used.binary_search(l).unwrap() as u8).collect();
+        let mut levels: Vec<Level> = used
+            .iter()
+            .map(|_| Level { cell: 0.0, r_max: 0.0, lo: [0.0; 3], dims: [1; 3], start: vec![], items: vec![] })
+            .collect();
+        for (i, &l) in level_of.iter().enumerate() {
+            levels[l as usize].r_max = levels[l as usize].r_max.max(radius[i]);
+        }
+        for l in &mut levels {
+            l.cell = 2.0 * l.r_max + skin;
+        }
+        NeighbourList {
+            pairs: vec![],
+            shear: vec![],
+            adj_start: vec![0; radius.len() + 1],
+            adj: vec![],
+            wall_pairs: vec![],
+            wall_shear: vec![],
+            wall_start: vec![0; radius.len() + 1],
+            ref_pos: vec![],
+            ref_wall: vec![],
+            skin,
+            rebuilds: 0,
+            level_of,
+            levels,
+            keep_history: false,
+        }
+    }
+
+    pub fn n_levels(&self) -> usize {
+        self.levels.len()
+    }
+
+    /// Whether some particle or wall has moved far enough that a contact could be missed.
+    pub fn needs_rebuild(&self, max_disp: f64, walls: &[Wall<D>]) -> bool {
+        if self.ref_pos.is_empty() || self.ref_wall.len() != walls.len() {
+            return true;
+        }
+        let wall_disp = walls
+            .iter()
+            .zip(&self.ref_wall)
+            .map(|(w, r)| (w.origin - *r).norm())
+            .fold(0.0, f64::max);
+        2.0 * max_disp >= self.skin || max_disp + wall_disp >= self.skin
+    }
+
+    /// Rebuild the lists; with `keep_history`, tangential springs of surviving pairs are kept.
+    pub fn rebuild(&mut self, pos: &[D::Vec], radius: &[f64], walls: &[Wall<D>], keep_history: bool) {
+        let n = pos.len();
+        self.bin(pos);
+        let skin = self.skin;
+        let this = &*self;
+        let mut pairs: Vec<(u32, u32)> = (0..n)
+            .into_par_iter()
+            .with_min_len(256)
+            .flat_map_iter(|i| {
+                let mut out = Vec::new();
+                this.search(i, pos, radius, skin, &mut out);
+                out.into_iter()
+            })
+            .collect();
+        pairs.par_sort_unstable();
+
+        // Carry tangential springs over by a merge join of the two sorted lists.
+        let shear = if keep_history {
+            carry(&self.pairs, &self.shear, &pairs, self.keep_history)
+        } else {
+            Vec::new()
+        };
+
+        // Adjacency in pair order.
+        let mut count = vec![0u32; n + 1];
+        for &(a, b) in &pairs {
+            count[a as usize + 1] += 1;
+            count[b as usize + 1] += 1;
+        }
+        for i in 0..n {
+            count[i + 1] += count[i];
+        }
+        let mut fill = count.clone();
+        let mut adj = vec![0u32; 2 * pairs.len()];
+        for (k, &(a, b)) in pairs.iter().enumerate() {
+            adj[fill[a as usize] as usize] = k as u32;
+            fill[a as usize] += 1;
+            adj[fill[b as usize] as usize] = k as u32 | AS_J;
+            fill[b as usize] += 1;
+        }
+
+        // Wall candidates: every particle within reach of a wall it can touch.
+        let mut wall_pairs = Vec::new();
+        let mut wall_start = vec![0u32; n + 1];
+        for i in 0..n {
+            for (w, wall) in walls.iter().enumerate() {
+                let h = wall.height(pos[i]);
+                if h < radius[i] + skin && h > -radius[i] && wall.covers(pos[i], radius[i] + skin) {
+                    wall_pairs.push((i as u32, w as u32));
+                }
+            }
+            wall_start[i + 1] = wall_pairs.len() as u32;
+        }
+        let wall_shear = if keep_history {
+            carry(&self.wall_pairs, &self.wall_shear, &wall_pairs, self.keep_history)
+        } else {
+            Vec::new()
+        };
+
+        self.pairs = pairs;
+        self.shear = shear;
+        self.adj_start = count;
+        self.adj = adj;
+        self.wall_pairs = wall_pairs;
+        self.wall_shear = wall_shear;
+        self.wall_start = wall_start;
+        self.ref_pos = pos.to_vec();
+        self.ref_wall = walls.iter().map(|w| w.origin).collect();
+        self.keep_history = keep_history;
+        self.rebuilds += 1;
+    }
+
+    /// Drop all tangential history (e.g. when friction is reset between stages).
+    pub fn clear_history(&mut self) {
+        self.shear.iter_mut().for_each(|s| *s = D::Vec::ZERO);
+        self.wall_shear.iter_mut().for_each(|s| *s = D::Vec::ZERO);
+    }
+
+    /// Make sure history arrays exist (switching from a frictionless to a frictional law).
+    pub fn ensure_history(&mut self) {
+        if !self.keep_history {
+            self.shear = vec![D::Vec::ZERO; self.pairs.len()];
+            self.wall_shear = vec![D::Vec::ZERO; self.wall_pairs.len()];
+            self.keep_history = true;
+        }
+    }
+
+    fn bin(&mut self, pos: &[D::Vec]) {
+        let d = D::D;
+        let mut lo = [f64::INFINITY; 3];
+        let mut hi = [f64::NEG_INFINITY; 3];
+        for p in pos {
+            for k in 0..d {
+                lo[k] = lo[k].min(p.comp(k));
+                hi[k] = hi[k].max(p.comp(k));
+            }
+        }
+        for k in d..3 {
+            lo[k] = 0.0;
+            hi[k] = 0.0;
+        }
+        let n_levels = self.levels.len();
+        let mut members: Vec<Vec<u32>> = vec![Vec::new(); n_levels];
+        for (i, &l) in self.level_of.iter().enumerate() {
+            members[l as usize].push(i as u32);
+        }
+        for (l, level) in self.levels.iter_mut().enumerate() {
+            // Never more cells than ~8 per member (guards against a scattered cloud).
+            let mut cell = 2.0 * level.r_max + self.skin;
+            loop {
+                let mut total = 1usize;
+                for k in 0..d {
+                    total = total.saturating_mul(((hi[k] - lo[k]) / cell).floor() as usize + 1);
+                }
+                if total <= 8 * members[l].len().max(64) {
+                    break;
+                }
+                cell *= 1.5;
+            }
+            level.cell = cell;
+            level.lo = lo;
+            for k in 0..3 {
+                level.dims[k] = if k < d { ((hi[k] - lo[k]) / cell).floor() as usize + 1 } else { 1 };
+            }
+            let n_cells = level.dims.iter().product::<usize>();
+            let mut start = vec![0u32; n_cells + 1];
+            let cells: Vec<usize> = members[l]
+                .iter()
+                .map(|&i| {
+                    let p = pos[i as usize];
+                    let mut c = [0usize; 3];
+                    for k in 0..d {
+                        c[k] = level.coord(p.comp(k), k);
+                    }
+                    level.flat(c)
+                })
+                .collect();
+            for &c in &cells {
+                start[c + 1] += 1;
+            }
+            for c in 0..n_cells {
+                start[c + 1] += start[c];
+            }
+            let mut fill = start.clone();
+            let mut items = vec![0u32; cells.len()];
+            for (m, &c) in cells.iter().enumerate() {
+                items[fill[c] as usize] = members[l][m];
+                fill[c] += 1;
+            }
+            level.start = start;
+            level.items = items;
+        }
+    }
+
+    fn search(&self, i: usize, pos: &[D::Vec], radius: &[f64], skin: f64, out: &mut Vec<(u32, u32)>) {
+        let d = D::D;
+        let li = self.level_of[i] as usize;
+        let xi = pos[i];
+        let ri = radius[i];
+        for lj in 0..=li {
+            let level = &self.levels[lj];
+            let reach = ri + level.r_max + skin;
+            let mut c0 = [0usize; 3];
+            let mut c1 = [0usize; 3];
+            for k in 0..d {
+                c0[k] = level.coord(xi.comp(k) - reach, k);
+                c1[k] = level.coord(xi.comp(k) + reach, k);
+            }
+            for cz in c0[2]..=c1[2] {
+                for cy in c0[1]..=c1[1] {
+                    for cx in c0[0]..=c1[0] {
+                        let c = level.flat([cx, cy, cz]);
+                        for &j in &level.items[level.start[c] as usize..level.start[c + 1] as usize] {
+                            let j = j as usize;
+                            if lj == li && j <= i {
+                                continue;
+                            }
+                            let cut = ri + radius[j] + skin;
+                            if (pos[j] - xi).norm_sq() < cut * cut {
+                                out.push(if i < j { (i as u32, j as u32) } else { (j as u32, i as u32) });
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// Copy history from (old pairs, old values) onto new sorted pairs; absent pairs start at zero.
+fn carry<V: Linear>(old: &[(u32, u32)], old_v: &[V], new: &[(u32, u32)], had: bool) -> Vec<V> {
+    let mut out = vec![V::ZERO; new.len()];
+    if !had || old_v.len() != old.len() {
+        return out;
+    }
+    let mut k = 0;
+    for (m, p) in new.iter().enumerate() {
+        while k < old.len() && old[k] < *p {
+            k += 1;
+        }
+        if k < old.len() && old[k] == *p {
+            out[m] = old_v[k];
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dim::D2;
+    use glam::DVec2;
+
+    /// Brute-force reference: every pair within r_i + r_j + skin.
+    fn brute(pos: &[DVec2], r: &[f64], skin: f64) -> Vec<(u32, u32)> {
+        let mut v = vec![];
+        for i in 0..pos.len() {
+            for j in i + 1..pos.len() {
+                if (pos[i] - pos[j]).length() < r[i] + r[j] + skin {
+                    v.push((i as u32, j as u32));
+                }
+            }
+        }
+        v
+    }
+
+    #[test]
+    fn hierarchical_grid_finds_exactly_the_brute_force_pairs() {
+        let mut s: u64 = 7;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for alpha in [1.0, 2.0, 9.5] {
+            let n = 600;
+            let mut pos = vec![];
+            let mut r = vec![];
+            for k in 0..n {
+                let big = k % 7 == 0;
+                r.push(if big { 0.5 * alpha * (0.875 + 0.25 * rnd()) } else { 0.5 * (0.875 + 0.25 * rnd()) });
+                pos.push(DVec2::new(60.0 * rnd(), 40.0 * rnd()));
+            }
+            let skin = 0.1;
+            let mut nl = NeighbourList::<D2>::new(&r, skin);
+            nl.rebuild(&pos, &r, &[], false);
+            assert_eq!(nl.pairs, brute(&pos, &r, skin), "alpha {alpha}");
+            // Every pair appears twice in the adjacency, once as i and once as j.
+            assert_eq!(nl.adj.len(), 2 * nl.pairs.len());
+        }
+    }
+
+    #[test]
+    fn history_survives_a_rebuild() {
+        let pos = vec![DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0), DVec2::new(5.0, 0.0)];
+        let r = vec![0.5; 3];
+        let mut nl = NeighbourList::<D2>::new(&r, 0.1);
+        nl.rebuild(&pos, &r, &[], true);
+        assert_eq!(nl.pairs, vec![(0, 1)]);
+        nl.shear[0] = DVec2::new(0.0, 3.0);
+        let pos2 = vec![DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0), DVec2::new(1.0, 1.0)];
+        nl.rebuild(&pos2, &r, &[], true);
+        assert_eq!(nl.pairs, vec![(0, 1), (1, 2)]);
+        assert_eq!(nl.shear, vec![DVec2::new(0.0, 3.0), DVec2::ZERO]);
+    }
+}

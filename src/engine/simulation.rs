@@ -1,0 +1,273 @@
+//! A simulation is a readable sequence of engines run every step (as YADE's engine list):
+//!
+//! 1. neighbour update: rebuild the Verlet lists when the skin is used up;
+//! 2. particle contact forces, with the stage's contact law;
+//! 3. wall contact forces, wall totals;
+//! 4. law of motion: gather, gravity, local damping, leapfrog;
+//! 5. wall motion: servo velocity, then displacement;
+//! 6. stability guard.
+//!
+//! The contact law is chosen per stage from the friction table: frictionless stages run
+//! [`NormalOnly`] (no tangential springs, no spins), frictional ones [`LinearCoulomb`].
+
+use crate::dim::{Dim, Linear};
+use crate::engine::forces::{pair_forces, wall_forces, OverlapPeak, Slot};
+use crate::engine::guard::Guard;
+use crate::engine::integrate::{advance, ordered_sum, MotionStats, Step};
+use crate::engine::neighbour::NeighbourList;
+use crate::engine::state::Particles;
+use crate::engine::timestep::critical_timestep;
+use crate::engine::walls::{Servo, Wall};
+use crate::error::Result;
+use crate::model::{ContactLaw, ContactModel, ContactType, LinearCoulomb, NormalOnly};
+
+#[derive(Clone)]
+pub struct Simulation<D: Dim> {
+    pub particles: Particles<D>,
+    pub walls: Vec<Wall<D>>,
+    pub model: ContactModel,
+    pub gravity: D::Vec,
+    /// PFC local damping coefficient.
+    pub local_damping: f64,
+    pub dt: f64,
+    pub step: u64,
+    pub servo: Option<Servo>,
+    pub guard: Guard,
+    pub neighbours: NeighbourList<D>,
+    pair_slots: Vec<Slot<D>>,
+    wall_slots: Vec<Slot<D>>,
+    unbalanced: Vec<f64>,
+    last_motion: MotionStats,
+}
+
+/// One contact, as measured (overlap > 0).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactRecord {
+    pub i: usize,
+    /// The other particle, or the wall index for `PW`.
+    pub j: usize,
+    pub kind: ContactType,
+    pub overlap: f64,
+    pub fn_: f64,
+    pub ft: f64,
+}
+
+impl<D: Dim> Simulation<D> {
+    pub fn new(particles: Particles<D>, walls: Vec<Wall<D>>, model: ContactModel, skin: f64) -> Self {
+        let neighbours = NeighbourList::new(&particles.radius, skin);
+        Simulation {
+            particles,
+            walls,
+            model,
+            gravity: D::Vec::ZERO,
+            local_damping: 0.0,
+            dt: 0.0,
+            step: 0,
+            servo: None,
+            guard: Guard::default(),
+            neighbours,
+            pair_slots: vec![],
+            wall_slots: vec![],
+            unbalanced: vec![],
+            last_motion: MotionStats::default(),
+        }
+    }
+
+    pub fn critical_timestep(&self) -> f64 {
+        critical_timestep(&self.particles, &self.model.stiffness, !self.walls.is_empty())
+    }
+
+    /// Set dt = fraction x critical estimate, refusing fractions past the guard's limit.
+    pub fn set_timestep_fraction(&mut self, fraction: f64) -> Result<()> {
+        let crit = self.critical_timestep();
+        let dt = fraction * crit;
+        self.guard.check_timestep(dt, crit)?;
+        self.dt = dt;
+        Ok(())
+    }
+
+    /// Set dt directly, refusing one past the guard's limit.
+    pub fn set_timestep(&mut self, dt: f64) -> Result<()> {
+        self.guard.check_timestep(dt, self.critical_timestep())?;
+        self.dt = dt;
+        Ok(())
+    }
+
+    /// Whether the current friction table needs tangential springs and spins.
+    pub fn tangential(&self) -> bool {
+        !self.model.friction.is_frictionless()
+    }
+
+    /// Advance one step. With `measure`, per-particle unbalanced forces are kept for
+    /// [`Simulation::unbalanced_ratio`].
+    pub fn step(&mut self, measure: bool) -> Result<()> {
+        if self.tangential() {
+            self.step_with(&LinearCoulomb, measure)
+        } else {
+            self.step_with(&NormalOnly, measure)
+        }
+    }
+
+    fn step_with<L: ContactLaw<D>>(&mut self, law: &L, measure: bool) -> Result<()> {
+        debug_assert!(self.dt > 0.0, "set a timestep before stepping");
+        // 1. neighbour update
+        if L::TANGENTIAL {
+            self.neighbours.ensure_history();
+        }
+        if self.neighbours.needs_rebuild(self.last_motion.max_disp, &self.walls) {
+            self.neighbours.rebuild(&self.particles.pos, &self.particles.radius, &self.walls, L::TANGENTIAL);
+            self.last_motion.max_disp = 0.0;
+        }
+        // 2. particle contacts
+        let peak = pair_forces(law, &self.particles, &mut self.neighbours, &self.model, self.dt, &mut self.pair_slots);
+        // 3. wall contacts
+        let wpeak = wall_forces(
+            law,
+            &self.particles,
+            &mut self.neighbours,
+            &mut self.walls,
+            &self.model,
+            self.dt,
+            &mut self.wall_slots,
+        );
+        // 4. law of motion
+        let s = Step {
+            nl: &self.neighbours,
+            pair_slots: &self.pair_slots,
+            wall_slots: &self.wall_slots,
+            gravity: self.gravity,
+            alpha: self.local_damping,
+            dt: self.dt,
+            rotations: L::TANGENTIAL,
+        };
+        if !measure {
+            self.unbalanced.clear();
+        }
+        let ub = if measure { Some(&mut self.unbalanced) } else { None };
+        let motion = advance(&mut self.particles, &s, ub);
+        // 5. walls: servo sets the velocity from this step's force, then every wall moves
+        if let Some(servo) = self.servo {
+            let w = &mut self.walls[servo.wall];
+            let v = servo.normal_speed(w, self.dt);
+            w.velocity = w.normal() * v;
+        }
+        for w in &mut self.walls {
+            w.origin += w.velocity * self.dt;
+        }
+        self.step += 1;
+        self.last_motion = motion;
+        // 6. guard
+        self.guard.check_step(self.step, peak, wpeak, motion)
+    }
+
+    pub fn run(&mut self, steps: u64) -> Result<()> {
+        for _ in 0..steps {
+            self.step(false)?;
+        }
+        Ok(())
+    }
+
+    /// PFC's mean unbalanced force ratio: mean |resultant| over mobile particles divided by the
+    /// mean contact force over touching contacts (particle and wall). Needs a step taken with
+    /// `measure = true`; returns infinity when nothing touches.
+    pub fn unbalanced_ratio(&self) -> f64 {
+        if self.unbalanced.len() != self.particles.len() {
+            return f64::INFINITY;
+        }
+        let mobile = self.particles.inv_mass.iter().filter(|&&m| m > 0.0).count().max(1);
+        let mean_ub = ordered_sum(&self.unbalanced) / mobile as f64;
+        let mags: Vec<f64> = self
+            .pair_slots
+            .iter()
+            .chain(self.wall_slots.iter())
+            .map(|s| s.f.norm())
+            .filter(|&m| m > 0.0)
+            .collect();
+        if mags.is_empty() {
+            return f64::INFINITY;
+        }
+        let mean_c = ordered_sum(&mags) / mags.len() as f64;
+        mean_ub / mean_c
+    }
+
+    pub fn max_speed(&self) -> f64 {
+        self.last_motion.max_speed
+    }
+
+    /// Touching contacts (overlap > 0) with their forces, particle pairs first then walls.
+    pub fn contacts(&self) -> Vec<ContactRecord> {
+        let p = &self.particles;
+        let mut out = Vec::new();
+        for (k, &(i, j)) in self.neighbours.pairs.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            let dx = p.pos[j] - p.pos[i];
+            let d = dx.norm();
+            let overlap = p.radius[i] + p.radius[j] - d;
+            if overlap > 0.0 {
+                let n = dx * (1.0 / d);
+                let f = self.pair_slots.get(k).map(|s| s.f).unwrap_or(D::Vec::ZERO);
+                let fn_ = -D::dot(f, n);
+                let ft = (f + n * fn_).norm();
+                out.push(ContactRecord { i, j, kind: ContactType::of(p.kind[i], p.kind[j]), overlap, fn_, ft });
+            }
+        }
+        for (k, &(i, w)) in self.neighbours.wall_pairs.iter().enumerate() {
+            let (i, w) = (i as usize, w as usize);
+            let wall = &self.walls[w];
+            let overlap = p.radius[i] - wall.height(p.pos[i]);
+            if overlap > 0.0 && wall.covers(p.pos[i], 0.0) {
+                let n = wall.normal();
+                let f = self.wall_slots.get(k).map(|s| s.f).unwrap_or(D::Vec::ZERO);
+                let fn_ = D::dot(f, n);
+                let ft = (f - n * fn_).norm();
+                out.push(ContactRecord { i, j: w, kind: ContactType::PW, overlap, fn_, ft });
+            }
+        }
+        out
+    }
+
+    /// Elastic energy stored in the normal springs (and shear springs, when present).
+    pub fn elastic_energy(&self) -> f64 {
+        let p = &self.particles;
+        let mut e = 0.0;
+        for (k, &(i, j)) in self.neighbours.pairs.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            let overlap = p.radius[i] + p.radius[j] - (p.pos[j] - p.pos[i]).norm();
+            if overlap > 0.0 {
+                let (kn, ks) = self.model.stiffness.pair(p.radius[i], p.radius[j]);
+                e += 0.5 * kn * overlap * overlap;
+                if let Some(s) = self.neighbours.shear.get(k) {
+                    e += 0.5 * s.norm_sq() / ks;
+                }
+            }
+        }
+        for &(i, w) in &self.neighbours.wall_pairs {
+            let overlap = p.radius[i as usize] - self.walls[w as usize].height(p.pos[i as usize]);
+            if overlap > 0.0 {
+                let (kn, _) = self.model.stiffness.wall(p.radius[i as usize]);
+                e += 0.5 * kn * overlap * overlap;
+            }
+        }
+        e
+    }
+
+    /// Gravitational potential energy relative to height 0 (along -gravity).
+    pub fn potential_energy(&self) -> f64 {
+        let p = &self.particles;
+        (0..p.len()).filter(|&i| p.inv_mass[i] > 0.0).map(|i| -p.mass[i] * D::dot(self.gravity, p.pos[i])).sum()
+    }
+
+    pub fn peak_overlap(&self) -> OverlapPeak {
+        let p = &self.particles;
+        let mut peak = OverlapPeak::default();
+        for &(i, j) in &self.neighbours.pairs {
+            let (i, j) = (i as usize, j as usize);
+            let ov = p.radius[i] + p.radius[j] - (p.pos[j] - p.pos[i]).norm();
+            let ratio = ov / p.radius[i].min(p.radius[j]);
+            if ratio > peak.ratio {
+                peak = OverlapPeak { ratio, i, j };
+            }
+        }
+        peak
+    }
+}

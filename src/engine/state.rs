@@ -1,0 +1,71 @@
+//! Particle state, stored as structure-of-arrays for the hot loops.
+
+use crate::dim::{Dim, Linear};
+use crate::model::{Kind, MassConvention};
+
+#[derive(Clone, Debug, Default)]
+pub struct Particles<D: Dim> {
+    pub pos: Vec<D::Vec>,
+    /// Translational velocity at the half step (leapfrog).
+    pub vel: Vec<D::Vec>,
+    /// Angular velocity at the half step; stays zero while no law produces torques.
+    pub spin: Vec<D::Spin>,
+    pub radius: Vec<f64>,
+    pub mass: Vec<f64>,
+    pub inv_mass: Vec<f64>,
+    pub inv_inertia: Vec<f64>,
+    pub kind: Vec<Kind>,
+}
+
+impl<D: Dim> Particles<D> {
+    pub fn new() -> Self {
+        Particles {
+            pos: vec![],
+            vel: vec![],
+            spin: vec![],
+            radius: vec![],
+            mass: vec![],
+            inv_mass: vec![],
+            inv_inertia: vec![],
+            kind: vec![],
+        }
+    }
+    pub fn len(&self) -> usize {
+        self.pos.len()
+    }
+    pub fn is_empty(&self) -> bool {
+        self.pos.is_empty()
+    }
+    pub fn push(&mut self, kind: Kind, radius: f64, pos: D::Vec, density: f64, conv: MassConvention) {
+        let (m, i) = conv.mass_inertia(density, radius);
+        self.pos.push(pos);
+        self.vel.push(D::Vec::ZERO);
+        self.spin.push(D::Spin::ZERO);
+        self.radius.push(radius);
+        self.mass.push(m);
+        self.inv_mass.push(1.0 / m);
+        self.inv_inertia.push(1.0 / i);
+        self.kind.push(kind);
+    }
+    /// Make particle `i` immovable (infinite mass), e.g. for a fixed obstacle in a test.
+    pub fn fix(&mut self, i: usize) {
+        self.inv_mass[i] = 0.0;
+        self.inv_inertia[i] = 0.0;
+    }
+    pub fn count(&self, k: Kind) -> usize {
+        self.kind.iter().filter(|&&x| x == k).count()
+    }
+    pub fn kinetic_energy(&self) -> f64 {
+        // Translational part only is what the guard and tests need; spins are added when present.
+        let mut e = 0.0;
+        for i in 0..self.len() {
+            if self.inv_mass[i] > 0.0 {
+                e += 0.5 * self.mass[i] * self.vel[i].norm_sq();
+                if self.inv_inertia[i] > 0.0 {
+                    e += 0.5 / self.inv_inertia[i] * self.spin[i].norm_sq();
+                }
+            }
+        }
+        e
+    }
+}

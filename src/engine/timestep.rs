@@ -1,0 +1,30 @@
+//! Critical timestep estimate.
+//!
+//! For a mass m on a linear spring k, central differences are stable for dt < 2 sqrt(m/k). A
+//! particle in a dense packing feels several contacts at once and the packing's highest mode is
+//! faster than a single spring, so we follow PFC and use the conservative estimate
+//! dt_crit = min_i sqrt(m_i / k_i), k_i the stiffest contact particle i can have (with another
+//! particle or with a wall). The scene's `integration.dt_fraction` (default 0.3) multiplies it;
+//! the stability map (`bimix tradeoff`, tests/stability.rs) shows where larger fractions fail.
+
+use crate::dim::Dim;
+use crate::engine::state::Particles;
+use crate::model::StiffnessRule;
+
+pub fn critical_timestep<D: Dim>(p: &Particles<D>, rule: &StiffnessRule, with_walls: bool) -> f64 {
+    let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
+    let mut dt = f64::INFINITY;
+    for i in 0..p.len() {
+        if p.inv_mass[i] == 0.0 {
+            continue;
+        }
+        let (kn, ks) = rule.pair(p.radius[i], r_max);
+        let mut k = kn.max(ks);
+        if with_walls {
+            let (wn, ws) = rule.wall(p.radius[i]);
+            k = k.max(wn).max(ws);
+        }
+        dt = dt.min((p.mass[i] / k).sqrt());
+    }
+    dt
+}

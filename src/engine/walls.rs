@@ -1,0 +1,92 @@
+//! Rigid walls: axis-aligned planes (2D: lines), optionally bounded, with prescribed velocity or a
+//! stress servo. Axis-aligned is all the paper's boxes need; it keeps the contact test one
+//! subtraction.
+
+use crate::dim::{Dim, Linear};
+
+#[derive(Clone, Debug)]
+pub struct Wall<D: Dim> {
+    pub name: String,
+    /// The axis the wall's normal lies along.
+    pub axis: usize,
+    /// +1 when the normal (pointing into the sample) is +axis, -1 when it is -axis.
+    pub sign: f64,
+    /// A point of the plane; `bounds` are measured from it and move with it.
+    pub origin: D::Vec,
+    pub velocity: D::Vec,
+    /// Extent along every other axis k: origin[k] + lo ..= origin[k] + hi. None: infinite.
+    pub bounds: Option<[(f64, f64); 3]>,
+    /// Total force exerted on the wall by the particles, summed every step.
+    pub force: D::Vec,
+    /// Sum of normal stiffnesses of the wall's touching contacts (for the servo gain).
+    pub stiffness_sum: f64,
+    pub contacts: usize,
+}
+
+impl<D: Dim> Wall<D> {
+    pub fn plane(name: &str, axis: usize, sign: f64, position: f64) -> Self {
+        let mut origin = D::Vec::ZERO;
+        *origin.comp_mut(axis) = position;
+        Wall {
+            name: name.into(),
+            axis,
+            sign,
+            origin,
+            velocity: D::Vec::ZERO,
+            bounds: None,
+            force: D::Vec::ZERO,
+            stiffness_sum: 0.0,
+            contacts: 0,
+        }
+    }
+    pub fn normal(&self) -> D::Vec {
+        D::unit(self.axis) * self.sign
+    }
+    pub fn position(&self) -> f64 {
+        self.origin.comp(self.axis)
+    }
+    /// Signed distance of a point from the plane, positive on the sample side.
+    #[inline]
+    pub fn height(&self, x: D::Vec) -> f64 {
+        self.sign * (x.comp(self.axis) - self.origin.comp(self.axis))
+    }
+    /// Whether the projection of `x` falls within the wall's extent (grown by `margin`).
+    #[inline]
+    pub fn covers(&self, x: D::Vec, margin: f64) -> bool {
+        match &self.bounds {
+            None => true,
+            Some(b) => (0..D::D).filter(|&k| k != self.axis).all(|k| {
+                let t = x.comp(k) - self.origin.comp(k);
+                t >= b[k].0 - margin && t <= b[k].1 + margin
+            }),
+        }
+    }
+    /// Normal stress the particles exert on the wall, for a wall of area `area`.
+    pub fn normal_stress(&self, area: f64) -> f64 {
+        -D::dot(self.force, self.normal()) / area
+    }
+}
+
+/// PFC-style stress servo on one wall: v = G (sigma_measured - sigma_target) towards the sample,
+/// G = gain A / (sum_k kn dt), so that one step closes `gain` of the stress error; at most v_max.
+#[derive(Clone, Copy, Debug)]
+pub struct Servo {
+    pub wall: usize,
+    pub target: f64,
+    pub area: f64,
+    pub gain: f64,
+    pub v_max: f64,
+}
+
+impl Servo {
+    /// The wall velocity along its normal (positive: into the sample) for the measured state.
+    pub fn normal_speed<D: Dim>(&self, wall: &Wall<D>, dt: f64) -> f64 {
+        let stress = wall.normal_stress(self.area);
+        let v = if wall.stiffness_sum > 0.0 {
+            self.gain * self.area / (wall.stiffness_sum * dt) * (self.target - stress)
+        } else {
+            self.v_max
+        };
+        v.clamp(-self.v_max, self.v_max)
+    }
+}

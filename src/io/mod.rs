@@ -1,0 +1,8 @@
+//! Files: atomic writes and bimix's result schema (shared by all three codes).
+
+pub mod atomic;
+pub mod results;
+pub mod vtk;
+
+pub use atomic::write_atomic;
+pub use results::{read_contacts, read_particles, read_summary, write_prepared, ParticleRow};

@@ -1,0 +1,128 @@
+//! bimix's result schema, written by `bimix prepare` and by the YADE / LIGGGHTS drivers:
+//!
+//! - `summary.json`: the [`Summary`] fields;
+//! - `particles.csv`: `id,kind,radius,x,y[,z]` (SI; kind `small` or `large`);
+//! - `contacts.csv`: `i,j,kind,overlap,fn,ft` (kind `LL`, `LS`, `SS` or `PW`; for `PW`, `j` is the
+//!   wall index: 0 bottom, 1 top, 2 x=0, 3 x=B, 4 y=0, 5 y=B);
+//! - `particles.vtk`: legacy VTK polydata;
+//! - `scene.toml`: the scene that made the run.
+
+use super::atomic::write_atomic;
+use super::vtk::polydata;
+use crate::engine::ContactRecord;
+use crate::error::{BimixError, Result};
+use crate::model::{ContactType, Kind};
+use crate::protocol::prepare::{Assembly, Prepared, Summary};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ParticleRow {
+    pub id: usize,
+    pub kind: String,
+    pub radius: f64,
+    pub x: f64,
+    pub y: f64,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub z: Option<f64>,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+struct ContactRow {
+    i: usize,
+    j: usize,
+    kind: String,
+    overlap: f64,
+    #[serde(rename = "fn")]
+    fn_: f64,
+    ft: f64,
+}
+
+fn csv_bytes<T: Serialize>(rows: impl IntoIterator<Item = T>) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r).map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })?;
+    }
+    w.into_inner().map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })
+}
+
+pub fn particle_rows(a: &Assembly) -> Vec<ParticleRow> {
+    (0..a.pos.len())
+        .map(|i| ParticleRow {
+            id: i,
+            kind: a.kind[i].name().into(),
+            radius: a.radius[i],
+            x: a.pos[i][0],
+            y: a.pos[i][1],
+            z: if a.dim == 3 { Some(a.pos[i][2]) } else { None },
+        })
+        .collect()
+}
+
+/// Write every output of a prepared case into `dir`, each atomically; summary.json goes last, so
+/// its presence marks a complete case.
+pub fn write_prepared(dir: &Path, p: &Prepared) -> Result<()> {
+    let a = &p.assembly;
+    write_atomic(&dir.join("scene.toml"), p.scene.to_toml().as_bytes())?;
+    write_atomic(&dir.join("particles.csv"), &csv_bytes(particle_rows(a))?)?;
+    let contacts = a.contacts.iter().map(|c| ContactRow {
+        i: c.i,
+        j: c.j,
+        kind: c.kind.name().into(),
+        overlap: c.overlap,
+        fn_: c.fn_,
+        ft: c.ft,
+    });
+    write_atomic(&dir.join("contacts.csv"), &csv_bytes(contacts)?)?;
+    write_atomic(&dir.join("particles.vtk"), polydata(a).as_bytes())?;
+    let json = serde_json::to_string_pretty(&p.summary).expect("summary serialises");
+    write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+    Ok(())
+}
+
+fn input_err(path: &Path, detail: impl ToString) -> BimixError {
+    BimixError::Input { what: path.display().to_string(), detail: detail.to_string() }
+}
+
+/// Read particles.csv, checking every row (kind known, radius positive, coordinates finite).
+pub fn read_particles(path: &Path) -> Result<Vec<ParticleRow>> {
+    let mut r = csv::Reader::from_path(path).map_err(|e| input_err(path, e))?;
+    let mut out = Vec::new();
+    for (line, row) in r.deserialize::<ParticleRow>().enumerate() {
+        let row = row.map_err(|e| input_err(path, format!("row {}: {e}", line + 1)))?;
+        if Kind::parse(&row.kind).is_none() {
+            return Err(input_err(path, format!("row {}: kind `{}` is neither small nor large", line + 1, row.kind)));
+        }
+        if !(row.radius.is_finite() && row.radius > 0.0) {
+            return Err(input_err(path, format!("row {}: radius {} is not positive", line + 1, row.radius)));
+        }
+        if !(row.x.is_finite() && row.y.is_finite() && row.z.map_or(true, f64::is_finite)) {
+            return Err(input_err(path, format!("row {}: a coordinate is not finite", line + 1)));
+        }
+        out.push(row);
+    }
+    Ok(out)
+}
+
+/// Read contacts.csv into records (kind checked).
+pub fn read_contacts(path: &Path) -> Result<Vec<ContactRecord>> {
+    let mut r = csv::Reader::from_path(path).map_err(|e| input_err(path, e))?;
+    let mut out = Vec::new();
+    for (line, row) in r.deserialize::<ContactRow>().enumerate() {
+        let row = row.map_err(|e| input_err(path, format!("row {}: {e}", line + 1)))?;
+        let kind = match row.kind.as_str() {
+            "LL" => ContactType::LL,
+            "LS" => ContactType::LS,
+            "SS" => ContactType::SS,
+            "PW" => ContactType::PW,
+            k => return Err(input_err(path, format!("row {}: contact kind `{k}` unknown", line + 1))),
+        };
+        out.push(ContactRecord { i: row.i, j: row.j, kind, overlap: row.overlap, fn_: row.fn_, ft: row.ft });
+    }
+    Ok(out)
+}
+
+pub fn read_summary(path: &Path) -> Result<Summary> {
+    let text = std::fs::read_to_string(path).map_err(|e| BimixError::io(path, e))?;
+    serde_json::from_str(&text).map_err(|e| input_err(path, e))
+}

@@ -1,0 +1,24 @@
+//! bimix: a DEM code and cross-code validation harness for binary granular mixtures.
+//!
+//! Architecture (one concept per module):
+//! - [`dim`]: the dimension as a type (2D disks, 3D spheres) — one generic core;
+//! - [`model`]: materials, stiffness rules, friction per contact type, contact laws;
+//! - [`engine`]: particle state, neighbour search, force passes, integration, walls, guard;
+//! - [`mixture`]: binary mixture generation (Table 1 counts, random cloud);
+//! - [`protocol`]: the paper's stages (deposit, compress; later shear);
+//! - [`measure`]: porosity in a measurement ball, coordination numbers;
+//! - [`scene`]: every parameter with units, as TOML;
+//! - [`io`]: atomic writes and the result schema shared with the YADE / LIGGGHTS drivers.
+
+pub mod bench;
+pub mod dim;
+pub mod engine;
+pub mod error;
+pub mod io;
+pub mod measure;
+pub mod mixture;
+pub mod model;
+pub mod protocol;
+pub mod scene;
+
+pub use error::{BimixError, Result};

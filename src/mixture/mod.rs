@@ -1,0 +1,272 @@
+//! Binary mixtures: how many particles of each kind, their sizes, and a random non-overlapping
+//! cloud to drop into the box.
+//!
+//! P is the content of large particles by mass; with one density that is by solid measure (area of
+//! the disk in 2D, whatever the mass convention used for dynamics, so a 2D scene is the same
+//! geometry for every code; volume in 3D). Diameters are uniform in D (1 +- deviation).
+
+pub mod table1;
+
+use crate::dim::{Dim, Linear};
+use crate::error::{BimixError, Result};
+use crate::model::Kind;
+use crate::scene::{CountRule, Scene};
+use rand_chacha::ChaCha8Rng;
+use rand_core::{Rng, SeedableRng};
+
+/// A seeded, portable random stream (ChaCha8, one stream per purpose).
+pub struct Stream(ChaCha8Rng);
+
+impl Stream {
+    pub fn new(seed: u64, stream: u64) -> Self {
+        let mut r = ChaCha8Rng::seed_from_u64(seed);
+        r.set_stream(stream);
+        Stream(r)
+    }
+    /// Uniform in [0, 1) with 53 random bits.
+    pub fn uniform(&mut self) -> f64 {
+        (self.0.next_u64() >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * self.uniform()
+    }
+}
+
+/// E[d^k] for d uniform in [a, b].
+fn moment(a: f64, b: f64, k: i32) -> f64 {
+    if b - a <= 0.0 {
+        return a.powi(k);
+    }
+    (b.powi(k + 1) - a.powi(k + 1)) / ((k + 1) as f64 * (b - a))
+}
+
+#[derive(Clone, Debug)]
+pub struct MixturePlan {
+    pub n_small: usize,
+    pub n_large: usize,
+    pub d_small: f64,
+    pub d_large: f64,
+    pub deviation: f64,
+}
+
+impl MixturePlan {
+    /// Counts from the scene's count rule and the mass fraction P.
+    pub fn from_scene(s: &Scene) -> Result<MixturePlan> {
+        let m = &s.mixture;
+        let d = s.dim as i32;
+        let ds = m.d_small.value();
+        let dl = m.alpha * ds;
+        let measure = |dn: f64| {
+            let e = moment(dn * (1.0 - m.deviation), dn * (1.0 + m.deviation), d);
+            if d == 2 {
+                std::f64::consts::PI / 4.0 * e
+            } else {
+                std::f64::consts::PI / 6.0 * e
+            }
+        };
+        let (a_s, a_l) = (measure(ds), measure(dl));
+        let p = m.p_percent / 100.0;
+        let b = s.box_.width.value();
+        let n_total = if m.n_total > 0 {
+            m.n_total as f64
+        } else {
+            match m.count_rule {
+                CountRule::Table1 => {
+                    let b_paper = table1::box_mm(m.alpha).expect("validated") * 1e-3;
+                    table1::count(m.alpha, m.p_percent).expect("validated") * (b / b_paper).powi(2)
+                }
+                CountRule::Fill => {
+                    let solid = m.fill_fraction * b.powi(d);
+                    solid * (p / a_l + (1.0 - p) / a_s)
+                }
+            }
+        };
+        // Number fraction of large particles that gives mass fraction P in expectation.
+        let f_large = if p <= 0.0 {
+            0.0
+        } else if p >= 1.0 {
+            1.0
+        } else {
+            (p / a_l) / (p / a_l + (1.0 - p) / a_s)
+        };
+        let n = n_total.round() as usize;
+        let n_large = (n as f64 * f_large).round() as usize;
+        let n_large = if p > 0.0 && n_large == 0 { 1 } else { n_large };
+        let n_small = n - n_large.min(n);
+        if n_small + n_large < 2 {
+            return Err(BimixError::invalid(
+                "mixture",
+                format!("{n} particles"),
+                "the box holds fewer than 2 particles; enlarge box.width or fill_fraction",
+            ));
+        }
+        Ok(MixturePlan { n_small, n_large, d_small: ds, d_large: dl, deviation: m.deviation })
+    }
+
+    /// Kinds and radii, large first, drawn from the size stream.
+    pub fn draw(&self, seed: u64) -> Vec<(Kind, f64)> {
+        let mut rng = Stream::new(seed, 0);
+        let mut v = Vec::with_capacity(self.n_small + self.n_large);
+        for _ in 0..self.n_large {
+            v.push((Kind::Large, 0.5 * self.d_large * rng.range(1.0 - self.deviation, 1.0 + self.deviation)));
+        }
+        for _ in 0..self.n_small {
+            v.push((Kind::Small, 0.5 * self.d_small * rng.range(1.0 - self.deviation, 1.0 + self.deviation)));
+        }
+        v
+    }
+}
+
+/// Large content by solid measure of an actual sample, percent.
+pub fn mass_percent<D: Dim>(kinds: &[Kind], radii: &[f64]) -> f64 {
+    let (mut l, mut t) = (0.0, 0.0);
+    for (k, &r) in kinds.iter().zip(radii) {
+        let m = D::ball_measure(r);
+        t += m;
+        if *k == Kind::Large {
+            l += m;
+        }
+    }
+    100.0 * l / t
+}
+
+/// Place balls at random without overlap in the column [0, width]^(d-1) x [0, height], height
+/// chosen so the cloud's solid fraction is `fraction`. Returns positions in the input order.
+pub fn random_cloud<D: Dim>(radii: &[f64], width: f64, fraction: f64, seed: u64) -> Result<(Vec<D::Vec>, f64)> {
+    let d = D::D;
+    let solid: f64 = radii.iter().map(|&r| D::ball_measure(r)).sum();
+    let height = solid / (fraction * width.powi(d as i32 - 1));
+    let r_max = radii.iter().cloned().fold(0.0, f64::max);
+    let r_min = radii.iter().cloned().fold(f64::INFINITY, f64::min);
+    // Two grids: one for balls up to 2 r_min ("small"), one for the rest, so a large ball does not
+    // make the cell huge for everyone.
+    let split = 2.0 * r_min;
+    let mut grids = [PlaceGrid::new(d, width, height, 2.0 * split.min(r_max)), PlaceGrid::new(d, width, height, 2.0 * r_max)];
+    let mut rng = Stream::new(seed, 1);
+    let mut pos = vec![D::Vec::ZERO; radii.len()];
+    // Largest first: they are hardest to fit.
+    let mut order: Vec<usize> = (0..radii.len()).collect();
+    order.sort_by(|&a, &b| radii[b].partial_cmp(&radii[a]).unwrap().then(a.cmp(&b)));
+    const ATTEMPTS: usize = 20_000;
+    for &i in &order {
+        let r = radii[i];
+        let mut placed = false;
+        for _ in 0..ATTEMPTS {
+            let mut x = D::Vec::ZERO;
+            for k in 0..d {
+                let hi = if k == d - 1 { height } else { width };
+                *x.comp_mut(k) = rng.range(r, (hi - r).max(r));
+            }
+            let free = grids.iter().all(|g| g.free::<D>(x, r, &pos, radii));
+            if free {
+                pos[i] = x;
+                grids[(r > split) as usize].insert::<D>(x, i);
+                placed = true;
+                break;
+            }
+        }
+        if !placed {
+            return Err(BimixError::invalid(
+                "box.generation_fraction",
+                fraction,
+                &format!("could not place particle {i} (radius {r:.3e} m) without overlap after {ATTEMPTS} attempts; lower it"),
+            ));
+        }
+    }
+    Ok((pos, height))
+}
+
+struct PlaceGrid {
+    d: usize,
+    cell: f64,
+    dims: [usize; 3],
+    cells: Vec<Vec<u32>>,
+    r_max: f64,
+}
+
+impl PlaceGrid {
+    fn new(d: usize, width: f64, height: f64, cell: f64) -> Self {
+        let mut dims = [1usize; 3];
+        for k in 0..d {
+            let ext = if k == d - 1 { height } else { width };
+            dims[k] = (ext / cell).ceil().max(1.0) as usize;
+        }
+        PlaceGrid { d, cell, dims, cells: vec![Vec::new(); dims.iter().product()], r_max: 0.0 }
+    }
+    fn coord(&self, x: f64, k: usize) -> usize {
+        ((x / self.cell).floor().max(0.0) as usize).min(self.dims[k] - 1)
+    }
+    fn flat(&self, c: [usize; 3]) -> usize {
+        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+    }
+    fn insert<D: Dim>(&mut self, x: D::Vec, i: usize) {
+        let mut c = [0; 3];
+        for k in 0..self.d {
+            c[k] = self.coord(x.comp(k), k);
+        }
+        let f = self.flat(c);
+        self.cells[f].push(i as u32);
+        self.r_max = self.r_max.max(self.cell / 2.0);
+    }
+    fn free<D: Dim>(&self, x: D::Vec, r: f64, pos: &[D::Vec], radii: &[f64]) -> bool {
+        let reach = r + self.cell / 2.0;
+        let mut c0 = [0; 3];
+        let mut c1 = [0; 3];
+        for k in 0..self.d {
+            c0[k] = self.coord(x.comp(k) - reach, k);
+            c1[k] = self.coord(x.comp(k) + reach, k);
+        }
+        for cz in c0[2]..=c1[2] {
+            for cy in c0[1]..=c1[1] {
+                for cx in c0[0]..=c1[0] {
+                    for &j in &self.cells[self.flat([cx, cy, cz])] {
+                        let j = j as usize;
+                        let cut = r + radii[j];
+                        if (pos[j] - x).norm_sq() < cut * cut {
+                            return false;
+                        }
+                    }
+                }
+            }
+        }
+        true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dim::D2;
+
+    #[test]
+    fn counts_give_the_mass_fraction_in_expectation() {
+        let mut s = Scene::default_for(2, 2.0, 50.0);
+        s.box_.width = crate::scene::units::Quantity::new(100.0, "mm");
+        let plan = MixturePlan::from_scene(&s).unwrap();
+        // Table 1: 7796 particles at alpha 2, P 50, B 100 mm.
+        assert_eq!(plan.n_small + plan.n_large, 7796);
+        let sizes = plan.draw(3);
+        let kinds: Vec<Kind> = sizes.iter().map(|x| x.0).collect();
+        let radii: Vec<f64> = sizes.iter().map(|x| x.1).collect();
+        let p = mass_percent::<D2>(&kinds, &radii);
+        assert!((p - 50.0).abs() < 1.0, "realised P = {p}");
+        for (k, r) in &sizes {
+            let dn = if *k == Kind::Large { 2e-3 } else { 1e-3 };
+            assert!(2.0 * r >= 0.875 * dn - 1e-15 && 2.0 * r <= 1.125 * dn + 1e-15);
+        }
+    }
+
+    #[test]
+    fn cloud_has_no_overlap_and_is_reproducible() {
+        let radii: Vec<f64> = (0..400).map(|k| if k % 10 == 0 { 2.0 } else { 0.5 }).collect();
+        let (a, h) = random_cloud::<D2>(&radii, 30.0, 0.35, 9).unwrap();
+        let (b, _) = random_cloud::<D2>(&radii, 30.0, 0.35, 9).unwrap();
+        assert_eq!(a, b);
+        for i in 0..a.len() {
+            assert!(a[i].x >= radii[i] && a[i].x <= 30.0 - radii[i] && a[i].y <= h);
+            for j in i + 1..a.len() {
+                assert!((a[i] - a[j]).length() >= radii[i] + radii[j]);
+            }
+        }
+    }
+}

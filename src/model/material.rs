@@ -1,0 +1,183 @@
+//! Particle kinds, masses, stiffness rules and friction per contact type.
+
+use crate::dim::Dim;
+use serde::{Deserialize, Serialize};
+
+/// Small or large: the two populations of a binary mixture.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[repr(u8)]
+pub enum Kind {
+    Small = 0,
+    Large = 1,
+}
+
+impl Kind {
+    pub fn name(self) -> &'static str {
+        match self {
+            Kind::Small => "small",
+            Kind::Large => "large",
+        }
+    }
+    pub fn parse(s: &str) -> Option<Kind> {
+        match s {
+            "small" => Some(Kind::Small),
+            "large" => Some(Kind::Large),
+            _ => None,
+        }
+    }
+}
+
+/// The contact types whose friction Table 2 sets separately.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ContactType {
+    SS,
+    LS,
+    LL,
+    /// Particle-wall.
+    PW,
+}
+
+impl ContactType {
+    pub fn of(a: Kind, b: Kind) -> ContactType {
+        match (a, b) {
+            (Kind::Small, Kind::Small) => ContactType::SS,
+            (Kind::Large, Kind::Large) => ContactType::LL,
+            _ => ContactType::LS,
+        }
+    }
+    pub fn name(self) -> &'static str {
+        match self {
+            ContactType::SS => "SS",
+            ContactType::LS => "LS",
+            ContactType::LL => "LL",
+            ContactType::PW => "PW",
+        }
+    }
+}
+
+/// How normal and shear contact stiffnesses follow from the two bodies in contact.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum StiffnessRule {
+    /// PFC2D linear model: each particle has kn, ks; a contact combines them in series,
+    /// k = k1 k2 / (k1 + k2). Walls have their own kn, ks, combined the same way.
+    Particle { kn: f64, ks: f64, wall_kn: f64, wall_ks: f64 },
+    /// The paper's PFC3D rule: contact kn = 4 Ec R, R the smaller radius of the two (a wall
+    /// counts as infinitely large, so R is the particle's); ks = kn / ratio.
+    ContactModulus { ec: f64, kn_ks_ratio: f64 },
+}
+
+impl StiffnessRule {
+    #[inline]
+    pub fn pair(&self, ri: f64, rj: f64) -> (f64, f64) {
+        match *self {
+            StiffnessRule::Particle { kn, ks, .. } => (0.5 * kn, 0.5 * ks),
+            StiffnessRule::ContactModulus { ec, kn_ks_ratio } => {
+                let kn = 4.0 * ec * ri.min(rj);
+                (kn, kn / kn_ks_ratio)
+            }
+        }
+    }
+    #[inline]
+    pub fn wall(&self, r: f64) -> (f64, f64) {
+        match *self {
+            StiffnessRule::Particle { kn, ks, wall_kn, wall_ks } => {
+                (kn * wall_kn / (kn + wall_kn), ks * wall_ks / (ks + wall_ks))
+            }
+            StiffnessRule::ContactModulus { ec, kn_ks_ratio } => {
+                let kn = 4.0 * ec * r;
+                (kn, kn / kn_ks_ratio)
+            }
+        }
+    }
+}
+
+/// Friction coefficient per contact type; Table 2's cases are four such tables.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FrictionTable {
+    pub ll: f64,
+    pub ls: f64,
+    pub ss: f64,
+    pub wall: f64,
+}
+
+impl FrictionTable {
+    pub const FRICTIONLESS: FrictionTable = FrictionTable { ll: 0.0, ls: 0.0, ss: 0.0, wall: 0.0 };
+    #[inline]
+    pub fn get(&self, t: ContactType) -> f64 {
+        match t {
+            ContactType::SS => self.ss,
+            ContactType::LS => self.ls,
+            ContactType::LL => self.ll,
+            ContactType::PW => self.wall,
+        }
+    }
+    /// A frictionless table lets the engine drop tangential springs and spins altogether.
+    pub fn is_frictionless(&self) -> bool {
+        self.ll == 0.0 && self.ls == 0.0 && self.ss == 0.0 && self.wall == 0.0
+    }
+}
+
+/// Mass and rotational inertia of a particle.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum MassConvention {
+    /// A disk of unit thickness (1 m): m = rho pi r^2, I = m r^2 / 2 (PFC2D; LIGGGHTS in 2D).
+    Disk,
+    /// A sphere (in 2D held in the plane): m = 4/3 rho pi r^3, I = 2/5 m r^2.
+    Sphere,
+}
+
+impl MassConvention {
+    pub fn mass_inertia(self, density: f64, r: f64) -> (f64, f64) {
+        use std::f64::consts::PI;
+        match self {
+            MassConvention::Disk => {
+                let m = density * PI * r * r;
+                (m, 0.5 * m * r * r)
+            }
+            MassConvention::Sphere => {
+                let m = density * 4.0 / 3.0 * PI * r * r * r;
+                (m, 0.4 * m * r * r)
+            }
+        }
+    }
+    /// The convention a dimension implies unless told otherwise.
+    pub fn natural<D: Dim>() -> Self {
+        if D::D == 2 {
+            MassConvention::Disk
+        } else {
+            MassConvention::Sphere
+        }
+    }
+}
+
+/// Everything the contact laws need to know about materials.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ContactModel {
+    pub stiffness: StiffnessRule,
+    pub friction: FrictionTable,
+    /// Viscous contact damping as a fraction of critical: c = 2 beta sqrt(m* k).
+    pub viscous_ratio: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn series_stiffness_and_modulus_rule() {
+        let r = StiffnessRule::Particle { kn: 1.5e7, ks: 1.5e7, wall_kn: 1.3e9, wall_ks: 1.3e9 };
+        assert_eq!(r.pair(1.0, 2.0).0, 7.5e6);
+        let (kw, _) = r.wall(1.0);
+        assert!((kw - 1.5e7 * 1.3e9 / (1.5e7 + 1.3e9)).abs() < 1e-6);
+        let m = StiffnessRule::ContactModulus { ec: 1e7, kn_ks_ratio: 1.0 };
+        assert_eq!(m.pair(0.5e-3, 0.7e-3), (4.0 * 1e7 * 0.5e-3, 4.0 * 1e7 * 0.5e-3));
+    }
+
+    #[test]
+    fn disk_mass_is_unit_thickness() {
+        let (m, i) = MassConvention::Disk.mass_inertia(2650.0, 0.5e-3);
+        assert!((m - 2650.0 * std::f64::consts::PI * 0.25e-6).abs() < 1e-15);
+        assert!((i - 0.5 * m * 0.25e-6).abs() < 1e-20);
+    }
+}

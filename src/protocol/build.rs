@@ -1,0 +1,96 @@
+//! From a scene to a ready simulation: the mixture's cloud in an open-top box of rigid walls.
+
+use crate::dim::{Dim, Linear};
+use crate::engine::{Guard, Particles, Simulation, Wall};
+use crate::error::Result;
+use crate::mixture::{random_cloud, MixturePlan};
+use crate::model::{ContactModel, FrictionTable, MassConvention, StiffnessRule};
+use crate::scene::{MassSpec, Scene, StiffnessRuleSpec};
+
+/// Wall indices of the box, as written in contacts.csv (`j` of `PW` rows).
+pub const BOTTOM: usize = 0;
+pub const TOP: usize = 1;
+
+pub fn contact_model(s: &Scene) -> ContactModel {
+    let m = &s.material;
+    let stiffness = match m.stiffness_rule {
+        StiffnessRuleSpec::Particle => StiffnessRule::Particle {
+            kn: m.kn.value(),
+            ks: m.ks.value(),
+            wall_kn: m.wall_kn.value(),
+            wall_ks: m.wall_ks.value(),
+        },
+        StiffnessRuleSpec::ContactModulus => {
+            StiffnessRule::ContactModulus { ec: m.contact_modulus.value(), kn_ks_ratio: m.kn_ks_ratio }
+        }
+    };
+    let f = &s.friction;
+    ContactModel {
+        stiffness,
+        friction: FrictionTable { ll: f.ll, ls: f.ls, ss: f.ss, wall: f.wall },
+        viscous_ratio: s.damping.viscous_ratio,
+    }
+}
+
+pub fn mass_convention(s: &Scene) -> MassConvention {
+    match s.material.mass {
+        MassSpec::Disk => MassConvention::Disk,
+        MassSpec::Sphere => MassConvention::Sphere,
+    }
+}
+
+pub fn guard(s: &Scene) -> Guard {
+    Guard {
+        max_dt_fraction: s.guard.max_dt_fraction,
+        max_overlap_fraction: s.guard.max_overlap_fraction,
+        max_speed: s.guard.max_speed.value(),
+    }
+}
+
+/// The box: bottom, top, then the side walls in pairs (x = 0, x = B, [y = 0, y = B]).
+pub fn box_walls<D: Dim>(width: f64, top: f64) -> Vec<Wall<D>> {
+    let v = D::D - 1;
+    let mut w = vec![Wall::plane("bottom", v, 1.0, 0.0), Wall::plane("top", v, -1.0, top)];
+    let names = ["x0", "x1", "y0", "y1"];
+    for k in 0..v {
+        w.push(Wall::plane(names[2 * k], k, 1.0, 0.0));
+        w.push(Wall::plane(names[2 * k + 1], k, -1.0, width));
+    }
+    w
+}
+
+/// Build the generated cloud in its box, with gravity, damping, guard and timestep set.
+pub fn build<D: Dim>(s: &Scene) -> Result<Simulation<D>> {
+    s.validate()?;
+    let plan = MixturePlan::from_scene(s)?;
+    let sizes = plan.draw(s.seed);
+    let radii: Vec<f64> = sizes.iter().map(|x| x.1).collect();
+    let width = s.box_.width.value();
+    let (pos, height) = random_cloud::<D>(&radii, width, s.box_.generation_fraction, s.seed)?;
+    // Spatial order (vertical bands, then horizontal) keeps neighbours close in memory.
+    let band = 4.0 * plan.d_small;
+    let mut order: Vec<usize> = (0..pos.len()).collect();
+    let key = |i: usize| {
+        let x = pos[i];
+        let mut k = Vec::with_capacity(D::D);
+        for a in (0..D::D).rev() {
+            k.push((x.comp(a) / band).floor() as i64);
+        }
+        k
+    };
+    order.sort_by_key(|&i| (key(i), i));
+    let conv = mass_convention(s);
+    let mut p = Particles::<D>::new();
+    for &i in &order {
+        p.push(sizes[i].0, sizes[i].1, pos[i], s.material.density.value(), conv);
+    }
+    let r_max = radii.iter().cloned().fold(0.0, f64::max);
+    let walls = box_walls::<D>(width, height + r_max);
+    let skin = s.integration.skin_fraction * plan.d_small;
+    let mut sim = Simulation::new(p, walls, contact_model(s), skin);
+    sim.gravity = D::unit(D::D - 1) * -s.integration.gravity.value();
+    sim.local_damping = s.damping.local;
+    sim.guard = guard(s);
+    sim.set_timestep_fraction(s.integration.dt_fraction)?;
+    Ok(sim)
+}

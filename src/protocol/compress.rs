@@ -1,0 +1,52 @@
+//! Compression: the top wall, driven by the PFC servo, loads the sample to the target stress; the
+//! stage ends at equilibrium: |sigma - sigma0| / sigma0 and the mean unbalanced force ratio both
+//! below their tolerances at the same check.
+
+use super::build::TOP;
+use super::{run_until, Monitor};
+use crate::dim::{Dim, Linear};
+use crate::engine::{Servo, Simulation};
+use crate::error::Result;
+use crate::scene::Scene;
+
+/// Area the top wall loads: B in 2D (per unit thickness, 1 m), B^2 in 3D.
+pub fn top_area(width: f64, dim: usize) -> f64 {
+    width.powi(dim as i32 - 1)
+}
+
+pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor) -> Result<u64> {
+    let width = s.box_.width.value();
+    let v = D::D - 1;
+    // Bring the lid down to just above the pile before the servo takes over (no contact is made).
+    let p = &sim.particles;
+    let top = (0..p.len()).map(|i| p.pos[i].comp(v) + p.radius[i]).fold(0.0, f64::max);
+    let gap = 0.05 * s.mixture.d_small.value();
+    *sim.walls[TOP].origin.comp_mut(v) = top + gap;
+    let area = top_area(width, D::D);
+    let target = s.compress.target_stress.value();
+    sim.servo = Some(Servo {
+        wall: TOP,
+        target,
+        area,
+        gain: s.compress.servo_gain,
+        v_max: s.compress.max_wall_speed.value(),
+    });
+    let (st, ut) = (s.compress.stress_tolerance, s.compress.unbalanced_tolerance);
+    run_until(
+        sim,
+        "compress",
+        s.compress.max_steps,
+        s.integration.check_interval,
+        monitor,
+        |sim| {
+            let stress = sim.walls[TOP].normal_stress(area);
+            let err = (stress - target).abs() / target;
+            let r = sim.unbalanced_ratio();
+            (
+                err < st && r < ut,
+                format!("stress {:.1} kPa (target {:.1}), unbalanced ratio {r:.2e} (target < {ut:.0e})", stress / 1e3, target / 1e3),
+            )
+        },
+        "Raise compress.max_steps, or loosen compress.stress_tolerance / unbalanced_tolerance",
+    )
+}

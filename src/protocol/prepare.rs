@@ -1,0 +1,206 @@
+//! `prepare`: one case of the paper's preparation stage, from scene to measured assembly.
+
+use super::build::{build, TOP};
+use super::compress::{compress, top_area};
+use super::deposit::deposit;
+use super::Monitor;
+use crate::dim::{Dim, Linear, D2, D3};
+use crate::engine::{ContactRecord, Simulation};
+use crate::error::{BimixError, Result};
+use crate::measure::{coordination, porosity_in_ball, MeasureBall};
+use crate::mixture::mass_percent;
+use crate::model::Kind;
+use crate::scene::Scene;
+use serde::{Deserialize, Serialize};
+use std::time::Instant;
+
+/// What `bimix prepare` reports in summary.json (SI units unless a name says otherwise).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Summary {
+    pub code: String,
+    pub dim: u32,
+    pub alpha: f64,
+    pub p_percent: f64,
+    /// Large content by mass of the realised sample.
+    pub p_actual_percent: f64,
+    pub seed: u64,
+    pub n_small: usize,
+    pub n_large: usize,
+    pub box_mm: f64,
+    pub sample_height_mm: f64,
+    /// Porosity in the measurement circle / sphere.
+    pub porosity: f64,
+    pub measure_radius_mm: f64,
+    /// Porosity of the whole sample (box below the top wall), wall effects included.
+    pub porosity_bulk: f64,
+    pub z: f64,
+    pub zl: f64,
+    pub zs: f64,
+    pub z_ls: f64,
+    pub z_sl: f64,
+    pub z_nr: f64,
+    pub zl_nr: f64,
+    pub zs_nr: f64,
+    pub rattlers: usize,
+    pub c_ll: usize,
+    pub c_ls: usize,
+    pub c_ss: usize,
+    pub c_pw: usize,
+    pub stress_top_pa: f64,
+    pub steps: u64,
+    pub steps_deposit: u64,
+    pub steps_compress: u64,
+    pub dt_s: f64,
+    pub dt_critical_s: f64,
+    pub unbalanced_ratio: f64,
+    pub neighbour_rebuilds: u64,
+    pub wall_seconds: f64,
+    pub particle_steps_per_second: f64,
+    pub threads: usize,
+    pub version: String,
+}
+
+/// A measured assembly, dimension-free, for output and for later stages.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Assembly {
+    pub dim: usize,
+    pub kind: Vec<Kind>,
+    pub radius: Vec<f64>,
+    /// Positions padded to 3 components (z = 0 in 2D).
+    pub pos: Vec<[f64; 3]>,
+    pub contacts: Vec<ContactRecord>,
+}
+
+pub struct Prepared {
+    pub scene: Scene,
+    pub summary: Summary,
+    pub assembly: Assembly,
+}
+
+/// Run a case on `threads` worker threads (0 = rayon's default).
+pub fn prepare(scene: &Scene, threads: usize, monitor: &dyn Monitor) -> Result<Prepared> {
+    scene.validate()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| BimixError::invalid("threads", threads, &e.to_string()))?;
+    let used = pool.current_num_threads();
+    pool.install(|| match scene.dim {
+        2 => prepare_in::<D2>(scene, used, monitor),
+        _ => prepare_in::<D3>(scene, used, monitor),
+    })
+}
+
+fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Result<Prepared> {
+    let t0 = Instant::now();
+    let mut sim = build::<D>(s)?;
+    let steps_deposit = deposit(&mut sim, s, monitor)?;
+    let steps_compress = compress(&mut sim, s, monitor)?;
+    let wall_seconds = t0.elapsed().as_secs_f64();
+    let (summary, assembly) = measure(&sim, s, threads, steps_deposit, steps_compress, wall_seconds)?;
+    Ok(Prepared { scene: s.clone(), summary, assembly })
+}
+
+/// Measure porosity, coordination and stress of a compressed sample in the scene's box.
+pub fn measure<D: Dim>(
+    sim: &Simulation<D>,
+    s: &Scene,
+    threads: usize,
+    steps_deposit: u64,
+    steps_compress: u64,
+    wall_seconds: f64,
+) -> Result<(Summary, Assembly)> {
+    let p = &sim.particles;
+    let v = D::D - 1;
+    let width = s.box_.width.value();
+    let height = sim.walls[TOP].position();
+    let dl = s.mixture.alpha * s.mixture.d_small.value();
+    let clearance = s.measure.clearance_large_diameters * dl;
+    let radius = 0.5 * width.min(height) - clearance;
+    if radius < 0.5 * dl {
+        return Err(BimixError::invalid(
+            "measure.clearance_large_diameters",
+            s.measure.clearance_large_diameters,
+            &format!(
+                "leaves a measurement ball of radius {:.2} mm in a {:.1} x {:.1} mm sample, smaller than a large \
+                 particle; enlarge box.width or lower the clearance",
+                radius * 1e3,
+                width * 1e3,
+                height * 1e3
+            ),
+        ));
+    }
+    let mut centre = D::Vec::ZERO;
+    for k in 0..v {
+        *centre.comp_mut(k) = 0.5 * width;
+    }
+    *centre.comp_mut(v) = 0.5 * height;
+    let ball = MeasureBall::<D> { centre, radius };
+    let porosity = porosity_in_ball(&ball, &p.pos, &p.radius);
+    let solid: f64 = p.radius.iter().map(|&r| D::ball_measure(r)).sum();
+    let porosity_bulk = 1.0 - solid / (width.powi(v as i32) * height);
+    let contacts = sim.contacts();
+    let min_c = if s.measure.rattler_min_contacts == 0 { D::D as u32 + 1 } else { s.measure.rattler_min_contacts };
+    let c = coordination(&p.kind, &contacts, min_c);
+    let stress = sim.walls[TOP].normal_stress(top_area(width, D::D));
+    let steps = steps_deposit + steps_compress;
+    let n = p.len();
+    let summary = Summary {
+        code: "bimix".into(),
+        dim: D::D as u32,
+        alpha: s.mixture.alpha,
+        p_percent: s.mixture.p_percent,
+        p_actual_percent: mass_percent::<D>(&p.kind, &p.radius),
+        seed: s.seed,
+        n_small: p.count(Kind::Small),
+        n_large: p.count(Kind::Large),
+        box_mm: width * 1e3,
+        sample_height_mm: height * 1e3,
+        porosity,
+        measure_radius_mm: radius * 1e3,
+        porosity_bulk,
+        z: c.z,
+        zl: c.zl,
+        zs: c.zs,
+        z_ls: c.z_ls,
+        z_sl: c.z_sl,
+        z_nr: c.z_nr,
+        zl_nr: c.zl_nr,
+        zs_nr: c.zs_nr,
+        rattlers: c.rattlers,
+        c_ll: c.c_ll,
+        c_ls: c.c_ls,
+        c_ss: c.c_ss,
+        c_pw: c.c_pw,
+        stress_top_pa: stress,
+        steps,
+        steps_deposit,
+        steps_compress,
+        dt_s: sim.dt,
+        dt_critical_s: sim.critical_timestep(),
+        unbalanced_ratio: sim.unbalanced_ratio(),
+        neighbour_rebuilds: sim.neighbours.rebuilds,
+        wall_seconds,
+        particle_steps_per_second: if wall_seconds > 0.0 { (n as f64 * steps as f64) / wall_seconds } else { 0.0 },
+        threads,
+        version: env!("CARGO_PKG_VERSION").into(),
+    };
+    let assembly = Assembly {
+        dim: D::D,
+        kind: p.kind.clone(),
+        radius: p.radius.clone(),
+        pos: p
+            .pos
+            .iter()
+            .map(|x| {
+                let mut a = [0.0; 3];
+                for k in 0..D::D {
+                    a[k] = x.comp(k);
+                }
+                a
+            })
+            .collect(),
+        contacts,
+    };
+    Ok((summary, assembly))
+}

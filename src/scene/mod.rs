@@ -1,0 +1,421 @@
+//! The scene: every parameter of a run, with units, as one TOML document.
+//!
+//! `bimix scene` prints the defaults for a case; `bimix prepare --scene FILE` reads one back and
+//! command-line flags override it. Validation names the field and the value it refuses.
+
+pub mod units;
+
+use crate::error::{BimixError, Result};
+use crate::mixture::table1;
+use serde::{Deserialize, Serialize};
+use units::*;
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// 2 (disks) or 3 (spheres).
+    pub dim: u32,
+    /// Seed of the random streams (sizes, positions).
+    pub seed: u64,
+    pub mixture: MixtureSpec,
+    #[serde(rename = "box")]
+    pub box_: BoxSpec,
+    pub material: MaterialSpec,
+    /// Friction coefficients during preparation (the paper: frictionless).
+    pub friction: FrictionSpec,
+    pub damping: DampingSpec,
+    pub integration: IntegrationSpec,
+    pub deposit: DepositSpec,
+    pub compress: CompressSpec,
+    pub measure: MeasureSpec,
+    pub guard: GuardSpec,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MixtureSpec {
+    /// Size ratio DL / DS.
+    pub alpha: f64,
+    /// Content of large particles by mass, percent.
+    pub p_percent: f64,
+    /// Nominal small diameter DS.
+    pub d_small: Quantity<Length>,
+    /// Half-width of the uniform diameter distribution, as a fraction of the nominal (paper: 12.5%).
+    pub deviation: f64,
+    /// How the particle count is chosen: "table1" (Table 1's counts, scaled by box area/volume and
+    /// interpolated in P; only for the paper's alpha in 2D) or "fill" (total solid measure =
+    /// fill_fraction x box measure B^d).
+    pub count_rule: CountRule,
+    pub fill_fraction: f64,
+    /// Override the total count (0 = use the count rule).
+    #[serde(default)]
+    pub n_total: usize,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum CountRule {
+    Table1,
+    Fill,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    /// Width B of the square (2D) / cubic (3D) box; the sample fills about B high.
+    pub width: Quantity<Length>,
+    /// Solid fraction of the random cloud generated above the bottom (sets its height).
+    pub generation_fraction: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    pub density: Quantity<Density>,
+    /// "particle": kn, ks are particle stiffnesses combined in series (PFC2D, Table 3).
+    /// "contact_modulus": kn = 4 Ec R_min, ks = kn / kn_ks_ratio (the paper's PFC3D rule).
+    pub stiffness_rule: StiffnessRuleSpec,
+    pub kn: Quantity<Stiffness>,
+    pub ks: Quantity<Stiffness>,
+    pub contact_modulus: Quantity<Pressure>,
+    pub kn_ks_ratio: f64,
+    pub wall_kn: Quantity<Stiffness>,
+    pub wall_ks: Quantity<Stiffness>,
+    /// 2D only: "disk" (unit-thickness disk: m = rho pi r^2, I = m r^2/2; PFC2D) or "sphere"
+    /// (sphere held in the plane: m = 4/3 rho pi r^3, I = 2/5 m r^2).
+    pub mass: MassSpec,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum StiffnessRuleSpec {
+    Particle,
+    ContactModulus,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum MassSpec {
+    Disk,
+    Sphere,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionSpec {
+    pub ll: f64,
+    pub ls: f64,
+    pub ss: f64,
+    pub wall: f64,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DampingSpec {
+    /// PFC local non-viscous damping coefficient (Table 3: 0.7).
+    pub local: f64,
+    /// Viscous contact damping as a fraction of critical (0 = off).
+    pub viscous_ratio: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct IntegrationSpec {
+    /// Timestep as a fraction of the critical estimate sqrt(m_min / k_max).
+    pub dt_fraction: f64,
+    pub gravity: Quantity<Acceleration>,
+    /// Verlet skin as a fraction of the nominal small diameter.
+    pub skin_fraction: f64,
+    /// Steps between convergence checks and progress updates.
+    pub check_interval: u64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DepositSpec {
+    /// Settled when the mean unbalanced force ratio falls below this.
+    pub unbalanced_tolerance: f64,
+    pub max_steps: u64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CompressSpec {
+    pub target_stress: Quantity<Pressure>,
+    /// PFC servo relaxation factor: v = g (sigma0 - sigma), g = gain A / (sum k_wall dt).
+    pub servo_gain: f64,
+    pub max_wall_speed: Quantity<Velocity>,
+    /// Equilibrium: |sigma - sigma0| / sigma0 below this ...
+    pub stress_tolerance: f64,
+    /// ... and the mean unbalanced force ratio below this.
+    pub unbalanced_tolerance: f64,
+    pub max_steps: u64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MeasureSpec {
+    /// Distance of the measurement circle / sphere from every wall, in nominal large diameters
+    /// (paper: 4).
+    pub clearance_large_diameters: f64,
+    /// A particle with fewer particle-or-wall contacts than this is a rattler (removed recursively);
+    /// 0 means d + 1.
+    pub rattler_min_contacts: u32,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GuardSpec {
+    /// Refuse a run whose timestep exceeds this multiple of the critical estimate.
+    pub max_dt_fraction: f64,
+    /// Stop when an overlap exceeds this fraction of the smaller radius.
+    pub max_overlap_fraction: f64,
+    /// Stop when a particle moves faster than this (energy blow-up).
+    pub max_speed: Quantity<Velocity>,
+}
+
+impl Scene {
+    /// The paper's protocol for a case, with this project's defaults for what the paper leaves open.
+    pub fn default_for(dim: u32, alpha: f64, p_percent: f64) -> Scene {
+        let three = dim == 3;
+        let dmax = alpha.max(1.0) * 1.0e-3 * 1.125;
+        // 2D: Table 1's box where the paper gives one; 3D: the smallest whole mm with B/Dmax >= 8.
+        let width_mm = if three {
+            (8.0 * dmax * 1e3).ceil()
+        } else {
+            table1::box_mm(alpha).unwrap_or_else(|| (44.0 * dmax * 1e3).ceil())
+        };
+        let table1_ok = !three && table1::box_mm(alpha).is_some();
+        Scene {
+            dim,
+            seed: 1,
+            mixture: MixtureSpec {
+                alpha,
+                p_percent,
+                d_small: Quantity::new(1.0, "mm"),
+                deviation: 0.125,
+                count_rule: if table1_ok { CountRule::Table1 } else { CountRule::Fill },
+                fill_fraction: if three { 0.62 } else { 0.88 },
+                n_total: 0,
+            },
+            box_: BoxSpec {
+                width: Quantity::new(width_mm, "mm"),
+                generation_fraction: if three { 0.25 } else { 0.40 },
+            },
+            material: MaterialSpec {
+                density: Quantity::new(2650.0, "kg/m^3"),
+                stiffness_rule: if three {
+                    StiffnessRuleSpec::ContactModulus
+                } else {
+                    StiffnessRuleSpec::Particle
+                },
+                // Table 3 prints 1.5e7 under a kN/m header; the number is read as N/m (README).
+                kn: Quantity::new(1.5e7, "N/m"),
+                ks: Quantity::new(1.5e7, "N/m"),
+                contact_modulus: Quantity::new(1e7, "Pa"),
+                kn_ks_ratio: 1.0,
+                wall_kn: Quantity::new(1.3e9, "N/m"),
+                wall_ks: Quantity::new(1.3e9, "N/m"),
+                mass: if three { MassSpec::Sphere } else { MassSpec::Disk },
+            },
+            friction: FrictionSpec { ll: 0.0, ls: 0.0, ss: 0.0, wall: 0.0 },
+            damping: DampingSpec { local: 0.7, viscous_ratio: 0.0 },
+            integration: IntegrationSpec {
+                dt_fraction: 0.3,
+                gravity: Quantity::new(9.81, "m/s^2"),
+                skin_fraction: 0.1,
+                check_interval: 100,
+            },
+            deposit: DepositSpec { unbalanced_tolerance: 1e-2, max_steps: 2_000_000 },
+            compress: CompressSpec {
+                target_stress: Quantity::new(100.0, "kPa"),
+                servo_gain: 0.5,
+                max_wall_speed: Quantity::new(0.05, "m/s"),
+                stress_tolerance: 0.01,
+                unbalanced_tolerance: 1e-3,
+                max_steps: 2_000_000,
+            },
+            measure: MeasureSpec {
+                clearance_large_diameters: if three { 2.0 } else { 4.0 },
+                rattler_min_contacts: 0,
+            },
+            guard: GuardSpec {
+                max_dt_fraction: 1.0,
+                max_overlap_fraction: 0.2,
+                max_speed: Quantity::new(10.0, "m/s"),
+            },
+        }
+    }
+
+    pub fn from_toml(text: &str) -> Result<Scene> {
+        let de = toml::Deserializer::parse(text).map_err(|e| BimixError::SceneParse(e.to_string()))?;
+        let scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            BimixError::SceneParse(format!("field `{path}`: {}", e.into_inner()))
+        })?;
+        scene.validate()?;
+        Ok(scene)
+    }
+
+    pub fn to_toml(&self) -> String {
+        toml::to_string_pretty(self).expect("a scene always serialises")
+    }
+
+    /// Check every value a run depends on; the error names the field and the value.
+    pub fn validate(&self) -> Result<()> {
+        fn bad(field: &str, value: impl ToString, why: &str) -> BimixError {
+            BimixError::Invalid { field: field.into(), value: value.to_string(), why: why.into() }
+        }
+        fn pos(field: &str, v: f64) -> Result<()> {
+            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(bad(field, v, "must be a positive number")) }
+        }
+        fn frac(field: &str, v: f64, lo: f64, hi: f64) -> Result<()> {
+            if v.is_finite() && v >= lo && v <= hi {
+                Ok(())
+            } else {
+                Err(bad(field, v, &format!("must lie in [{lo}, {hi}]")))
+            }
+        }
+        if self.dim != 2 && self.dim != 3 {
+            return Err(bad("dim", self.dim, "must be 2 (disks) or 3 (spheres)"));
+        }
+        let m = &self.mixture;
+        if !(m.alpha.is_finite() && m.alpha >= 1.0) {
+            return Err(bad("mixture.alpha", m.alpha, "the size ratio DL/DS must be a number >= 1"));
+        }
+        frac("mixture.p_percent", m.p_percent, 0.0, 100.0)?;
+        pos("mixture.d_small", m.d_small.value())?;
+        frac("mixture.deviation", m.deviation, 0.0, 0.5)?;
+        frac("mixture.fill_fraction", m.fill_fraction, 0.05, 2.0)?;
+        if m.count_rule == CountRule::Table1 && (self.dim != 2 || table1::box_mm(m.alpha).is_none()) {
+            return Err(bad(
+                "mixture.count_rule",
+                "table1",
+                "Table 1 gives counts for 2D and alpha in {1, 2, 5, 9.5} only; use \"fill\"",
+            ));
+        }
+        let dmax = m.alpha * m.d_small.value() * (1.0 + m.deviation);
+        pos("box.width", self.box_.width.value())?;
+        if self.box_.width.value() < 3.0 * dmax {
+            return Err(bad(
+                "box.width",
+                self.box_.width.text(),
+                &format!("is less than 3 large diameters ({:.3} mm); the box cannot hold a sample", 3e3 * dmax),
+            ));
+        }
+        frac("box.generation_fraction", self.box_.generation_fraction, 0.01, 0.5)?;
+        let mt = &self.material;
+        pos("material.density", mt.density.value())?;
+        pos("material.kn", mt.kn.value())?;
+        pos("material.ks", mt.ks.value())?;
+        pos("material.contact_modulus", mt.contact_modulus.value())?;
+        pos("material.kn_ks_ratio", mt.kn_ks_ratio)?;
+        pos("material.wall_kn", mt.wall_kn.value())?;
+        pos("material.wall_ks", mt.wall_ks.value())?;
+        if self.dim == 3 && mt.mass == MassSpec::Disk {
+            return Err(bad("material.mass", "disk", "3D particles are spheres; use \"sphere\""));
+        }
+        for (f, v) in [
+            ("friction.ll", self.friction.ll),
+            ("friction.ls", self.friction.ls),
+            ("friction.ss", self.friction.ss),
+            ("friction.wall", self.friction.wall),
+        ] {
+            frac(f, v, 0.0, 10.0)?;
+        }
+        frac("damping.local", self.damping.local, 0.0, 0.99)?;
+        frac("damping.viscous_ratio", self.damping.viscous_ratio, 0.0, 1.0)?;
+        pos("integration.dt_fraction", self.integration.dt_fraction)?;
+        frac("integration.skin_fraction", self.integration.skin_fraction, 0.0, 2.0)?;
+        if !self.integration.gravity.value().is_finite() || self.integration.gravity.value() < 0.0 {
+            return Err(bad("integration.gravity", self.integration.gravity.text(), "must be >= 0"));
+        }
+        if self.integration.check_interval == 0 {
+            return Err(bad("integration.check_interval", 0, "must be at least 1"));
+        }
+        pos("deposit.unbalanced_tolerance", self.deposit.unbalanced_tolerance)?;
+        pos("compress.target_stress", self.compress.target_stress.value())?;
+        frac("compress.servo_gain", self.compress.servo_gain, 1e-6, 10.0)?;
+        pos("compress.max_wall_speed", self.compress.max_wall_speed.value())?;
+        pos("compress.stress_tolerance", self.compress.stress_tolerance)?;
+        pos("compress.unbalanced_tolerance", self.compress.unbalanced_tolerance)?;
+        frac("measure.clearance_large_diameters", self.measure.clearance_large_diameters, 0.0, 100.0)?;
+        pos("guard.max_dt_fraction", self.guard.max_dt_fraction)?;
+        pos("guard.max_overlap_fraction", self.guard.max_overlap_fraction)?;
+        pos("guard.max_speed", self.guard.max_speed.value())?;
+        Ok(())
+    }
+
+    /// Apply the `prepare` flags on top of this scene. `kn` replaces the stiffness rule by a
+    /// particle stiffness (ks follows it unless the scene set a different ks).
+    pub fn override_with(&mut self, o: &Overrides) {
+        if let Some(a) = o.alpha {
+            self.mixture.alpha = a;
+        }
+        if let Some(p) = o.p_percent {
+            self.mixture.p_percent = p;
+        }
+        if let Some(b) = o.box_mm {
+            self.box_.width = Quantity::new(b, "mm");
+        }
+        if let Some(k) = o.kn {
+            let ks_followed = self.material.ks == self.material.kn;
+            self.material.kn = Quantity::new(k, "N/m");
+            if ks_followed || self.material.stiffness_rule == StiffnessRuleSpec::ContactModulus {
+                self.material.ks = Quantity::new(k, "N/m");
+            }
+            self.material.stiffness_rule = StiffnessRuleSpec::Particle;
+        }
+        if let Some(s) = o.seed {
+            self.seed = s;
+        }
+    }
+}
+
+/// Command-line overrides of a scene.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    pub alpha: Option<f64>,
+    pub p_percent: Option<f64>,
+    pub box_mm: Option<f64>,
+    pub kn: Option<f64>,
+    pub seed: Option<u64>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_scene_round_trips_through_toml() {
+        for (d, a) in [(2, 2.0), (3, 1.4), (2, 9.5)] {
+            let s = Scene::default_for(d, a, 50.0);
+            s.validate().unwrap();
+            let back = Scene::from_toml(&s.to_toml()).unwrap();
+            assert_eq!(s, back);
+        }
+    }
+
+    #[test]
+    fn bad_values_name_the_field() {
+        let mut s = Scene::default_for(2, 2.0, 50.0);
+        s.mixture.p_percent = 120.0;
+        let e = s.validate().unwrap_err().to_string();
+        assert!(e.contains("mixture.p_percent") && e.contains("120"), "{e}");
+        let t = Scene::default_for(2, 2.0, 50.0).to_toml().replace("kn = \"1.5e7 N/m\"", "kn = \"1.5e7 m\"");
+        let e = Scene::from_toml(&t).unwrap_err().to_string();
+        assert!(e.contains("material.kn") && e.contains("stiffness"), "{e}");
+        let t = Scene::default_for(2, 2.0, 50.0).to_toml().replace("alpha = 2.0", "alpha = 0.5");
+        let e = Scene::from_toml(&t).unwrap_err().to_string();
+        assert!(e.contains("mixture.alpha") && e.contains("0.5"), "{e}");
+    }
+
+    #[test]
+    fn kn_flag_switches_3d_rule_to_particle_stiffness() {
+        let mut s = Scene::default_for(3, 1.4, 50.0);
+        s.override_with(&Overrides { kn: Some(2e4), ..Default::default() });
+        assert_eq!(s.material.stiffness_rule, StiffnessRuleSpec::Particle);
+        assert_eq!(s.material.kn.value(), 2e4);
+        assert_eq!(s.material.ks.value(), 2e4);
+    }
+}
