@@ -226,7 +226,9 @@ impl Scene {
                 skin_fraction: 0.1,
                 check_interval: 100,
             },
-            deposit: DepositSpec { unbalanced_tolerance: 1e-2, max_steps: 2_000_000 },
+            // 5e-2, not 1e-2: the compression stage re-equilibrates to 1e-3 anyway, and the tighter value
+            // cost 6.6x the steps in 3D with no change beyond seed spread (README, "Defaults").
+            deposit: DepositSpec { unbalanced_tolerance: 5e-2, max_steps: 2_000_000 },
             compress: CompressSpec {
                 target_stress: Quantity::new(100.0, "kPa"),
                 servo_gain: 0.5,
@@ -257,8 +259,25 @@ impl Scene {
         Ok(scene)
     }
 
+    /// The scene as TOML, each field preceded by a comment saying what it is.
     pub fn to_toml(&self) -> String {
-        toml::to_string_pretty(self).expect("a scene always serialises")
+        let raw = toml::to_string_pretty(self).expect("a scene always serialises");
+        let mut out = String::from("# bimix scene: every parameter of a run. Quantities carry units (\"1.5e7 N/m\");\n# a bare number is SI. See README, \"Scene files\".\n");
+        let mut section = String::new();
+        for line in raw.lines() {
+            let t = line.trim();
+            if t.starts_with('[') {
+                section = t.trim_matches(|c| c == '[' || c == ']').to_string();
+            } else if let Some((key, _)) = t.split_once(" = ") {
+                let path = if section.is_empty() { key.to_string() } else { format!("{section}.{key}") };
+                if let Some((_, doc)) = FIELD_DOCS.iter().find(|(k, _)| *k == path) {
+                    out.push_str(&format!("# {doc}\n"));
+                }
+            }
+            out.push_str(line);
+            out.push('\n');
+        }
+        out
     }
 
     /// Check every value a run depends on; the error names the field and the value.
@@ -371,6 +390,48 @@ impl Scene {
         }
     }
 }
+
+/// One line of documentation per scene field, printed above it by [`Scene::to_toml`].
+const FIELD_DOCS: &[(&str, &str)] = &[
+    ("dim", "2 (disks in the xy plane, gravity -y) or 3 (spheres, gravity -z)"),
+    ("seed", "seed of the random streams (sizes: stream 0, positions: stream 1; ChaCha8)"),
+    ("mixture.alpha", "size ratio DL/DS"),
+    ("mixture.p_percent", "content of large particles by mass, percent"),
+    ("mixture.d_small", "nominal small diameter DS"),
+    ("mixture.deviation", "diameters uniform in D (1 +- deviation); paper: 12.5%"),
+    ("mixture.count_rule", "\"table1\": Table 1's counts scaled by box area (2D, alpha 1/2/5/9.5); \"fill\": solid = fill_fraction x B^d"),
+    ("mixture.fill_fraction", "solid measure / B^d for the fill rule"),
+    ("mixture.n_total", "total count override (0 = use the count rule)"),
+    ("box.width", "box side B (square in 2D, cube in 3D)"),
+    ("box.generation_fraction", "solid fraction of the random cloud generated above the bottom"),
+    ("material.density", "particle density (Table 3: 2650 kg/m^3)"),
+    ("material.stiffness_rule", "\"particle\": kn, ks per particle in series (PFC2D); \"contact_modulus\": kn = 4 Ec R_min (PFC3D)"),
+    ("material.kn", "particle normal stiffness; Table 3 prints 1.5e7 under kN/m, read as N/m (README)"),
+    ("material.ks", "particle shear stiffness"),
+    ("material.contact_modulus", "Ec of the contact_modulus rule (paper 3D: 1e7 Pa)"),
+    ("material.kn_ks_ratio", "kn/ks of the contact_modulus rule (paper: 1)"),
+    ("material.wall_kn", "wall normal stiffness (Table 3: 1.3e9), in series with the particle's"),
+    ("material.wall_ks", "wall shear stiffness"),
+    ("material.mass", "2D: \"disk\" (unit thickness, PFC2D) or \"sphere\" (sphere held in the plane)"),
+    ("friction.ll", "friction coefficient of large-large contacts during preparation (paper: 0)"),
+    ("friction.wall", "friction coefficient of particle-wall contacts (Table 3: 0)"),
+    ("damping.local", "PFC local non-viscous damping (Table 3: 0.7)"),
+    ("damping.viscous_ratio", "viscous contact damping, fraction of critical (0 = off)"),
+    ("integration.dt_fraction", "timestep / sqrt(m_min/k_max)"),
+    ("integration.skin_fraction", "Verlet skin / DS"),
+    ("integration.check_interval", "steps between convergence checks"),
+    ("deposit.unbalanced_tolerance", "deposition ends when the mean unbalanced force ratio is below this"),
+    ("compress.target_stress", "stress the top-wall servo holds (paper: 100 kPa)"),
+    ("compress.servo_gain", "fraction of the stress error the servo closes per step"),
+    ("compress.max_wall_speed", "servo speed limit"),
+    ("compress.stress_tolerance", "equilibrium: |sigma - target| / target below this"),
+    ("compress.unbalanced_tolerance", "equilibrium: mean unbalanced force ratio below this"),
+    ("measure.clearance_large_diameters", "measurement circle/sphere kept this many DL from every wall (paper: 4)"),
+    ("measure.rattler_min_contacts", "particles with fewer contacts are rattlers (0 = d + 1)"),
+    ("guard.max_dt_fraction", "refuse dt above this multiple of the critical estimate"),
+    ("guard.max_overlap_fraction", "stop when an overlap exceeds this fraction of the smaller radius"),
+    ("guard.max_speed", "stop when a particle moves faster (energy blow-up)"),
+];
 
 /// Command-line overrides of a scene.
 #[derive(Clone, Debug, Default)]

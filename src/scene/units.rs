@@ -91,11 +91,11 @@ impl<U: UnitKind> Quantity<U> {
 }
 
 fn fmt_num(v: f64) -> String {
-    let s = format!("{v}");
-    if s.len() > 10 {
+    let a = v.abs();
+    if a != 0.0 && !(1e-3..1e5).contains(&a) {
         format!("{v:e}")
     } else {
-        s
+        format!("{v}")
     }
 }
 

@@ -1,0 +1,81 @@
+//! The command-line contract: outputs, and clear errors for bad input.
+
+use std::path::Path;
+use std::process::Command;
+
+fn bimix(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_bimix")).args(args).output().unwrap()
+}
+
+#[test]
+fn prepare_writes_the_documented_outputs() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("case");
+    let o = bimix(&["prepare", "--dim", "2", "--alpha", "1", "--p", "30", "--box-mm", "15", "--seed", "4", "--threads", "1", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["summary.json", "particles.csv", "contacts.csv", "particles.vtk", "scene.toml"] {
+        assert!(out.join(f).exists(), "{f} missing");
+    }
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    for k in [
+        "dim", "alpha", "p_percent", "seed", "n_small", "n_large", "box_mm", "porosity", "z", "zl", "zs", "z_ls", "z_nr",
+        "zl_nr", "stress_top_pa", "steps", "dt_s", "unbalanced_ratio", "wall_seconds", "particle_steps_per_second",
+        "threads", "version",
+    ] {
+        assert!(v.get(k).is_some(), "summary.json lacks {k}");
+    }
+    assert_eq!(v["seed"], 4);
+    let parts = std::fs::read_to_string(out.join("particles.csv")).unwrap();
+    assert!(parts.starts_with("id,kind,radius,x,y\n"));
+    let n = v["n_small"].as_u64().unwrap() + v["n_large"].as_u64().unwrap();
+    assert_eq!(parts.lines().count() as u64, n + 1);
+    let contacts = bimix::io::read_contacts(&out.join("contacts.csv")).unwrap();
+    let ll = contacts.iter().filter(|c| c.kind == bimix::model::ContactType::LL).count() as f64;
+    assert!((2.0 * ll / v["n_large"].as_f64().unwrap() - v["zl"].as_f64().unwrap()).abs() < 1e-12);
+    // The scene written beside the results reproduces the run's parameters.
+    let scene = bimix::scene::Scene::from_toml(&std::fs::read_to_string(out.join("scene.toml")).unwrap()).unwrap();
+    assert_eq!(scene.seed, 4);
+    assert_eq!(scene.mixture.p_percent, 30.0);
+}
+
+#[test]
+fn scene_command_prints_a_scene_that_prepare_reads() {
+    let o = bimix(&["scene", "--dim", "2", "--alpha", "2", "--p", "50"]);
+    assert!(o.status.success());
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(text.contains("kn = \"1.5e7 N/m\""), "{text}");
+    assert!(text.contains("target_stress = \"100 kPa\""));
+    bimix::scene::Scene::from_toml(&text).unwrap();
+}
+
+fn fails_with(args: &[&str], needles: &[&str]) {
+    let o = bimix(args);
+    assert_eq!(o.status.code(), Some(2), "must fail: {args:?}");
+    let err = String::from_utf8_lossy(&o.stderr);
+    for n in needles {
+        assert!(err.contains(n), "error for {args:?} should mention `{n}`: {err}");
+    }
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn bad_input_gets_a_clear_error_naming_field_and_value() {
+    fails_with(&["prepare", "--dim", "2", "--alpha", "2", "--p", "150"], &["mixture.p_percent", "150"]);
+    fails_with(&["prepare", "--dim", "4", "--alpha", "2", "--p", "50"], &["--dim", "4"]);
+    fails_with(&["prepare", "--dim", "2", "--alpha", "0.3", "--p", "50"], &["--alpha", "0.3"]);
+    fails_with(&["prepare", "--dim", "2", "--alpha", "2", "--p", "50", "--box-mm", "3"], &["box.width", "3 mm"]);
+    fails_with(&["prepare", "--dim", "2", "--alpha", "2", "--p", "50", "--kn=-5"], &["material.kn", "-5"]);
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    let scene = String::from_utf8(bimix(&["scene", "--dim", "2", "--alpha", "1", "--p", "50"]).stdout).unwrap();
+    std::fs::write(&bad, scene.replace("density = \"2650 kg/m^3\"", "density = \"2650 kg/m^4\"")).unwrap();
+    fails_with(&["prepare", "--scene", bad.to_str().unwrap()], &["material.density", "kg/m^4"]);
+    std::fs::write(&bad, "dim = 2\nthis is not toml").unwrap();
+    fails_with(&["prepare", "--scene", bad.to_str().unwrap()], &["scene"]);
+    let out = dir.path().join("never");
+    fails_with(
+        &["prepare", "--dim", "2", "--alpha", "1", "--p", "50", "--box-mm", "15", "--kn", "2e4", "--out", out.to_str().unwrap()],
+        &["overlap", "material.kn"],
+    );
+    assert!(!Path::new(&out).join("summary.json").exists(), "a failed run must not leave results");
+}
