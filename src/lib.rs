@@ -8,8 +8,12 @@
 //! - [`protocol`]: the paper's stages (deposit, compress; later shear);
 //! - [`measure`]: porosity in a measurement ball, coordination numbers;
 //! - [`scene`]: every parameter with units, as TOML;
-//! - [`io`]: atomic writes and the result schema shared with the YADE / LIGGGHTS drivers.
+//! - [`io`]: atomic writes and the result schema shared with the YADE / LIGGGHTS drivers;
+//! - [`sweep`]: resumable sweeps over P and seeds, curves and charts;
+//! - [`analysis`]: thresholds, fits, the paper's tables side by side; [`paper`]: its equations;
+//! - [`plot`]: PNG/SVG charts.
 
+pub mod analysis;
 pub mod bench;
 pub mod dim;
 pub mod engine;
@@ -18,7 +22,10 @@ pub mod io;
 pub mod measure;
 pub mod mixture;
 pub mod model;
+pub mod paper;
+pub mod plot;
 pub mod protocol;
 pub mod scene;
+pub mod sweep;
 
 pub use error::{BimixError, Result};

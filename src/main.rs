@@ -12,12 +12,18 @@ use std::time::Duration;
 #[derive(Parser)]
 #[command(name = "bimix", version, about = "DEM and cross-code validation for binary granular mixtures")]
 struct Cli {
+    /// Without a command: the embedded default job (`bimix demo`).
     #[command(subcommand)]
-    cmd: Cmd,
+    cmd: Option<Cmd>,
 }
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// The embedded default: a small reproduction (2D alpha 2 and 3D alpha 1.4, P = 50 %).
+    Demo {
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+    },
     /// Prepare one case: deposit, compress to the target stress, measure.
     Prepare {
         #[command(flatten)]
@@ -31,6 +37,57 @@ enum Cmd {
         /// A TOML scene with every parameter; flags override it.
         #[arg(long)]
         scene: Option<PathBuf>,
+    },
+    /// Run `prepare` over P (and seeds); resumes, and writes curves.csv and charts.
+    Sweep {
+        #[arg(long)]
+        dim: Option<u32>,
+        #[arg(long)]
+        alpha: Option<f64>,
+        /// P values in percent, comma-separated.
+        #[arg(long = "p", value_delimiter = ',', default_value = "0,10,20,30,40,50,60,70,80,90,100")]
+        p_list: Vec<f64>,
+        #[arg(long = "box-mm")]
+        box_mm: Option<f64>,
+        #[arg(long)]
+        kn: Option<f64>,
+        /// First seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Seeds per P (seed, seed + 1, ...).
+        #[arg(long, default_value_t = 1)]
+        seeds: u64,
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// List the cases (index, P, seed, folder, finished) and exit.
+        #[arg(long)]
+        plan: bool,
+        /// Run only case K (e.g. from a Slurm array task), then exit.
+        #[arg(long = "case")]
+        case_index: Option<usize>,
+        /// Cases run at once (each on --threads threads).
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+    },
+    /// Regenerate Table 6 (2D) or 7 (3D) beside the paper's values.
+    Tables {
+        #[arg(long)]
+        table: u32,
+        #[arg(long, value_enum, default_value = "reduced")]
+        scale: bimix::analysis::tables::Scale,
+        #[arg(long, default_value_t = 1)]
+        seeds: u64,
+        /// Restrict to some of the table's alphas (comma-separated).
+        #[arg(long, value_delimiter = ',')]
+        alphas: Option<Vec<f64>>,
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Print the full default scene of a case as TOML.
     Scene {
@@ -51,6 +108,9 @@ enum Cmd {
         /// Write the rows as JSON here.
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Also time a single uniform grid sized by the largest particle.
+        #[arg(long)]
+        uniform_grid: bool,
     },
 }
 
@@ -131,43 +191,62 @@ impl Monitor for Bar {
 
 fn run() -> Result<()> {
     let cli = Cli::parse();
-    match cli.cmd {
+    match cli.cmd.unwrap_or(Cmd::Demo { out: PathBuf::from("out/demo") }) {
+        Cmd::Demo { out } => {
+            for (dim, alpha, b) in [(2u32, 2.0, Some(40.0)), (3, 1.4, None)] {
+                let case = CaseArgs { dim: Some(dim), alpha: Some(alpha), p: Some(50.0), box_mm: b, kn: None, seed: None };
+                let dir = out.join(format!("{dim}d_alpha{alpha}_p50"));
+                eprintln!("demo: bimix prepare --dim {dim} --alpha {alpha} --p 50{}", b.map(|b| format!(" --box-mm {b}")).unwrap_or_default());
+                prepare_case(&case.scene(None)?, 0, &dir)?;
+            }
+        }
         Cmd::Scene { case } => {
             print!("{}", case.scene(None)?.to_toml());
         }
         Cmd::Prepare { case, threads, out, scene } => {
-            let s = case.scene(scene.as_ref())?;
-            let bar = Bar::new();
-            let res = prepare(&s, threads, &bar);
-            bar.0.finish_and_clear();
-            let p = res?;
-            bimix::io::write_prepared(&out, &p)?;
-            let m = &p.summary;
-            println!(
-                "{}D alpha {} P {}%: N = {} ({} large), porosity {:.4}, Z {:.3}, ZL {:.3}, ZS {:.3}, Z_nr {:.3}, \
-                 stress {:.1} kPa, {} steps in {:.1} s ({:.2e} particle-steps/s, {} threads) -> {}",
-                m.dim,
-                m.alpha,
-                m.p_percent,
-                m.n_small + m.n_large,
-                m.n_large,
-                m.porosity,
-                m.z,
-                m.zl,
-                m.zs,
-                m.z_nr,
-                m.stress_top_pa / 1e3,
-                m.steps,
-                m.wall_seconds,
-                m.particle_steps_per_second,
-                m.threads,
-                out.display()
-            );
+            prepare_case(&case.scene(scene.as_ref())?, threads, &out)?;
         }
-        Cmd::Bench { dim, alpha, n, steps, out } => {
+        Cmd::Sweep { dim, alpha, p_list, box_mm, kn, seed, seeds, out, scene, plan, case_index, jobs, threads } => {
+            let case = CaseArgs { dim, alpha, p: p_list.first().copied(), box_mm, kn, seed };
+            let s = case.scene(scene.as_ref())?;
+            let spec = bimix::sweep::SweepSpec::new(s, p_list, seeds)?;
+            let cases = spec.cases();
+            if plan {
+                println!("index,p_percent,seed,folder,finished");
+                for c in &cases {
+                    let done = spec.finished(&out, c)?.is_some();
+                    println!("{},{},{},{},{}", c.index, c.p_percent, c.seed, spec.case_dir(&out, c).display(), done);
+                }
+                return Ok(());
+            }
+            if let Some(k) = case_index {
+                let c = cases.get(k).ok_or_else(|| {
+                    BimixError::invalid("--case", k, &format!("the sweep has cases 0..{}", cases.len().saturating_sub(1)))
+                })?;
+                spec.claim(&out)?;
+                let m = spec.run_case(&out, c, threads)?;
+                println!("case {k}: P {}% seed {}: porosity {:.4}, ZL {:.3}", c.p_percent, c.seed, m.porosity, m.zl);
+                return Ok(());
+            }
+            let rows = spec.run(&out, jobs, threads, "sweep")?;
+            println!("{} cases -> {}", rows.len(), out.join("curves.csv").display());
+            for c in bimix::sweep::curves::mean_curve(&rows) {
+                println!(
+                    "P {:5.1}%: porosity {:.4} +- {:.4}, ZL {:.3} +- {:.3}, Z {:.3} ({} seeds)",
+                    c.p_percent, c.porosity, c.porosity_std, c.zl, c.zl_std, c.z, c.seeds
+                );
+            }
+        }
+        Cmd::Tables { table, scale, seeds, alphas, jobs, out } => {
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("out/table{table}_{}", format!("{scale:?}").to_lowercase())));
+            let r = bimix::analysis::tables::run_table(table, scale, seeds, alphas.as_deref(), &out, jobs)?;
+            println!("{}", r.markdown);
+            println!("-> {}", out.join(format!("table{table}.md")).display());
+        }
+        Cmd::Bench { dim, alpha, n, steps, out, uniform_grid } => {
             let s = bimix::bench::bench_scene(dim, alpha, n);
             eprintln!("settling a {dim}D packing of ~{n} particles (alpha {alpha}) ...");
-            let rows = if dim == 2 { bench_rows::<D2>(&s, steps)? } else { bench_rows::<D3>(&s, steps)? };
+            let rows = if dim == 2 { bench_rows::<D2>(&s, steps, uniform_grid)? } else { bench_rows::<D3>(&s, steps, uniform_grid)? };
             if let Some(o) = out {
                 bimix::io::write_atomic(&o, serde_json::to_string_pretty(&rows).unwrap().as_bytes())?;
             }
@@ -176,8 +255,44 @@ fn run() -> Result<()> {
     Ok(())
 }
 
-fn bench_rows<D: bimix::dim::Dim>(s: &Scene, steps: u64) -> Result<Vec<bimix::bench::Rate>> {
+fn prepare_case(s: &Scene, threads: usize, out: &std::path::Path) -> Result<()> {
+    let bar = Bar::new();
+    let res = prepare(s, threads, &bar);
+    bar.0.finish_and_clear();
+    let p = res?;
+    bimix::io::write_prepared(out, &p)?;
+    let m = &p.summary;
+    println!(
+        "{}D alpha {} P {}%: N = {} ({} large), porosity {:.4}, Z {:.3}, ZL {:.3}, ZS {:.3}, Z_nr {:.3}, \
+         stress {:.1} kPa, {} steps in {:.1} s ({:.2e} particle-steps/s, {} threads) -> {}",
+        m.dim,
+        m.alpha,
+        m.p_percent,
+        m.n_small + m.n_large,
+        m.n_large,
+        m.porosity,
+        m.z,
+        m.zl,
+        m.zs,
+        m.z_nr,
+        m.stress_top_pa / 1e3,
+        m.steps,
+        m.wall_seconds,
+        m.particle_steps_per_second,
+        m.threads,
+        out.display()
+    );
+    Ok(())
+}
+
+fn bench_rows<D: bimix::dim::Dim>(s: &Scene, steps: u64, uniform: bool) -> Result<Vec<bimix::bench::Rate>> {
     let sim = bimix::bench::settled::<D>(s)?;
+    if uniform {
+        let mut u = sim.clone();
+        u.use_uniform_grid();
+        let (ru, _) = bimix::bench::rate(&u, steps, 1)?;
+        println!("uniform grid, 1 thread: {:.3e} particle-steps/s", ru.particle_steps_per_second);
+    }
     let (r1, x1) = bimix::bench::rate(&sim, steps, 1)?;
     let (r2, x2) = bimix::bench::rate(&sim, steps, 2)?;
     println!("particles {}  steps {}  levels {}", r1.particles, steps, sim.neighbours.n_levels());

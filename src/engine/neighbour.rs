@@ -63,11 +63,17 @@ pub struct NeighbourList<D: Dim> {
 
 impl<D: Dim> NeighbourList<D> {
     pub fn new(radius: &[f64], skin: f64) -> Self {
+        Self::with_grid(radius, skin, true)
+    }
+
+    /// `hierarchical = false` bins everyone in one grid sized by the largest particle (kept to
+    /// measure what the hierarchy buys: `bimix bench --uniform-grid`).
+    pub fn with_grid(radius: &[f64], skin: f64, hierarchical: bool) -> Self {
         // Levels: particle i goes to level floor(log2(r_i / r_min)); empty levels are dropped.
         let r_min = radius.iter().cloned().fold(f64::INFINITY, f64::min);
         let raw: Vec<usize> = radius
             .iter()
-            .map(|&r| ((r / r_min).log2().floor().max(0.0) as usize).min(30))
+            .map(|&r| if hierarchical { ((r / r_min).log2().floor().max(0.0) as usize).min(30) } else { 0 })
             .collect();
         let mut used: Vec<usize> = raw.clone();
         used.sort_unstable();

@@ -73,6 +73,11 @@ impl<D: Dim> Simulation<D> {
         }
     }
 
+    /// Replace the neighbour grid by a single uniform one (for measurements only).
+    pub fn use_uniform_grid(&mut self) {
+        self.neighbours = NeighbourList::with_grid(&self.particles.radius, self.neighbours.skin, false);
+    }
+
     pub fn critical_timestep(&self) -> f64 {
         critical_timestep(&self.particles, &self.model.stiffness, !self.walls.is_empty())
     }

@@ -1,5 +1,5 @@
 //! Table 1 of the paper: box sizes and total particle counts of the 2D (PFC2D) samples.
-//! The same numbers, with units and source, are in `reference/table1.csv` (a test checks both agree).
+//! The same numbers, with units and source, are in `reference/paper/table1.toml` (a test checks both agree).
 
 /// The size ratios Table 1 covers.
 pub const ALPHAS: [f64; 4] = [1.0, 2.0, 5.0, 9.5];

@@ -1,0 +1,209 @@
+//! Tables 6 (2D) and 7 (3D) regenerated side by side with the paper's values.
+
+use super::thresholds::{argmin, crossing, fit_power_law, mean_std};
+use crate::error::{BimixError, Result};
+use crate::io::write_atomic;
+use crate::paper;
+use crate::protocol::prepare::Summary;
+use crate::scene::{units::Quantity, Scene};
+use crate::sweep::curves::{charts, mean_curve, zl_levels, CurvePoint};
+use crate::sweep::SweepSpec;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::time::Instant;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Scale {
+    /// Smaller boxes: minutes.
+    Reduced,
+    /// Table 1's boxes (2D); B = 12 Dmax (3D, the paper gives no 3D box).
+    Paper,
+}
+
+/// The alphas each table covers.
+pub fn alphas(table: u32) -> &'static [f64] {
+    if table == 6 {
+        &[1.0, 2.0, 5.0, 9.5]
+    } else {
+        &[1.0, 1.4, 2.0]
+    }
+}
+
+/// Box side (mm) of a table's sweep at a scale.
+pub fn box_mm(table: u32, alpha: f64, scale: Scale) -> f64 {
+    let dmax = 1.125 * alpha;
+    match (table, scale) {
+        // Reduced 2D: B/Dmax ~ 9-22, measurement circle still 4 DL from the walls.
+        (6, Scale::Reduced) => match alpha {
+            a if a <= 1.0 => 25.0,
+            a if a <= 2.0 => 40.0,
+            a if a <= 5.0 => 60.0,
+            _ => 100.0,
+        },
+        (6, Scale::Paper) => crate::mixture::table1::box_mm(alpha).unwrap_or((44.0 * dmax).ceil()),
+        (_, Scale::Reduced) => (8.0 * dmax).ceil(),
+        (_, Scale::Paper) => (12.0 * dmax).ceil(),
+    }
+}
+
+pub fn sweep_spec(table: u32, alpha: f64, scale: Scale, seeds: u64) -> Result<SweepSpec> {
+    let dim = if table == 6 { 2 } else { 3 };
+    let mut s = Scene::default_for(dim, alpha, 0.0);
+    s.box_.width = Quantity::new(box_mm(table, alpha, scale), "mm");
+    SweepSpec::new(s, (0..=10).map(|k| 10.0 * k as f64).collect(), seeds)
+}
+
+#[derive(Clone, Debug, Serialize)]
+pub struct TableRow {
+    pub quantity: String,
+    pub alpha: f64,
+    pub paper_percent: Option<f64>,
+    pub ours_percent: Option<f64>,
+    pub diff_points: Option<f64>,
+    /// Standard deviation over seeds of the per-seed value.
+    pub seed_std_points: Option<f64>,
+    pub seeds: usize,
+}
+
+pub struct TableResult {
+    pub rows: Vec<TableRow>,
+    pub markdown: String,
+    pub wall_seconds: f64,
+}
+
+fn per_seed(rows: &[Summary], f: impl Fn(&[f64], &[f64]) -> Option<f64>, y: fn(&Summary) -> f64) -> Vec<f64> {
+    let mut seeds: Vec<u64> = rows.iter().map(|r| r.seed).collect();
+    seeds.sort();
+    seeds.dedup();
+    seeds
+        .iter()
+        .filter_map(|&s| {
+            let mut g: Vec<&Summary> = rows.iter().filter(|r| r.seed == s).collect();
+            g.sort_by(|a, b| a.p_percent.partial_cmp(&b.p_percent).unwrap());
+            let p: Vec<f64> = g.iter().map(|r| r.p_percent).collect();
+            let v: Vec<f64> = g.iter().map(|r| y(r)).collect();
+            f(&p, &v)
+        })
+        .collect()
+}
+
+fn row(quantity: &str, alpha: f64, paper: Option<f64>, ours: Option<f64>, seeds: &[f64]) -> TableRow {
+    let (_, sd) = mean_std(seeds);
+    TableRow {
+        quantity: quantity.into(),
+        alpha,
+        paper_percent: paper,
+        ours_percent: ours,
+        diff_points: match (paper, ours) {
+            (Some(a), Some(b)) => Some(b - a),
+            _ => None,
+        },
+        seed_std_points: if seeds.len() > 1 { Some(sd) } else { None },
+        seeds: seeds.len(),
+    }
+}
+
+/// Run (or reuse) the sweeps of Table 6 or 7 and write `table{N}.md`, `table{N}.csv` and charts.
+pub fn run_table(table: u32, scale: Scale, seeds: u64, only: Option<&[f64]>, out: &Path, jobs: usize) -> Result<TableResult> {
+    if table != 6 && table != 7 {
+        return Err(BimixError::invalid("--table", table, "this command regenerates Tables 6 and 7 (4 and 5 need shear tests)"));
+    }
+    let t0 = Instant::now();
+    let dim = if table == 6 { 2 } else { 3 };
+    let (lv_l, lv_s) = zl_levels(dim);
+    let mut rows = Vec::new();
+    let mut curves: Vec<(f64, Vec<CurvePoint>)> = Vec::new();
+    let mut ours_pl = Vec::new();
+    let mut ours_ps = Vec::new();
+    let list: Vec<f64> = alphas(table).iter().cloned().filter(|a| only.map_or(true, |o| o.contains(a))).collect();
+    if list.is_empty() {
+        return Err(BimixError::invalid("--alphas", format!("{only:?}"), &format!("Table {table} covers alpha {:?}", alphas(table))));
+    }
+    for &alpha in &list {
+        let spec = sweep_spec(table, alpha, scale, seeds)?;
+        let dir = out.join("sweeps").join(format!("{dim}d_alpha{alpha}"));
+        let summaries = spec.run(&dir, jobs, 1, &format!("alpha {alpha}"))?;
+        let mean = mean_curve(&summaries);
+        let p: Vec<f64> = mean.iter().map(|c| c.p_percent).collect();
+        let zl: Vec<f64> = mean.iter().map(|c| c.zl).collect();
+        let por: Vec<f64> = mean.iter().map(|c| c.porosity).collect();
+        let pl = crossing(&p, &zl, lv_l);
+        let ps = crossing(&p, &zl, lv_s);
+        let pl_seeds = per_seed(&summaries, |p, y| crossing(p, y, lv_l), |r| r.zl);
+        let ps_seeds = per_seed(&summaries, |p, y| crossing(p, y, lv_s), |r| r.zl);
+        let pmin_seeds = per_seed(&summaries, |p, y| argmin(p, y).map(|x| x.1), |r| r.porosity);
+        let pmin = argmin(&p, &por).map(|x| x.1);
+        if let Some(v) = pl {
+            ours_pl.push((alpha, v));
+        }
+        if let Some(v) = ps {
+            ours_ps.push((alpha, v));
+        }
+        if table == 6 {
+            let t = paper::table6()?;
+            rows.push(row("PLm: P at ZL = 2", alpha, paper::lookup(&t.alpha, &t.plm_zl2, alpha), pl, &pl_seeds));
+            rows.push(row(
+                "PLm: P at min porosity (paper: Eq. 4)",
+                alpha,
+                paper::lookup(&t.alpha, &t.plm_eq4, alpha),
+                if alpha > 1.0 { pmin } else { None },
+                if alpha > 1.0 { &pmin_seeds } else { &[] },
+            ));
+            rows.push(row("PSm: P at ZL = 1", alpha, paper::lookup(&t.alpha, &t.psm_zl1, alpha), ps, &ps_seeds));
+        } else {
+            let t = paper::table7()?;
+            rows.push(row("PL: P at ZL = 3", alpha, paper::lookup(&t.alpha, &t.p_zl3, alpha), pl, &pl_seeds));
+            rows.push(row("PL: Eq. 5", alpha, Some(100.0 * paper::eq5_pl(alpha)), pl, &pl_seeds));
+            rows.push(row("PS: P at ZL = 1.5", alpha, paper::lookup(&t.alpha, &t.p_zl15, alpha), ps, &ps_seeds));
+            rows.push(row("PS: Eq. 6", alpha, Some(100.0 * paper::eq6_ps(alpha)), ps, &ps_seeds));
+        }
+        curves.push((alpha, mean));
+    }
+    charts(out, dim, &curves)?;
+    let wall_seconds = t0.elapsed().as_secs_f64();
+    let mut md = String::new();
+    let _ = writeln!(md, "# Table {table} ({dim}D), {scale:?} scale, {seeds} seed(s) per point\n");
+    let _ = writeln!(md, "Thresholds read as the paper does: linear interpolation between the two points of the mean ZL(P) curve");
+    let _ = writeln!(md, "that bracket the level (P = 0, 10, ..., 100 %). Spread: standard deviation over seeds of the per-seed value.\n");
+    let _ = writeln!(md, "| quantity | alpha | paper (%) | bimix (%) | bimix - paper | seed std |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    let f = |v: Option<f64>| v.map(|x| format!("{x:.1}")).unwrap_or_else(|| "-".into());
+    for r in &rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} |",
+            r.quantity,
+            r.alpha,
+            f(r.paper_percent),
+            f(r.ours_percent),
+            r.diff_points.map(|x| format!("{x:+.1}")).unwrap_or_else(|| "-".into()),
+            f(r.seed_std_points)
+        );
+    }
+    // Fits of the Eqs. 5-6 form to our thresholds, with the paper's large-alpha limits.
+    let fit = |pts: &[(f64, f64)], a: f64| {
+        let al: Vec<f64> = pts.iter().map(|x| x.0).collect();
+        let pv: Vec<f64> = pts.iter().map(|x| x.1 / 100.0).collect();
+        fit_power_law(&al, &pv, Some(a))
+    };
+    let _ = writeln!(md, "\nFits of P = a - b / alpha^c to bimix's thresholds (a fixed at the paper's limit):\n");
+    if let Some((a, b, c, rms)) = fit(&ours_pl, 0.70) {
+        let _ = writeln!(md, "- PL (ZL = {lv_l}): a = {a}, b = {b:.3}, c = {c:.3}, rms {:.1} points (paper Eq. 5: b = 0.292, c = 1.007)", 100.0 * rms);
+    } else {
+        let _ = writeln!(md, "- PL: not enough thresholds below 70 % to fit");
+    }
+    if let Some((a, b, c, rms)) = fit(&ours_ps, 0.40) {
+        let _ = writeln!(md, "- PS (ZL = {lv_s}): a = {a}, b = {b:.3}, c = {c:.3}, rms {:.1} points (paper Eq. 6: b = 0.195, c = 1.242)", 100.0 * rms);
+    } else {
+        let _ = writeln!(md, "- PS: not enough thresholds below 40 % to fit");
+    }
+    let _ = writeln!(md, "\nWall time: {wall_seconds:.0} s (sweeps reused from earlier runs count as zero).");
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in &rows {
+        w.serialize(r).map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })?;
+    }
+    write_atomic(&out.join(format!("table{table}.csv")), &w.into_inner().unwrap())?;
+    write_atomic(&out.join(format!("table{table}.md")), md.as_bytes())?;
+    Ok(TableResult { rows, markdown: md, wall_seconds })
+}

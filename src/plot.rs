@@ -1,0 +1,167 @@
+//! Charts as PNG and SVG beside their CSV (plotters, headless, with an embedded DejaVu Sans font:
+//! no system font libraries needed).
+
+use crate::error::{BimixError, Result};
+use plotters::coord::Shift;
+use plotters::prelude::*;
+use std::path::Path;
+use std::sync::Once;
+
+static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
+static REGISTER: Once = Once::new();
+
+fn register() {
+    REGISTER.call_once(|| {
+        let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
+    });
+}
+
+/// A data series: points with an optional error bar (half-width).
+#[derive(Clone, Debug)]
+pub struct Series {
+    pub name: String,
+    pub points: Vec<(f64, f64, f64)>,
+    /// Draw connecting lines (else markers only).
+    pub line: bool,
+    /// Hollow markers (e.g. reference data) instead of filled.
+    pub hollow: bool,
+}
+
+#[derive(Clone, Debug, Default)]
+pub struct Chart {
+    pub title: String,
+    pub x_label: String,
+    pub y_label: String,
+    pub series: Vec<Series>,
+    /// Horizontal reference lines (y, label).
+    pub hlines: Vec<(f64, String)>,
+    /// Vertical reference lines (x, label).
+    pub vlines: Vec<(f64, String)>,
+    /// Log scale on x.
+    pub log_x: bool,
+}
+
+const COLORS: [RGBColor; 8] = [
+    RGBColor(31, 119, 180),
+    RGBColor(214, 39, 40),
+    RGBColor(44, 160, 44),
+    RGBColor(148, 103, 189),
+    RGBColor(255, 127, 14),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(23, 190, 207),
+];
+
+fn err<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> BimixError + '_ {
+    move |e| BimixError::Input { what: format!("chart {}", path.display()), detail: e.to_string() }
+}
+
+impl Chart {
+    fn bounds(&self) -> (f64, f64, f64, f64) {
+        let mut xs: Vec<f64> = self.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)).collect();
+        let mut ys: Vec<f64> = self
+            .series
+            .iter()
+            .flat_map(|s| s.points.iter().flat_map(|p| [p.1 - p.2, p.1 + p.2]))
+            .collect();
+        xs.extend(self.vlines.iter().map(|v| v.0));
+        ys.extend(self.hlines.iter().map(|h| h.0));
+        let xs: Vec<f64> = xs.into_iter().filter(|v| v.is_finite()).collect();
+        let ys: Vec<f64> = ys.into_iter().filter(|v| v.is_finite()).collect();
+        let (x0, x1) = (xs.iter().cloned().fold(f64::INFINITY, f64::min), xs.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+        let (y0, y1) = (ys.iter().cloned().fold(f64::INFINITY, f64::min), ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
+        let (x0, x1) = if x0.is_finite() { (x0, x1) } else { (0.0, 1.0) };
+        let (y0, y1) = if y0.is_finite() { (y0, y1) } else { (0.0, 1.0) };
+        let px = if self.log_x { 0.0 } else { 0.04 * (x1 - x0).max(1e-12) };
+        let py = 0.08 * (y1 - y0).max(1e-9);
+        (x0 - px, x1 + px, y0 - py, y1 + py)
+    }
+
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> std::result::Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (x0, x1, y0, y1) = self.bounds();
+        let mut b = ChartBuilder::on(&root);
+        b.caption(&self.title, ("sans-serif", 22)).margin(14).x_label_area_size(44).y_label_area_size(60);
+        macro_rules! body {
+            ($chart:expr) => {{
+                let mut chart = $chart;
+                chart
+                    .configure_mesh()
+                    .x_desc(self.x_label.as_str())
+                    .y_desc(self.y_label.as_str())
+                    .label_style(("sans-serif", 14))
+                    .draw()
+                    .map_err(|e| e.to_string())?;
+                let grey = RGBColor(120, 120, 120);
+                for (y, label) in &self.hlines {
+                    chart
+                        .draw_series(LineSeries::new(vec![(x0, *y), (x1, *y)], grey.stroke_width(1)))
+                        .map_err(|e| e.to_string())?
+                        .label(label.clone())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], grey));
+                }
+                for (x, label) in &self.vlines {
+                    chart
+                        .draw_series(DashedLineSeries::new(vec![(*x, y0), (*x, y1)], 6, 4, grey.stroke_width(1)))
+                        .map_err(|e| e.to_string())?
+                        .label(label.clone())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], grey));
+                }
+                for (k, s) in self.series.iter().enumerate() {
+                    let c = COLORS[k % COLORS.len()];
+                    let pts: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.1)).collect();
+                    if s.line {
+                        chart.draw_series(LineSeries::new(pts.clone(), c.stroke_width(2))).map_err(|e| e.to_string())?;
+                    }
+                    for p in &s.points {
+                        if p.2 > 0.0 {
+                            chart
+                                .draw_series(LineSeries::new(vec![(p.0, p.1 - p.2), (p.0, p.1 + p.2)], c.stroke_width(1)))
+                                .map_err(|e| e.to_string())?;
+                        }
+                    }
+                    let style = if s.hollow { c.stroke_width(2) } else { c.filled() };
+                    chart
+                        .draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 4, style)))
+                        .map_err(|e| e.to_string())?
+                        .label(s.name.clone())
+                        .legend(move |(x, y)| Circle::new((x + 9, y), 4, style));
+                }
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK)
+                    .label_font(("sans-serif", 13))
+                    .draw()
+                    .map_err(|e| e.to_string())?;
+            }};
+        }
+        if self.log_x {
+            body!(b.build_cartesian_2d((x0.max(1e-12)..x1).log_scale(), y0..y1).map_err(|e| e.to_string())?);
+        } else {
+            body!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| e.to_string())?);
+        }
+        root.present().map_err(|e| e.to_string())?;
+        Ok(())
+    }
+
+    /// Write `stem.png` and `stem.svg` (each atomically: drawn to a temporary name, then renamed).
+    pub fn save(&self, stem: &Path) -> Result<()> {
+        register();
+        let png = stem.with_extension("png");
+        let svg = stem.with_extension("svg");
+        if let Some(d) = stem.parent() {
+            std::fs::create_dir_all(d).map_err(|e| BimixError::io(d, e))?;
+        }
+        let tmp_png = stem.with_extension("tmp.png"); // the encoder picks the format from the extension
+        self.draw(BitMapBackend::new(&tmp_png, (900, 620)).into_drawing_area()).map_err(err(&png))?;
+        std::fs::rename(&tmp_png, &png).map_err(|e| BimixError::io(&png, e))?;
+        let mut text = String::new();
+        self.draw(SVGBackend::with_string(&mut text, (900, 620)).into_drawing_area()).map_err(err(&svg))?;
+        crate::io::write_atomic(&svg, text.as_bytes())?;
+        Ok(())
+    }
+}

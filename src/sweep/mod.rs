@@ -1,0 +1,169 @@
+//! Sweeps: `prepare` over P (and seeds), resumable, each case addressable alone.
+//!
+//! Layout of a sweep folder:
+//! - `sweep.toml`: the base scene, the P list and the seed count (what `--case K` needs);
+//! - `cases/p{P}_s{seed}/`: one `prepare` output per case; `summary.json` is written last, so its
+//!   presence (with a matching `scene.toml`) marks a finished case, which is never recomputed;
+//! - `curves.csv`: one row per case with every summary field; `curve_mean.csv`: mean and spread
+//!   over seeds per P; `zl_vs_p`, `porosity_vs_p`, `zl_vs_porosity` as PNG and SVG.
+
+pub mod curves;
+
+use crate::error::{BimixError, Result};
+use crate::io::{read_summary, write_atomic, write_prepared};
+use crate::protocol::prepare::{prepare, Summary};
+use crate::protocol::Silent;
+use crate::scene::Scene;
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct SweepSpec {
+    pub p_percent: Vec<f64>,
+    pub seeds: u64,
+    /// The scene every case starts from (its mixture.p_percent and seed are replaced).
+    pub scene: Scene,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Case {
+    pub index: usize,
+    pub p_percent: f64,
+    pub seed: u64,
+}
+
+impl SweepSpec {
+    pub fn new(scene: Scene, p_percent: Vec<f64>, seeds: u64) -> Result<Self> {
+        if p_percent.is_empty() {
+            return Err(BimixError::invalid("--p", "(empty)", "give at least one P"));
+        }
+        for &p in &p_percent {
+            if !(0.0..=100.0).contains(&p) {
+                return Err(BimixError::invalid("--p", p, "each P must lie in [0, 100] percent"));
+            }
+        }
+        if seeds == 0 {
+            return Err(BimixError::invalid("--seeds", 0, "need at least one seed"));
+        }
+        let mut p = p_percent;
+        p.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        p.dedup();
+        scene.validate()?;
+        Ok(SweepSpec { p_percent: p, seeds, scene })
+    }
+
+    /// Cases in a fixed order: P outer, seed inner; case K is stable for a given spec.
+    pub fn cases(&self) -> Vec<Case> {
+        let base = self.scene.seed;
+        let mut v = vec![];
+        for &p in &self.p_percent {
+            for s in 0..self.seeds {
+                v.push(Case { index: v.len(), p_percent: p, seed: base + s });
+            }
+        }
+        v
+    }
+
+    pub fn case_scene(&self, c: &Case) -> Scene {
+        let mut s = self.scene.clone();
+        s.mixture.p_percent = c.p_percent;
+        s.seed = c.seed;
+        s
+    }
+
+    pub fn case_dir(&self, out: &Path, c: &Case) -> PathBuf {
+        out.join("cases").join(format!("p{:05.1}_s{}", c.p_percent, c.seed))
+    }
+
+    /// Write sweep.toml, or check that an existing one describes this same sweep.
+    pub fn claim(&self, out: &Path) -> Result<()> {
+        let path = out.join("sweep.toml");
+        let text = toml::to_string_pretty(self).expect("spec serialises");
+        if path.exists() {
+            let old = std::fs::read_to_string(&path).map_err(|e| BimixError::io(&path, e))?;
+            let old: SweepSpec = toml::from_str(&old)
+                .map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() })?;
+            if old != *self {
+                return Err(BimixError::Input {
+                    what: path.display().to_string(),
+                    detail: "this folder holds a different sweep (scene, P list or seeds differ); use another --out".into(),
+                });
+            }
+            return Ok(());
+        }
+        write_atomic(&path, text.as_bytes())
+    }
+
+    pub fn load(out: &Path) -> Result<Self> {
+        let path = out.join("sweep.toml");
+        let text = std::fs::read_to_string(&path).map_err(|e| BimixError::io(&path, e))?;
+        toml::from_str(&text).map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() })
+    }
+
+    /// The finished summary of a case, if its folder holds one made from the same scene.
+    pub fn finished(&self, out: &Path, c: &Case) -> Result<Option<Summary>> {
+        let dir = self.case_dir(out, c);
+        let (sum, scene) = (dir.join("summary.json"), dir.join("scene.toml"));
+        if !sum.exists() {
+            return Ok(None);
+        }
+        let text = std::fs::read_to_string(&scene).map_err(|e| BimixError::io(&scene, e))?;
+        if Scene::from_toml(&text)? != self.case_scene(c) {
+            return Err(BimixError::Input {
+                what: dir.display().to_string(),
+                detail: "holds a case made from a different scene; remove it or use another --out".into(),
+            });
+        }
+        read_summary(&sum).map(Some)
+    }
+
+    /// Run one case (or reuse it when finished).
+    pub fn run_case(&self, out: &Path, c: &Case, threads: usize) -> Result<Summary> {
+        if let Some(s) = self.finished(out, c)? {
+            return Ok(s);
+        }
+        let p = prepare(&self.case_scene(c), threads, &Silent)
+            .map_err(|e| BimixError::Input { what: format!("case {} (P = {}%, seed {})", c.index, c.p_percent, c.seed), detail: e.to_string() })?;
+        write_prepared(&self.case_dir(out, c), &p)?;
+        Ok(p.summary)
+    }
+
+    /// Run every unfinished case, `jobs` at a time (each on `threads` threads), then collect.
+    /// Results do not depend on jobs or threads (the engine is deterministic).
+    pub fn run(&self, out: &Path, jobs: usize, threads: usize, label: &str) -> Result<Vec<Summary>> {
+        self.claim(out)?;
+        let cases = self.cases();
+        let done = cases.iter().filter(|c| self.finished(out, c).ok().flatten().is_some()).count();
+        let bar = ProgressBar::new(cases.len() as u64);
+        bar.set_style(
+            ProgressStyle::with_template("{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} cases (eta {eta}) {msg}").unwrap(),
+        );
+        bar.set_prefix(label.to_string());
+        bar.set_position(done as u64);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(jobs.max(1))
+            .build()
+            .map_err(|e| BimixError::invalid("--jobs", jobs, &e.to_string()))?;
+        let results: Vec<Result<Summary>> = pool.install(|| {
+            cases
+                .par_iter()
+                .with_max_len(1)
+                .map(|c| {
+                    let was_done = self.finished(out, c).ok().flatten().is_some();
+                    let r = self.run_case(out, c, threads);
+                    if !was_done {
+                        bar.inc(1);
+                        bar.set_message(format!("P {}% seed {}", c.p_percent, c.seed));
+                    }
+                    r
+                })
+                .collect()
+        });
+        bar.finish_and_clear();
+        let summaries: Vec<Summary> = results.into_iter().collect::<Result<_>>()?;
+        curves::write_curves(out, &summaries)?;
+        Ok(summaries)
+    }
+}
