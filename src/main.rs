@@ -111,6 +111,9 @@ enum Cmd {
         /// Also time a single uniform grid sized by the largest particle.
         #[arg(long)]
         uniform_grid: bool,
+        /// Time this prepared assembly (a `prepare` output folder) instead of settling one.
+        #[arg(long)]
+        from: Option<PathBuf>,
     },
 }
 
@@ -243,10 +246,23 @@ fn run() -> Result<()> {
             println!("{}", r.markdown);
             println!("-> {}", out.join(format!("table{table}.md")).display());
         }
-        Cmd::Bench { dim, alpha, n, steps, out, uniform_grid } => {
-            let s = bimix::bench::bench_scene(dim, alpha, n);
-            eprintln!("settling a {dim}D packing of ~{n} particles (alpha {alpha}) ...");
-            let rows = if dim == 2 { bench_rows::<D2>(&s, steps, uniform_grid)? } else { bench_rows::<D3>(&s, steps, uniform_grid)? };
+        Cmd::Bench { dim, alpha, n, steps, out, uniform_grid, from } => {
+            let rows = if let Some(dir) = from {
+                let s = bimix::protocol::load::load_scene(&dir)?;
+                if s.dim == 2 {
+                    bench_sim::<D2>(&bimix::protocol::load::load_prepared(&dir)?.1, steps, uniform_grid)?
+                } else {
+                    bench_sim::<D3>(&bimix::protocol::load::load_prepared(&dir)?.1, steps, uniform_grid)?
+                }
+            } else {
+                let s = bimix::bench::bench_scene(dim, alpha, n);
+                eprintln!("settling a {dim}D packing of ~{n} particles (alpha {alpha}) ...");
+                if dim == 2 {
+                    bench_sim::<D2>(&bimix::bench::settled::<D2>(&s)?, steps, uniform_grid)?
+                } else {
+                    bench_sim::<D3>(&bimix::bench::settled::<D3>(&s)?, steps, uniform_grid)?
+                }
+            };
             if let Some(o) = out {
                 bimix::io::write_atomic(&o, serde_json::to_string_pretty(&rows).unwrap().as_bytes())?;
             }
@@ -285,16 +301,15 @@ fn prepare_case(s: &Scene, threads: usize, out: &std::path::Path) -> Result<()> 
     Ok(())
 }
 
-fn bench_rows<D: bimix::dim::Dim>(s: &Scene, steps: u64, uniform: bool) -> Result<Vec<bimix::bench::Rate>> {
-    let sim = bimix::bench::settled::<D>(s)?;
+fn bench_sim<D: bimix::dim::Dim>(sim: &bimix::engine::Simulation<D>, steps: u64, uniform: bool) -> Result<Vec<bimix::bench::Rate>> {
     if uniform {
         let mut u = sim.clone();
         u.use_uniform_grid();
         let (ru, _) = bimix::bench::rate(&u, steps, 1)?;
         println!("uniform grid, 1 thread: {:.3e} particle-steps/s", ru.particle_steps_per_second);
     }
-    let (r1, x1) = bimix::bench::rate(&sim, steps, 1)?;
-    let (r2, x2) = bimix::bench::rate(&sim, steps, 2)?;
+    let (r1, x1) = bimix::bench::rate(sim, steps, 1)?;
+    let (r2, x2) = bimix::bench::rate(sim, steps, 2)?;
     println!("particles {}  steps {}  levels {}", r1.particles, steps, sim.neighbours.n_levels());
     println!("1 thread : {:.3e} particle-steps/s", r1.particle_steps_per_second);
     println!(

@@ -8,12 +8,12 @@ use crate::engine::walls::Wall;
 use crate::model::{ContactLaw, ContactModel, ContactType, PairInput};
 use rayon::prelude::*;
 
-/// Force (on i) and torques (on i and on j) of one contact slot.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Slot<D: Dim> {
-    pub f: D::Vec,
-    pub ti: D::Spin,
-    pub tj: D::Spin,
+/// Force slots, one per candidate: the force on i, and (only for laws with torques) the torques
+/// on i and on j. Kept as separate arrays so a frictionless step moves half the bytes.
+#[derive(Clone, Debug, Default)]
+pub struct Slots<D: Dim> {
+    pub f: Vec<D::Vec>,
+    pub t: Vec<(D::Spin, D::Spin)>,
 }
 
 /// The largest overlap seen, relative to the smaller radius, with where it happened.
@@ -44,21 +44,25 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
     nl: &mut NeighbourList<D>,
     model: &ContactModel,
     dt: f64,
-    out: &mut Vec<Slot<D>>,
+    out: &mut Slots<D>,
 ) -> OverlapPeak {
     let np = nl.pairs.len();
-    out.resize(np, Slot::default());
+    out.f.resize(np, D::Vec::ZERO);
+    if L::TANGENTIAL {
+        out.t.resize(np, (D::Spin::ZERO, D::Spin::ZERO));
+    }
     let need_v = law.needs_velocity(model.viscous_ratio);
     let pairs = &nl.pairs;
-    let compute = |k: usize, shear: &mut D::Vec, slot: &mut Slot<D>, peak: &mut OverlapPeak| {
+    let compute = |k: usize, shear: &mut D::Vec, f: &mut D::Vec, t: &mut (D::Spin, D::Spin), peak: &mut OverlapPeak| {
         let (i, j) = (pairs[k].0 as usize, pairs[k].1 as usize);
         let (ri, rj) = (p.radius[i], p.radius[j]);
         let dx = p.pos[j] - p.pos[i];
         let d2 = dx.norm_sq();
         let reach = ri + rj;
         if d2 >= reach * reach {
-            *slot = Slot::default();
+            *f = D::Vec::ZERO;
             if L::TANGENTIAL {
+                *t = (D::Spin::ZERO, D::Spin::ZERO);
                 *shear = D::Vec::ZERO; // contact lost: the spring is released
             }
             return;
@@ -66,9 +70,9 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
         let d = d2.sqrt();
         let n = dx * (1.0 / d);
         let overlap = reach - d;
-        let ratio = overlap / ri.min(rj);
-        if ratio > peak.ratio {
-            *peak = OverlapPeak { ratio, i, j };
+        let r_min = ri.min(rj);
+        if overlap > peak.ratio * r_min {
+            *peak = OverlapPeak { ratio: overlap / r_min, i, j };
         }
         let (kn, ks) = model.stiffness.pair(ri, rj);
         let mu = if L::TANGENTIAL { model.friction.get(ContactType::of(p.kind[i], p.kind[j])) } else { 0.0 };
@@ -80,38 +84,40 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
         } else {
             D::Vec::ZERO
         };
-        let m_eff = effective_mass(p.inv_mass[i], p.inv_mass[j]);
+        // The reduced mass costs a division: only the dashpot needs it.
+        let m_eff = if model.viscous_ratio > 0.0 { effective_mass(p.inv_mass[i], p.inv_mass[j]) } else { 0.0 };
         let c = PairInput { n, overlap, kn, ks, mu, dv, m_eff, beta: model.viscous_ratio };
         let o = law.force(&c, shear, dt);
-        let f = o.force_on_i(n);
+        *f = o.force_on_i(n);
         if L::TANGENTIAL {
-            let t = D::torque(n, o.fs);
-            *slot = Slot { f, ti: t * ai, tj: t * aj };
-        } else {
-            slot.f = f;
+            let tq = D::torque(n, o.fs);
+            *t = (tq * ai, tq * aj);
         }
     };
     if L::TANGENTIAL {
         nl.shear.resize(np, D::Vec::ZERO);
-        out.par_chunks_mut(CHUNK)
+        out.f
+            .par_chunks_mut(CHUNK)
+            .zip(out.t.par_chunks_mut(CHUNK))
             .zip(nl.shear.par_chunks_mut(CHUNK))
             .enumerate()
-            .map(|(c, (slots, shears))| {
+            .map(|(c, ((fs, ts), shears))| {
                 let mut peak = OverlapPeak::default();
-                for (m, (slot, sh)) in slots.iter_mut().zip(shears.iter_mut()).enumerate() {
-                    compute(c * CHUNK + m, sh, slot, &mut peak);
+                for m in 0..fs.len() {
+                    compute(c * CHUNK + m, &mut shears[m], &mut fs[m], &mut ts[m], &mut peak);
                 }
                 peak
             })
             .reduce(OverlapPeak::default, OverlapPeak::max)
     } else {
-        out.par_chunks_mut(CHUNK)
+        out.f
+            .par_chunks_mut(CHUNK)
             .enumerate()
-            .map(|(c, slots)| {
+            .map(|(c, fs)| {
                 let mut peak = OverlapPeak::default();
-                let mut dummy = D::Vec::ZERO;
-                for (m, slot) in slots.iter_mut().enumerate() {
-                    compute(c * CHUNK + m, &mut dummy, slot, &mut peak);
+                let (mut sh, mut t) = (D::Vec::ZERO, (D::Spin::ZERO, D::Spin::ZERO));
+                for (m, f) in fs.iter_mut().enumerate() {
+                    compute(c * CHUNK + m, &mut sh, f, &mut t, &mut peak);
                 }
                 peak
             })
@@ -138,10 +144,13 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
     walls: &mut [Wall<D>],
     model: &ContactModel,
     dt: f64,
-    out: &mut Vec<Slot<D>>,
+    out: &mut Slots<D>,
 ) -> OverlapPeak {
     let nw = nl.wall_pairs.len();
-    out.resize(nw, Slot::default());
+    out.f.resize(nw, D::Vec::ZERO);
+    if L::TANGENTIAL {
+        out.t.resize(nw, (D::Spin::ZERO, D::Spin::ZERO));
+    }
     if L::TANGENTIAL {
         nl.wall_shear.resize(nw, D::Vec::ZERO);
     }
@@ -151,13 +160,16 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
     let walls_ro: &[Wall<D>] = walls;
     let mut empty: Vec<D::Vec> = Vec::new();
     let shear: &mut Vec<D::Vec> = if L::TANGENTIAL { &mut nl.wall_shear } else { &mut empty };
-    let compute = |k: usize, shear: Option<&mut D::Vec>, slot: &mut Slot<D>, peak: &mut OverlapPeak| {
+    let compute = |k: usize, shear: Option<&mut D::Vec>, f: &mut D::Vec, t: Option<&mut (D::Spin, D::Spin)>, peak: &mut OverlapPeak| {
         let (i, w) = (wp[k].0 as usize, wp[k].1 as usize);
         let wall = &walls_ro[w];
         let r = p.radius[i];
         let h = wall.height(p.pos[i]);
         if h >= r || !wall.covers(p.pos[i], 0.0) {
-            *slot = Slot::default();
+            *f = D::Vec::ZERO;
+            if let Some(t) = t {
+                *t = (D::Spin::ZERO, D::Spin::ZERO);
+            }
             if let Some(s) = shear {
                 *s = D::Vec::ZERO;
             }
@@ -180,28 +192,33 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
         let c = PairInput { n, overlap, kn, ks, mu, dv, m_eff, beta: model.viscous_ratio };
         let mut dummy = D::Vec::ZERO;
         let o = law.force(&c, shear.unwrap_or(&mut dummy), dt);
-        let f = o.force_on_i(n);
-        *slot = Slot { f, ti: if L::TANGENTIAL { D::torque(n, o.fs) * a } else { D::Spin::ZERO }, tj: D::Spin::ZERO };
+        *f = o.force_on_i(n);
+        if let Some(t) = t {
+            *t = (D::torque(n, o.fs) * a, D::Spin::ZERO);
+        }
     };
     let peak = if L::TANGENTIAL {
-        out.par_chunks_mut(CHUNK)
+        out.f
+            .par_chunks_mut(CHUNK)
+            .zip(out.t.par_chunks_mut(CHUNK))
             .zip(shear.par_chunks_mut(CHUNK))
             .enumerate()
-            .map(|(c, (slots, sh))| {
+            .map(|(c, ((fs, ts), sh))| {
                 let mut peak = OverlapPeak::default();
-                for (m, (slot, s)) in slots.iter_mut().zip(sh.iter_mut()).enumerate() {
-                    compute(c * CHUNK + m, Some(s), slot, &mut peak);
+                for m in 0..fs.len() {
+                    compute(c * CHUNK + m, Some(&mut sh[m]), &mut fs[m], Some(&mut ts[m]), &mut peak);
                 }
                 peak
             })
             .reduce(OverlapPeak::default, OverlapPeak::max)
     } else {
-        out.par_chunks_mut(CHUNK)
+        out.f
+            .par_chunks_mut(CHUNK)
             .enumerate()
-            .map(|(c, slots)| {
+            .map(|(c, fs)| {
                 let mut peak = OverlapPeak::default();
-                for (m, slot) in slots.iter_mut().enumerate() {
-                    compute(c * CHUNK + m, None, slot, &mut peak);
+                for (m, f) in fs.iter_mut().enumerate() {
+                    compute(c * CHUNK + m, None, f, None, &mut peak);
                 }
                 peak
             })
@@ -213,7 +230,7 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
         w.contacts = 0;
     }
     for (k, &(i, w)) in nl.wall_pairs.iter().enumerate() {
-        let f = out[k].f;
+        let f = out.f[k];
         if f != D::Vec::ZERO {
             let wall = &mut walls[w as usize];
             wall.force -= f;

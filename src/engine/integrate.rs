@@ -3,7 +3,7 @@
 //! v(t + dt/2) = v(t - dt/2) + F_d(t) / m dt,  x(t + dt) = x(t) + v(t + dt/2) dt.
 
 use crate::dim::{Dim, Linear};
-use crate::engine::forces::Slot;
+use crate::engine::forces::Slots;
 use crate::engine::neighbour::{NeighbourList, AS_J};
 use crate::engine::state::Particles;
 use rayon::prelude::*;
@@ -58,8 +58,8 @@ pub fn local_damping<V: Linear>(f: V, v: V, alpha: f64) -> V {
 
 pub struct Step<'a, D: Dim> {
     pub nl: &'a NeighbourList<D>,
-    pub pair_slots: &'a [Slot<D>],
-    pub wall_slots: &'a [Slot<D>],
+    pub pair_slots: &'a Slots<D>,
+    pub wall_slots: &'a Slots<D>,
     pub gravity: D::Vec,
     pub alpha: f64,
     pub dt: f64,
@@ -87,23 +87,23 @@ pub fn advance<D: Dim>(p: &mut Particles<D>, s: &Step<'_, D>, unbalanced: Option
         let mut f = s.gravity * mass[i];
         let mut t = D::Spin::ZERO;
         for &e in &nl.adj[nl.adj_start[i] as usize..nl.adj_start[i + 1] as usize] {
-            let slot = &pairs[(e & !AS_J) as usize];
+            let k = (e & !AS_J) as usize;
             if e & AS_J == 0 {
-                f += slot.f;
+                f += pairs.f[k];
                 if s.rotations {
-                    t += slot.ti;
+                    t += pairs.t[k].0;
                 }
             } else {
-                f -= slot.f;
+                f -= pairs.f[k];
                 if s.rotations {
-                    t += slot.tj;
+                    t += pairs.t[k].1;
                 }
             }
         }
         for k in nl.wall_start[i] as usize..nl.wall_start[i + 1] as usize {
-            f += wslots[k].f;
+            f += wslots.f[k];
             if s.rotations {
-                t += wslots[k].ti;
+                t += wslots.t[k].0;
             }
         }
         if let Some(u) = u {

@@ -11,7 +11,7 @@
 //! [`NormalOnly`] (no tangential springs, no spins), frictional ones [`LinearCoulomb`].
 
 use crate::dim::{Dim, Linear};
-use crate::engine::forces::{pair_forces, wall_forces, OverlapPeak, Slot};
+use crate::engine::forces::{pair_forces, wall_forces, OverlapPeak, Slots};
 use crate::engine::guard::Guard;
 use crate::engine::integrate::{advance, ordered_sum, MotionStats, Step};
 use crate::engine::neighbour::NeighbourList;
@@ -34,8 +34,8 @@ pub struct Simulation<D: Dim> {
     pub servo: Option<Servo>,
     pub guard: Guard,
     pub neighbours: NeighbourList<D>,
-    pair_slots: Vec<Slot<D>>,
-    wall_slots: Vec<Slot<D>>,
+    pair_slots: Slots<D>,
+    wall_slots: Slots<D>,
     unbalanced: Vec<f64>,
     last_motion: MotionStats,
 }
@@ -66,8 +66,8 @@ impl<D: Dim> Simulation<D> {
             servo: None,
             guard: Guard::default(),
             neighbours,
-            pair_slots: vec![],
-            wall_slots: vec![],
+            pair_slots: Slots::default(),
+            wall_slots: Slots::default(),
             unbalanced: vec![],
             last_motion: MotionStats::default(),
         }
@@ -183,9 +183,10 @@ impl<D: Dim> Simulation<D> {
         let mean_ub = ordered_sum(&self.unbalanced) / mobile as f64;
         let mags: Vec<f64> = self
             .pair_slots
+            .f
             .iter()
-            .chain(self.wall_slots.iter())
-            .map(|s| s.f.norm())
+            .chain(self.wall_slots.f.iter())
+            .map(|f| f.norm())
             .filter(|&m| m > 0.0)
             .collect();
         if mags.is_empty() {
@@ -210,7 +211,7 @@ impl<D: Dim> Simulation<D> {
             let overlap = p.radius[i] + p.radius[j] - d;
             if overlap > 0.0 {
                 let n = dx * (1.0 / d);
-                let f = self.pair_slots.get(k).map(|s| s.f).unwrap_or(D::Vec::ZERO);
+                let f = self.pair_slots.f.get(k).copied().unwrap_or(D::Vec::ZERO);
                 let fn_ = -D::dot(f, n);
                 let ft = (f + n * fn_).norm();
                 out.push(ContactRecord { i, j, kind: ContactType::of(p.kind[i], p.kind[j]), overlap, fn_, ft });
@@ -222,7 +223,7 @@ impl<D: Dim> Simulation<D> {
             let overlap = p.radius[i] - wall.height(p.pos[i]);
             if overlap > 0.0 && wall.covers(p.pos[i], 0.0) {
                 let n = wall.normal();
-                let f = self.wall_slots.get(k).map(|s| s.f).unwrap_or(D::Vec::ZERO);
+                let f = self.wall_slots.f.get(k).copied().unwrap_or(D::Vec::ZERO);
                 let fn_ = D::dot(f, n);
                 let ft = (f - n * fn_).norm();
                 out.push(ContactRecord { i, j: w, kind: ContactType::PW, overlap, fn_, ft });

@@ -6,6 +6,7 @@
 pub mod build;
 pub mod compress;
 pub mod deposit;
+pub mod load;
 pub mod prepare;
 
 use crate::dim::Dim;
