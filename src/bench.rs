@@ -1,7 +1,8 @@
 //! Throughput measurement on settled packings (`bimix bench`, `benches/engine.rs`).
 //!
-//! A settled packing is made by the real protocol with loose tolerances (this is a speed
-//! measurement, not a physics result); the clock then runs a fixed number of steps on it.
+//! A settled packing is made by the real protocol (default tolerances: at equilibrium under the
+//! servo); the clock then runs a fixed number of steps on it. `bimix bench --from DIR` times a
+//! `prepare` output instead, which skips the settling.
 
 use crate::dim::{Dim, Linear};
 use crate::engine::Simulation;
@@ -26,9 +27,6 @@ pub fn bench_scene(dim: u32, alpha: f64, n: usize) -> Scene {
     let n0 = (probe.n_small + probe.n_large) as f64;
     let b = s.box_.width.value() * (n as f64 / n0).powf(1.0 / dim as f64);
     s.box_.width = crate::scene::units::Quantity::new((b * 1e3 * 10.0).round() / 10.0, "mm");
-    s.deposit.unbalanced_tolerance = 0.05;
-    s.compress.stress_tolerance = 0.05;
-    s.compress.unbalanced_tolerance = 0.05;
     s
 }
 
@@ -46,6 +44,8 @@ pub struct Rate {
     pub steps: u64,
     pub wall_seconds: f64,
     pub particle_steps_per_second: f64,
+    /// Neighbour-list rebuilds during the run (warm-up included).
+    pub rebuilds: u64,
 }
 
 /// Run `steps` steps of a copy of `sim` on `threads` threads; returns the rate and the final
@@ -62,6 +62,7 @@ where
         s.run(steps)?;
         let secs = t.elapsed().as_secs_f64();
         let n = s.particles.len();
+        let rebuilds = s.neighbours.rebuilds;
         let flat = s.particles.pos.iter().flat_map(|x| (0..D::D).map(move |k| x.comp(k))).collect();
         Ok((
             Rate {
@@ -70,6 +71,7 @@ where
                 steps,
                 wall_seconds: secs,
                 particle_steps_per_second: n as f64 * steps as f64 / secs,
+                rebuilds,
             },
             flat,
         ))

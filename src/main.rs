@@ -310,8 +310,8 @@ fn bench_sim<D: bimix::dim::Dim>(sim: &bimix::engine::Simulation<D>, steps: u64,
     }
     let (r1, x1) = bimix::bench::rate(sim, steps, 1)?;
     let (r2, x2) = bimix::bench::rate(sim, steps, 2)?;
-    println!("particles {}  steps {}  levels {}", r1.particles, steps, sim.neighbours.n_levels());
-    println!("1 thread : {:.3e} particle-steps/s", r1.particle_steps_per_second);
+    println!("particles {}  steps {}  grid levels {}  candidate pairs {}", r1.particles, steps, sim.neighbours.n_levels(), sim.neighbours.pairs.len());
+    println!("1 thread : {:.3e} particle-steps/s ({} rebuilds)", r1.particle_steps_per_second, r1.rebuilds);
     println!(
         "2 threads: {:.3e} particle-steps/s (x{:.2}), positions identical to 1 thread: {}",
         r2.particle_steps_per_second,

@@ -30,27 +30,34 @@ pub fn alphas(table: u32) -> &'static [f64] {
     }
 }
 
-/// Box side (mm) of a table's sweep at a scale.
-pub fn box_mm(table: u32, alpha: f64, scale: Scale) -> f64 {
+/// Box side (mm) and measurement clearance (large diameters) of a table's sweep at a scale.
+///
+/// Reduced 2D keeps the paper's 4 DL clearance for alpha 1 and 2 (B = 25, 40 mm: B/Dmax 22, 18) and
+/// relaxes it for the wide ratios, where 4 DL would leave no circle in a small box: alpha 5 at
+/// B = 50 mm (B/Dmax 8.9) with 2 DL, alpha 9.5 at B = 64 mm (B/Dmax 6.0, above Jamiolkowski's
+/// minimum of 5) with 1.5 DL. The paper scale uses Table 1 and 4 DL. 3D: B = 8 Dmax (reduced) or
+/// 12 Dmax (paper; it gives no 3D box), clearance 2 DL (the paper reports no 3D porosity).
+pub fn geometry(table: u32, alpha: f64, scale: Scale) -> (f64, f64) {
     let dmax = 1.125 * alpha;
     match (table, scale) {
-        // Reduced 2D: B/Dmax ~ 9-22, measurement circle still 4 DL from the walls.
         (6, Scale::Reduced) => match alpha {
-            a if a <= 1.0 => 25.0,
-            a if a <= 2.0 => 40.0,
-            a if a <= 5.0 => 60.0,
-            _ => 100.0,
+            a if a <= 1.0 => (25.0, 4.0),
+            a if a <= 2.0 => (40.0, 4.0),
+            a if a <= 5.0 => (50.0, 2.0),
+            _ => (64.0, 1.5),
         },
-        (6, Scale::Paper) => crate::mixture::table1::box_mm(alpha).unwrap_or((44.0 * dmax).ceil()),
-        (_, Scale::Reduced) => (8.0 * dmax).ceil(),
-        (_, Scale::Paper) => (12.0 * dmax).ceil(),
+        (6, Scale::Paper) => (crate::mixture::table1::box_mm(alpha).unwrap_or((44.0 * dmax).ceil()), 4.0),
+        (_, Scale::Reduced) => ((8.0 * dmax).ceil(), 2.0),
+        (_, Scale::Paper) => ((12.0 * dmax).ceil(), 2.0),
     }
 }
 
 pub fn sweep_spec(table: u32, alpha: f64, scale: Scale, seeds: u64) -> Result<SweepSpec> {
     let dim = if table == 6 { 2 } else { 3 };
     let mut s = Scene::default_for(dim, alpha, 0.0);
-    s.box_.width = Quantity::new(box_mm(table, alpha, scale), "mm");
+    let (b, clearance) = geometry(table, alpha, scale);
+    s.box_.width = Quantity::new(b, "mm");
+    s.measure.clearance_large_diameters = clearance;
     SweepSpec::new(s, (0..=10).map(|k| 10.0 * k as f64).collect(), seeds)
 }
 
@@ -164,6 +171,14 @@ pub fn run_table(table: u32, scale: Scale, seeds: u64, only: Option<&[f64]>, out
     let wall_seconds = t0.elapsed().as_secs_f64();
     let mut md = String::new();
     let _ = writeln!(md, "# Table {table} ({dim}D), {scale:?} scale, {seeds} seed(s) per point\n");
+    let geo: Vec<String> = list
+        .iter()
+        .map(|&a| {
+            let (b, c) = geometry(table, a, scale);
+            format!("alpha {a}: B = {b} mm, circle {c} DL from the walls")
+        })
+        .collect();
+    let _ = writeln!(md, "Boxes: {}.\n", geo.join("; "));
     let _ = writeln!(md, "Thresholds read as the paper does: linear interpolation between the two points of the mean ZL(P) curve");
     let _ = writeln!(md, "that bracket the level (P = 0, 10, ..., 100 %). Spread: standard deviation over seeds of the per-seed value.\n");
     let _ = writeln!(md, "| quantity | alpha | paper (%) | bimix (%) | bimix - paper | seed std |");

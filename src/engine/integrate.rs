@@ -44,14 +44,9 @@ pub fn local_damping<V: Linear>(f: V, v: V, alpha: f64) -> V {
     if alpha == 0.0 {
         return f;
     }
+    // sign(v) without branches: velocity signs flip unpredictably in a settling packing.
     f.map2(v, |fk, vk| {
-        let s = if vk > 0.0 {
-            1.0
-        } else if vk < 0.0 {
-            -1.0
-        } else {
-            0.0
-        };
+        let s = (vk > 0.0) as i32 as f64 - (vk < 0.0) as i32 as f64;
         fk - alpha * fk.abs() * s
     })
 }
@@ -83,28 +78,33 @@ pub fn advance<D: Dim>(p: &mut Particles<D>, s: &Step<'_, D>, unbalanced: Option
     let (nl, pairs, wslots) = (s.nl, s.pair_slots, s.wall_slots);
     let Particles { pos, vel, spin, mass, inv_mass, inv_inertia, .. } = p;
     let (mass, inv_mass, inv_inertia) = (&*mass, &*inv_mass, &*inv_inertia);
-    let body = |i: usize, x: &mut D::Vec, v: &mut D::Vec, w: &mut D::Spin, u: Option<&mut f64>, st: &mut MotionStats| {
-        let mut f = s.gravity * mass[i];
-        let mut t = D::Spin::ZERO;
+    // Gather of contact forces: `e >> 31` is 1 when the particle is the pair's j (it receives -F);
+    // a sign multiply instead of a branch, since i- and j-entries alternate unpredictably.
+    #[inline(always)]
+    fn gather<D: Dim, const ROT: bool>(nl: &NeighbourList<D>, pairs: &Slots<D>, wslots: &Slots<D>, i: usize, f: &mut D::Vec, t: &mut D::Spin) {
         for &e in &nl.adj[nl.adj_start[i] as usize..nl.adj_start[i + 1] as usize] {
             let k = (e & !AS_J) as usize;
-            if e & AS_J == 0 {
-                f += pairs.f[k];
-                if s.rotations {
-                    t += pairs.t[k].0;
-                }
-            } else {
-                f -= pairs.f[k];
-                if s.rotations {
-                    t += pairs.t[k].1;
-                }
+            let sign = 1.0 - 2.0 * (e >> 31) as f64;
+            *f += pairs.f[k] * sign;
+            if ROT {
+                let (ti, tj) = pairs.t[k];
+                *t += if e & AS_J == 0 { ti } else { tj };
             }
         }
         for k in nl.wall_start[i] as usize..nl.wall_start[i + 1] as usize {
-            f += wslots.f[k];
-            if s.rotations {
-                t += wslots.t[k].0;
+            *f += wslots.f[k];
+            if ROT {
+                *t += wslots.t[k].0;
             }
+        }
+    }
+    let body = |i: usize, x: &mut D::Vec, v: &mut D::Vec, w: &mut D::Spin, u: Option<&mut f64>, st: &mut MotionStats| {
+        let mut f = s.gravity * mass[i];
+        let mut t = D::Spin::ZERO;
+        if s.rotations {
+            gather::<D, true>(nl, pairs, wslots, i, &mut f, &mut t);
+        } else {
+            gather::<D, false>(nl, pairs, wslots, i, &mut f, &mut t);
         }
         if let Some(u) = u {
             *u = if inv_mass[i] > 0.0 { f.norm() } else { 0.0 };
