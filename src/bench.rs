@@ -46,6 +46,9 @@ pub struct Rate {
     pub particle_steps_per_second: f64,
     /// Neighbour-list rebuilds during the run (warm-up included).
     pub rebuilds: u64,
+    /// Wall time of one neighbour-list rebuild of the final state, ms.
+    pub rebuild_ms: f64,
+    pub candidate_pairs: usize,
 }
 
 /// Run `steps` steps of a copy of `sim` on `threads` threads; returns the rate and the final
@@ -63,6 +66,12 @@ where
         let secs = t.elapsed().as_secs_f64();
         let n = s.particles.len();
         let rebuilds = s.neighbours.rebuilds;
+        // The neighbour search alone: 20 forced rebuilds of the final state.
+        let tr = Instant::now();
+        for _ in 0..20 {
+            s.neighbours.rebuild(&s.particles.pos, &s.particles.radius, &s.walls, false);
+        }
+        let rebuild_ms = tr.elapsed().as_secs_f64() * 1e3 / 20.0;
         let flat = s.particles.pos.iter().flat_map(|x| (0..D::D).map(move |k| x.comp(k))).collect();
         Ok((
             Rate {
@@ -72,6 +81,8 @@ where
                 wall_seconds: secs,
                 particle_steps_per_second: n as f64 * steps as f64 / secs,
                 rebuilds,
+                rebuild_ms,
+                candidate_pairs: s.neighbours.pairs.len(),
             },
             flat,
         ))

@@ -15,7 +15,9 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod crosscheck;
 pub mod dim;
+pub mod export;
 pub mod engine;
 pub mod error;
 pub mod io;

@@ -89,6 +89,47 @@ enum Cmd {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// Write a case's scene (the generated cloud, walls, materials, stages) for YADE or LIGGGHTS.
+    Export {
+        #[arg(long, value_enum)]
+        to: bimix::export::Code,
+        #[command(flatten)]
+        case: CaseArgs,
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        #[arg(long, default_value = "out/export")]
+        out: PathBuf,
+    },
+    /// Run the same scenes in bimix and the peer codes and compare them case by case.
+    Crosscheck {
+        #[arg(long)]
+        dim: u32,
+        #[arg(long)]
+        alpha: f64,
+        #[arg(long = "p", value_delimiter = ',', default_value = "0,25,50,75,100")]
+        p_list: Vec<f64>,
+        #[arg(long = "box-mm")]
+        box_mm: Option<f64>,
+        /// Particle normal stiffness, N/m (3D default 4e4: the peers need a constant stiffness).
+        #[arg(long)]
+        kn: Option<f64>,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long, default_value_t = 2)]
+        seeds: u64,
+        /// Codes besides bimix (always run).
+        #[arg(long, value_delimiter = ',', default_value = "yade,liggghts")]
+        codes: Vec<String>,
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Measure a peer code's result folder (particles.csv, run.json, scene.toml) -> summary.json.
+    Measure {
+        #[arg(long)]
+        from: PathBuf,
+    },
     /// Print the full default scene of a case as TOML.
     Scene {
         #[command(flatten)]
@@ -203,6 +244,34 @@ fn run() -> Result<()> {
                 prepare_case(&case.scene(None)?, 0, &dir)?;
             }
         }
+        Cmd::Export { to, case, scene, out } => {
+            let s = case.scene(scene.as_ref())?;
+            let spec = bimix::export::export_scene(&s, to, &out)?;
+            println!("exported {} particles for {:?} -> {}", spec.n_particles, to, out.display());
+        }
+        Cmd::Crosscheck { dim, alpha, p_list, box_mm, kn, seed, seeds, codes, jobs, out } => {
+            let mut list = vec![];
+            for c in &codes {
+                match c.as_str() {
+                    "bimix" => {}
+                    "yade" => list.push(bimix::export::Code::Yade),
+                    "liggghts" => list.push(bimix::export::Code::Liggghts),
+                    other => return Err(BimixError::invalid("--codes", other, "known codes: bimix, yade, liggghts")),
+                }
+            }
+            let s = bimix::crosscheck::scene(dim, alpha, box_mm, kn, seed)?;
+            let spec = bimix::sweep::SweepSpec::new(s, p_list, seeds)?;
+            let out = out.unwrap_or_else(|| bimix::crosscheck::default_out(dim, alpha));
+            let (_, v) = bimix::crosscheck::run(&spec, &out, &list, jobs)?;
+            print!("{}", std::fs::read_to_string(out.join("crosscheck.md")).unwrap_or_default());
+            let outside = v.iter().filter(|x| !x.within).count();
+            println!("-> {} ({} of {} comparisons outside tolerance)", out.join("crosscheck.md").display(), outside, v.len());
+        }
+        Cmd::Measure { from } => {
+            let m = bimix::protocol::load::measure_peer(&from)?;
+            bimix::io::write_atomic(&from.join("summary.json"), serde_json::to_string_pretty(&m).unwrap().as_bytes())?;
+            println!("{}: porosity {:.4}, Z {:.3}, ZL {:.3}, stress {:.1} kPa -> {}", m.code, m.porosity, m.z, m.zl, m.stress_top_pa / 1e3, from.join("summary.json").display());
+        }
         Cmd::Scene { case } => {
             print!("{}", case.scene(None)?.to_toml());
         }
@@ -306,12 +375,12 @@ fn bench_sim<D: bimix::dim::Dim>(sim: &bimix::engine::Simulation<D>, steps: u64,
         let mut u = sim.clone();
         u.use_uniform_grid();
         let (ru, _) = bimix::bench::rate(&u, steps, 1)?;
-        println!("uniform grid, 1 thread: {:.3e} particle-steps/s", ru.particle_steps_per_second);
+        println!("uniform grid, 1 thread: {:.3e} particle-steps/s, one rebuild {:.2} ms", ru.particle_steps_per_second, ru.rebuild_ms);
     }
     let (r1, x1) = bimix::bench::rate(sim, steps, 1)?;
     let (r2, x2) = bimix::bench::rate(sim, steps, 2)?;
-    println!("particles {}  steps {}  grid levels {}  candidate pairs {}", r1.particles, steps, sim.neighbours.n_levels(), sim.neighbours.pairs.len());
-    println!("1 thread : {:.3e} particle-steps/s ({} rebuilds)", r1.particle_steps_per_second, r1.rebuilds);
+    println!("particles {}  steps {}  grid levels {}  candidate pairs {}", r1.particles, steps, sim.neighbours.n_levels(), r1.candidate_pairs);
+    println!("1 thread : {:.3e} particle-steps/s ({} rebuilds; one rebuild {:.2} ms)", r1.particle_steps_per_second, r1.rebuilds, r1.rebuild_ms);
     println!(
         "2 threads: {:.3e} particle-steps/s (x{:.2}), positions identical to 1 thread: {}",
         r2.particle_steps_per_second,

@@ -165,6 +165,21 @@ impl<D: Dim> Simulation<D> {
         self.guard.check_step(self.step, peak, wpeak, motion)
     }
 
+    /// Find contacts and compute their forces for the current positions without moving anything
+    /// (to measure a state read from a file, e.g. a peer code's result).
+    pub fn evaluate_forces(&mut self) {
+        let tangential = self.tangential();
+        self.neighbours.rebuild(&self.particles.pos, &self.particles.radius, &self.walls, tangential);
+        self.last_motion.max_disp = 0.0;
+        if tangential {
+            pair_forces(&LinearCoulomb, &self.particles, &mut self.neighbours, &self.model, self.dt, &mut self.pair_slots);
+            wall_forces(&LinearCoulomb, &self.particles, &mut self.neighbours, &mut self.walls, &self.model, self.dt, &mut self.wall_slots);
+        } else {
+            pair_forces(&NormalOnly, &self.particles, &mut self.neighbours, &self.model, self.dt, &mut self.pair_slots);
+            wall_forces(&NormalOnly, &self.particles, &mut self.neighbours, &mut self.walls, &self.model, self.dt, &mut self.wall_slots);
+        }
+    }
+
     pub fn run(&mut self, steps: u64) -> Result<()> {
         for _ in 0..steps {
             self.step(false)?;
@@ -194,6 +209,33 @@ impl<D: Dim> Simulation<D> {
         }
         let mean_c = ordered_sum(&mags) / mags.len() as f64;
         mean_ub / mean_c
+    }
+
+    /// Fraction of mobile particles touching nothing (in free flight): a deposit has settled only
+    /// when this is (near) zero, since at rest under gravity every particle rests on something.
+    pub fn floating_fraction(&self) -> f64 {
+        let nl = &self.neighbours;
+        let p = &self.particles;
+        let mut mobile = 0usize;
+        let mut floating = 0usize;
+        for i in 0..p.len() {
+            if p.inv_mass[i] == 0.0 {
+                continue;
+            }
+            mobile += 1;
+            let touching = nl.adj[nl.adj_start[i] as usize..nl.adj_start[i + 1] as usize]
+                .iter()
+                .any(|&e| self.pair_slots.f.get((e & !crate::engine::neighbour::AS_J) as usize).is_some_and(|f| *f != D::Vec::ZERO))
+                || (nl.wall_start[i]..nl.wall_start[i + 1]).any(|k| self.wall_slots.f.get(k as usize).is_some_and(|f| *f != D::Vec::ZERO));
+            if !touching {
+                floating += 1;
+            }
+        }
+        if mobile == 0 {
+            0.0
+        } else {
+            floating as f64 / mobile as f64
+        }
     }
 
     pub fn max_speed(&self) -> f64 {

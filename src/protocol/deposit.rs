@@ -1,5 +1,8 @@
-//! Deposition: the cloud falls under gravity, frictionless, until the mean unbalanced force ratio
-//! drops below the scene's tolerance (a dense, resting assembly).
+//! Deposition: the cloud falls under gravity, frictionless, until it rests: no more than
+//! `deposit.max_floating_fraction` of the particles touch nothing, and the mean unbalanced force
+//! ratio is below the scene's tolerance. The ratio alone is not enough: early in the fall the few
+//! particles that have landed carry impact forces much larger than the weights of those still
+//! falling, and the ratio can dip below the tolerance for a moment (seen in YADE with the same rule).
 
 use super::{run_until, Monitor};
 use crate::dim::Dim;
@@ -9,6 +12,7 @@ use crate::scene::Scene;
 
 pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor) -> Result<u64> {
     let tol = s.deposit.unbalanced_tolerance;
+    let float_tol = s.deposit.max_floating_fraction;
     run_until(
         sim,
         "deposit",
@@ -17,7 +21,11 @@ pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor
         monitor,
         |sim| {
             let r = sim.unbalanced_ratio();
-            (r < tol, format!("unbalanced ratio {r:.2e} (target < {tol:.0e}), v_max {:.2e} m/s", sim.max_speed()))
+            let fl = sim.floating_fraction();
+            (
+                r < tol && fl <= float_tol,
+                format!("unbalanced ratio {r:.2e} (target < {tol:.0e}), floating {:.1}%, v_max {:.2e} m/s", 100.0 * fl, sim.max_speed()),
+            )
         },
         "Raise deposit.max_steps or deposit.unbalanced_tolerance",
     )

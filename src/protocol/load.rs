@@ -20,12 +20,17 @@ pub fn load_scene(dir: &Path) -> Result<Scene> {
 /// The prepared assembly at rest in its box, top wall at the measured height, servo holding the
 /// scene's target stress.
 pub fn load_prepared<D: Dim>(dir: &Path) -> Result<(Scene, Simulation<D>)> {
+    let summary = read_summary(&dir.join("summary.json"))?;
+    load_at_height::<D>(dir, summary.sample_height_mm * 1e-3)
+}
+
+/// The particles of `dir/particles.csv` in the box of `dir/scene.toml`, top wall at `height`.
+pub fn load_at_height<D: Dim>(dir: &Path, height: f64) -> Result<(Scene, Simulation<D>)> {
     let s = load_scene(dir)?;
     if s.dim as usize != D::D {
         return Err(BimixError::Input { what: dir.display().to_string(), detail: format!("holds a {}D scene", s.dim) });
     }
     let rows = read_particles(&dir.join("particles.csv"))?;
-    let summary = read_summary(&dir.join("summary.json"))?;
     let conv = mass_convention(&s);
     let mut p = Particles::<D>::new();
     for r in &rows {
@@ -36,7 +41,7 @@ pub fn load_prepared<D: Dim>(dir: &Path) -> Result<(Scene, Simulation<D>)> {
         p.push(Kind::parse(&r.kind).expect("checked by read_particles"), r.radius, D::from_slice(&c), s.material.density.value(), conv);
     }
     let width = s.box_.width.value();
-    let walls = box_walls::<D>(width, summary.sample_height_mm * 1e-3);
+    let walls = box_walls::<D>(width, height);
     let skin = s.integration.skin_fraction * s.mixture.d_small.value();
     let mut sim = Simulation::new(p, walls, contact_model(&s), skin);
     sim.gravity = D::unit(D::D - 1) * -s.integration.gravity.value();
@@ -51,4 +56,83 @@ pub fn load_prepared<D: Dim>(dir: &Path) -> Result<(Scene, Simulation<D>)> {
         v_max: s.compress.max_wall_speed.value(),
     });
     Ok((s, sim))
+}
+
+/// What a peer driver reports beside its particles (run.json).
+#[derive(Clone, Debug, serde::Deserialize, serde::Serialize)]
+pub struct PeerRun {
+    pub code: String,
+    pub version: String,
+    pub command: String,
+    pub steps_deposit: u64,
+    pub steps_compress: u64,
+    pub dt_s: f64,
+    pub stress_top_pa: f64,
+    pub sample_height_m: f64,
+    pub unbalanced_ratio: f64,
+    pub wall_seconds: f64,
+    pub threads: usize,
+}
+
+/// Measure a peer's result folder (particles.csv, run.json, scene.toml) with bimix's code: the
+/// contacts are found geometrically from the positions (overlap > 0), the same rule for every code.
+pub fn measure_peer(dir: &Path) -> Result<crate::protocol::prepare::Summary> {
+    let path = dir.join("run.json");
+    let text = std::fs::read_to_string(&path).map_err(|e| BimixError::io(&path, e))?;
+    let run: PeerRun = serde_json::from_str(&text).map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() })?;
+    let s = load_scene(dir)?;
+    if !dir.join("particles.csv").exists() && dir.join("atoms.dump").exists() {
+        dump_to_particles(&dir.join("atoms.dump"), &dir.join("particles.csv"), s.dim)?;
+    }
+    match s.dim {
+        2 => measure_peer_in::<crate::dim::D2>(dir, &run),
+        _ => measure_peer_in::<crate::dim::D3>(dir, &run),
+    }
+}
+
+fn measure_peer_in<D: Dim>(dir: &Path, run: &PeerRun) -> Result<crate::protocol::prepare::Summary> {
+    let (s, mut sim) = load_at_height::<D>(dir, run.sample_height_m)?;
+    sim.evaluate_forces();
+    let n = sim.particles.len() as f64;
+    let (mut summary, _) = crate::protocol::prepare::measure(&sim, &s, run.threads, run.steps_deposit, run.steps_compress, run.wall_seconds)?;
+    summary.code = run.code.clone();
+    summary.version = run.version.clone();
+    summary.dt_s = run.dt_s;
+    summary.unbalanced_ratio = run.unbalanced_ratio;
+    summary.particle_steps_per_second = n * (run.steps_deposit + run.steps_compress) as f64 / run.wall_seconds.max(1e-9);
+    Ok(summary)
+}
+
+/// Convert a LIGGGHTS `write_dump ... custom id type radius x y z` file to particles.csv
+/// (ids from 0, types 1 small / 2 large).
+pub fn dump_to_particles(dump: &Path, csv_path: &Path, dim: u32) -> Result<()> {
+    let text = std::fs::read_to_string(dump).map_err(|e| BimixError::io(dump, e))?;
+    let bad = |d: String| BimixError::Input { what: dump.display().to_string(), detail: d };
+    let start = text.find("ITEM: ATOMS").ok_or_else(|| bad("no ITEM: ATOMS section".into()))?;
+    let mut lines = text[start..].lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split_whitespace().skip(2).collect();
+    if header != ["id", "type", "radius", "x", "y", "z"] {
+        return Err(bad(format!("columns {header:?}, expected id type radius x y z")));
+    }
+    let mut rows = Vec::new();
+    for (k, l) in lines.enumerate() {
+        let f: Vec<f64> = l.split_whitespace().map(|x| x.parse::<f64>()).collect::<std::result::Result<_, _>>().map_err(|e| bad(format!("line {k}: {e}")))?;
+        if f.len() != 6 {
+            return Err(bad(format!("line {k}: {} columns", f.len())));
+        }
+        rows.push(crate::io::ParticleRow {
+            id: f[0] as usize - 1,
+            kind: if f[1] as i64 == 2 { "large".into() } else { "small".into() },
+            radius: f[2],
+            x: f[3],
+            y: f[4],
+            z: if dim == 3 { Some(f[5]) } else { None },
+        });
+    }
+    rows.sort_by_key(|r| r.id);
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r).map_err(|e| bad(e.to_string()))?;
+    }
+    crate::io::write_atomic(csv_path, &w.into_inner().expect("in memory"))
 }

@@ -133,8 +133,12 @@ pub struct IntegrationSpec {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
 pub struct DepositSpec {
-    /// Settled when the mean unbalanced force ratio falls below this.
+    /// Settled when the mean unbalanced force ratio falls below this ...
     pub unbalanced_tolerance: f64,
+    /// ... and at most this fraction of the particles touches nothing (is still falling).
+    /// (Defaults to 0 in scene files written before it existed.)
+    #[serde(default)]
+    pub max_floating_fraction: f64,
     pub max_steps: u64,
 }
 
@@ -228,7 +232,7 @@ impl Scene {
             },
             // 5e-2, not 1e-2: the compression stage re-equilibrates to 1e-3 anyway, and the tighter value
             // cost 6.6x the steps in 3D with no change beyond seed spread (README, "Defaults").
-            deposit: DepositSpec { unbalanced_tolerance: 5e-2, max_steps: 2_000_000 },
+            deposit: DepositSpec { unbalanced_tolerance: 5e-2, max_floating_fraction: 0.0, max_steps: 2_000_000 },
             compress: CompressSpec {
                 target_stress: Quantity::new(100.0, "kPa"),
                 servo_gain: 0.5,
@@ -353,6 +357,7 @@ impl Scene {
             return Err(bad("integration.check_interval", 0, "must be at least 1"));
         }
         pos("deposit.unbalanced_tolerance", self.deposit.unbalanced_tolerance)?;
+        frac("deposit.max_floating_fraction", self.deposit.max_floating_fraction, 0.0, 1.0)?;
         pos("compress.target_stress", self.compress.target_stress.value())?;
         frac("compress.servo_gain", self.compress.servo_gain, 1e-6, 10.0)?;
         pos("compress.max_wall_speed", self.compress.max_wall_speed.value())?;
@@ -421,6 +426,7 @@ const FIELD_DOCS: &[(&str, &str)] = &[
     ("integration.skin_fraction", "Verlet skin / DS"),
     ("integration.check_interval", "steps between convergence checks"),
     ("deposit.unbalanced_tolerance", "deposition ends when the mean unbalanced force ratio is below this"),
+    ("deposit.max_floating_fraction", "... and at most this fraction of particles touches nothing (still falling)"),
     ("compress.target_stress", "stress the top-wall servo holds (paper: 100 kPa)"),
     ("compress.servo_gain", "fraction of the stress error the servo closes per step"),
     ("compress.max_wall_speed", "servo speed limit"),

@@ -1,0 +1,113 @@
+//! LIGGGHTS inputs: `particles.data` (read_data, atom_style sphere: id type diameter density x y z;
+//! types 1 small, 2 large, 3 walls) and `vars.in` (the numbers of export.json as LIGGGHTS
+//! variables, included by liggghts_inputs/prepare.in).
+
+use super::ExportSpec;
+use crate::error::Result;
+use crate::io::write_atomic;
+use crate::model::Kind;
+use crate::protocol::prepare::Assembly;
+use std::fmt::Write;
+use std::path::Path;
+
+/// Per-atom density that gives LIGGGHTS (which in 2D takes m = rho pi r^2) the scene's mass.
+fn density_for(spec: &ExportSpec, r: f64) -> f64 {
+    if spec.dim == 2 && spec.mass == "sphere" {
+        spec.density * 4.0 / 3.0 * r
+    } else {
+        spec.density
+    }
+}
+
+/// Servo gain equivalent to bimix's PFC rule v = g A / (sum k dt) (sigma0 - sigma). LIGGGHTS'
+/// ctrlPV controller is normalised: v = vel_max kp (F0 - F) / F0 (measured: the mesh moved at
+/// vel_max kp with F = 0), so kp = g F0 / (sum k dt vel_max), the contact stiffness sum estimated as
+/// one wall contact per mean diameter of wall length (per mean diameter squared in 3D).
+fn kp(spec: &ExportSpec, a: &Assembly) -> f64 {
+    let d_mean = 2.0 * a.radius.iter().sum::<f64>() / a.radius.len().max(1) as f64;
+    let contacts = (spec.box_width / d_mean).powi(spec.dim as i32 - 1);
+    let f0 = spec.target_stress * spec.top_area;
+    spec.servo_gain * f0 / (contacts * spec.wall_kn * spec.dt * spec.max_wall_speed)
+}
+
+/// The top wall as an STL rectangle at height 0 (the deck moves it above the pile): x in [0, B],
+/// z in [zlo, zhi] in 2D (LIGGGHTS needs a z extent near the box width), x, y in [0, B] in 3D.
+fn top_stl(spec: &ExportSpec, zlo: f64, zhi: f64) -> String {
+    let b = spec.box_width;
+    let (p, n) = if spec.dim == 2 {
+        ([[0.0, 0.0, zlo], [b, 0.0, zlo], [b, 0.0, zhi], [0.0, 0.0, zhi]], [0.0, -1.0, 0.0])
+    } else {
+        ([[0.0, 0.0, 0.0], [b, 0.0, 0.0], [b, b, 0.0], [0.0, b, 0.0]], [0.0, 0.0, -1.0])
+    };
+    let mut s = String::from("solid top\n");
+    for t in [[0, 1, 2], [0, 2, 3]] {
+        let _ = writeln!(s, "  facet normal {:e} {:e} {:e}\n    outer loop", n[0], n[1], n[2]);
+        for k in t {
+            let _ = writeln!(s, "      vertex {:e} {:e} {:e}", p[k][0], p[k][1], p[k][2]);
+        }
+        let _ = writeln!(s, "    endloop\n  endfacet");
+    }
+    s.push_str("endsolid top\n");
+    s
+}
+
+pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path) -> Result<()> {
+    let b = spec.box_width;
+    let top = spec.walls[spec.top_wall].position;
+    let mut s = String::new();
+    let _ = writeln!(s, "LIGGGHTS data file written by bimix {}\n", env!("CARGO_PKG_VERSION"));
+    let _ = writeln!(s, "{} atoms\n3 atom types\n", a.pos.len());
+    let (zlo, zhi) = if spec.dim == 2 { (-0.5 * b, 0.5 * b) } else { (0.0, b) };
+    if spec.dim == 2 {
+        let _ = writeln!(s, "0 {b:e} xlo xhi\n0 {:e} ylo yhi\n{zlo:e} {zhi:e} zlo zhi\n", 1.05 * top);
+    } else {
+        let _ = writeln!(s, "0 {b:e} xlo xhi\n0 {b:e} ylo yhi\n0 {:e} zlo zhi\n", 1.05 * top);
+    }
+    let _ = writeln!(s, "Atoms\n");
+    for i in 0..a.pos.len() {
+        let t = if a.kind[i] == Kind::Large { 2 } else { 1 };
+        let p = a.pos[i];
+        let _ = writeln!(s, "{} {t} {:e} {:e} {:e} {:e} {:e}", i + 1, 2.0 * a.radius[i], density_for(spec, a.radius[i]), p[0], p[1], p[2]);
+    }
+    write_atomic(&out.join("particles.data"), s.as_bytes())?;
+    write_atomic(&out.join("top.stl"), top_stl(spec, zlo, zhi).as_bytes())?;
+    let mut v = String::new();
+    let _ = writeln!(v, "# written by bimix from export.json; included by liggghts_inputs/prepare.in");
+    for (k, val) in [
+        ("dim", spec.dim as f64),
+        ("dt", spec.dt),
+        ("gravity", spec.gravity),
+        ("damping", spec.local_damping),
+        ("kn_pp", spec.pair_kn),
+        ("ks_pp", spec.pair_ks),
+        ("kn_pw", spec.wall_kn),
+        ("ks_pw", spec.wall_ks),
+        ("mu_ss", spec.friction_ss),
+        ("mu_ls", spec.friction_ls),
+        ("mu_ll", spec.friction_ll),
+        ("mu_w", spec.friction_wall),
+        ("width", b),
+        ("top0", top),
+        ("target_force", spec.target_stress * spec.top_area),
+        ("target_stress", spec.target_stress),
+        ("top_area", spec.top_area),
+        ("vmax", spec.max_wall_speed),
+        ("lid_gap", spec.lid_gap),
+        ("skin", spec.skin),
+        ("check", spec.check_interval as f64),
+        ("dep_tol", spec.deposit_unbalanced_tolerance),
+        ("dep_float", spec.deposit_max_floating_fraction),
+        ("dep_max", spec.deposit_max_steps as f64),
+        ("cmp_stress_tol", spec.compress_stress_tolerance),
+        ("cmp_tol", spec.compress_unbalanced_tolerance),
+        ("cmp_max", spec.compress_max_steps as f64),
+        ("zlo", zlo),
+        ("zhi", zhi),
+        ("n_particles", a.pos.len() as f64),
+        ("kp", kp(spec, a)),
+        ("rmax", a.radius.iter().cloned().fold(0.0, f64::max)),
+    ] {
+        let _ = writeln!(v, "variable {k} equal {val:e}");
+    }
+    write_atomic(&out.join("vars.in"), v.as_bytes())
+}

@@ -1,0 +1,197 @@
+//! Exporters: the scene exactly as bimix sees it, for YADE and LIGGGHTS.
+//!
+//! An export folder holds `export.json` (every number a driver needs, SI, contact stiffnesses as
+//! contact values), `particles.csv` (the generated cloud, bimix's ids), `scene.toml` (the bimix
+//! scene, for the record) and, for LIGGGHTS, `particles.data` and `top.stl`. The drivers in
+//! `yade_scripts/` and `liggghts_inputs/` read these and write `particles.csv`, `contacts.csv` and
+//! `run.json`; `bimix measure` turns them into `summary.json` with bimix's own measurement code.
+
+pub mod liggghts;
+
+use crate::dim::{Dim, Linear, D2, D3};
+use crate::engine::Simulation;
+use crate::error::{BimixError, Result};
+use crate::io::results::particle_rows;
+use crate::io::write_atomic;
+use crate::model::StiffnessRule;
+use crate::protocol::build::build;
+use crate::protocol::prepare::Assembly;
+use crate::scene::{MassSpec, Scene};
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Code {
+    Yade,
+    Liggghts,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct WallSpec {
+    pub name: String,
+    pub axis: usize,
+    pub sign: f64,
+    pub position: f64,
+}
+
+/// Everything a peer driver needs, in SI.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ExportSpec {
+    pub format: String,
+    pub code: String,
+    pub dim: u32,
+    pub n_particles: usize,
+    pub seed: u64,
+    pub alpha: f64,
+    pub p_percent: f64,
+    /// "disk" (m = rho pi r^2, I = m r^2 / 2) or "sphere" (m = 4/3 rho pi r^3, I = 2/5 m r^2).
+    pub mass: String,
+    pub density: f64,
+    /// Magnitude; gravity points along -y (2D) or -z (3D).
+    pub gravity: f64,
+    pub dt: f64,
+    pub local_damping: f64,
+    pub viscous_ratio: f64,
+    /// Contact (series) normal and shear stiffness between two particles, and particle-wall.
+    pub pair_kn: f64,
+    pub pair_ks: f64,
+    pub wall_kn: f64,
+    pub wall_ks: f64,
+    pub friction_ll: f64,
+    pub friction_ls: f64,
+    pub friction_ss: f64,
+    pub friction_wall: f64,
+    pub box_width: f64,
+    pub walls: Vec<WallSpec>,
+    pub top_wall: usize,
+    pub target_stress: f64,
+    /// Area the top wall loads (B per unit thickness in 2D, B^2 in 3D).
+    pub top_area: f64,
+    pub servo_gain: f64,
+    pub max_wall_speed: f64,
+    /// Gap left between the pile and the lid when compression starts.
+    pub lid_gap: f64,
+    pub check_interval: u64,
+    pub deposit_unbalanced_tolerance: f64,
+    pub deposit_max_floating_fraction: f64,
+    pub deposit_max_steps: u64,
+    pub compress_stress_tolerance: f64,
+    pub compress_unbalanced_tolerance: f64,
+    pub compress_max_steps: u64,
+    pub skin: f64,
+}
+
+impl ExportSpec {
+    pub fn of<D: Dim>(s: &Scene, sim: &Simulation<D>, code: Code) -> Result<Self> {
+        let (pair_kn, pair_ks, wall_kn, wall_ks) = match sim.model.stiffness {
+            StiffnessRule::Particle { .. } => {
+                let (kn, ks) = sim.model.stiffness.pair(1.0, 1.0);
+                let (wn, ws) = sim.model.stiffness.wall(1.0);
+                (kn, ks, wn, ws)
+            }
+            StiffnessRule::ContactModulus { .. } => {
+                return Err(BimixError::invalid(
+                    "material.stiffness_rule",
+                    "contact_modulus",
+                    "the peers take one stiffness per contact type (LIGGGHTS hooke/stiffness); export with a \
+                     particle stiffness instead (--kn K, e.g. 4e4 N/m matches 4 Ec R at R = 0.5 mm)",
+                ))
+            }
+        };
+        Ok(ExportSpec {
+            format: "bimix-export-1".into(),
+            code: match code {
+                Code::Yade => "yade".into(),
+                Code::Liggghts => "liggghts".into(),
+            },
+            dim: s.dim,
+            n_particles: sim.particles.len(),
+            seed: s.seed,
+            alpha: s.mixture.alpha,
+            p_percent: s.mixture.p_percent,
+            mass: match s.material.mass {
+                MassSpec::Disk => "disk".into(),
+                MassSpec::Sphere => "sphere".into(),
+            },
+            density: s.material.density.value(),
+            gravity: s.integration.gravity.value(),
+            dt: sim.dt,
+            local_damping: s.damping.local,
+            viscous_ratio: s.damping.viscous_ratio,
+            pair_kn,
+            pair_ks,
+            wall_kn,
+            wall_ks,
+            friction_ll: s.friction.ll,
+            friction_ls: s.friction.ls,
+            friction_ss: s.friction.ss,
+            friction_wall: s.friction.wall,
+            box_width: s.box_.width.value(),
+            walls: sim
+                .walls
+                .iter()
+                .map(|w| WallSpec { name: w.name.clone(), axis: w.axis, sign: w.sign, position: w.position() })
+                .collect(),
+            top_wall: crate::protocol::build::TOP,
+            target_stress: s.compress.target_stress.value(),
+            top_area: crate::protocol::compress::top_area(s.box_.width.value(), D::D),
+            servo_gain: s.compress.servo_gain,
+            max_wall_speed: s.compress.max_wall_speed.value(),
+            lid_gap: 0.05 * s.mixture.d_small.value(),
+            check_interval: s.integration.check_interval,
+            deposit_unbalanced_tolerance: s.deposit.unbalanced_tolerance,
+            deposit_max_floating_fraction: s.deposit.max_floating_fraction,
+            deposit_max_steps: s.deposit.max_steps,
+            compress_stress_tolerance: s.compress.stress_tolerance,
+            compress_unbalanced_tolerance: s.compress.unbalanced_tolerance,
+            compress_max_steps: s.compress.max_steps,
+            skin: sim.neighbours.skin,
+        })
+    }
+}
+
+fn assembly_of<D: Dim>(sim: &Simulation<D>) -> Assembly {
+    let p = &sim.particles;
+    Assembly {
+        dim: D::D,
+        kind: p.kind.clone(),
+        radius: p.radius.clone(),
+        pos: p
+            .pos
+            .iter()
+            .map(|x| {
+                let mut a = [0.0; 3];
+                for k in 0..D::D {
+                    a[k] = x.comp(k);
+                }
+                a
+            })
+            .collect(),
+        contacts: vec![],
+    }
+}
+
+/// Write the generated (not yet deposited) scene for `code` into `out`.
+pub fn export_scene(s: &Scene, code: Code, out: &Path) -> Result<ExportSpec> {
+    match s.dim {
+        2 => export_in::<D2>(s, code, out),
+        _ => export_in::<D3>(s, code, out),
+    }
+}
+
+fn export_in<D: Dim>(s: &Scene, code: Code, out: &Path) -> Result<ExportSpec> {
+    let sim = build::<D>(s)?;
+    let spec = ExportSpec::of(s, &sim, code)?;
+    let a = assembly_of(&sim);
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in particle_rows(&a) {
+        w.serialize(r).map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })?;
+    }
+    write_atomic(&out.join("particles.csv"), &w.into_inner().expect("in memory"))?;
+    write_atomic(&out.join("scene.toml"), s.to_toml().as_bytes())?;
+    if code == Code::Liggghts {
+        liggghts::write_inputs(&spec, &a, out)?;
+    }
+    write_atomic(&out.join("export.json"), serde_json::to_string_pretty(&spec).expect("serialises").as_bytes())?;
+    Ok(spec)
+}

@@ -1,0 +1,272 @@
+# bimix protocol driver for YADE (tested with 2023.02a, Debian).
+#
+#   yade -n -x yade_scripts/prepare.py EXPORT_DIR OUT_DIR [--steps N]
+#
+# With --steps N it only runs N deposition steps and writes particles.csv plus bodies.csv (id, radius,
+# mass, inertia, x, y, z, vx, vy, vz) and stiffness.json (the contact stiffnesses YADE will use):
+# with N = 0 that is what YADE read back, for the exporter tests.
+#
+# Reads a folder written by `bimix export --to yade` (export.json, particles.csv), runs the paper's
+# preparation stage exactly as bimix does (frictionless deposition under gravity with local damping,
+# servo compression of the top wall to the target stress, equilibrium by the same criterion), and
+# writes OUT_DIR/particles.csv, contacts.csv (bimix's result schema) and run.json. `bimix measure
+# --from OUT_DIR` then computes porosity and coordination with bimix's own code.
+#
+# Mapping (README, "Cross-code"): 2D disks are spheres held in the plane (blockedDOFs 'zXY') with
+# the disk mass and inertia set by hand; contact stiffnesses are the series values bimix uses, set
+# through MatchMaker (particle pairs: val, particle-wall: matches); NewtonIntegrator(damping) is the
+# same local non-viscous damping; the servo is a PyRunner every step (PFC rule, as bimix).
+import csv
+import json
+import math
+import os
+import sys
+import time
+
+from yade import utils
+
+args = [a for a in sys.argv[1:] if not a.endswith('.py')]
+PROBE_STEPS = None
+if '--steps' in args:
+    k = args.index('--steps')
+    PROBE_STEPS = int(args[k + 1])
+    del args[k:k + 2]
+if len(args) < 2:
+    sys.stderr.write("usage: yade -n -x prepare.py EXPORT_DIR OUT_DIR [--steps N]\n")
+    sys.exit(2)
+EXPORT, OUT = args[0], args[1]
+spec = json.load(open(os.path.join(EXPORT, 'export.json')))
+if spec.get('format') != 'bimix-export-1':
+    sys.stderr.write("export.json: unknown format %r\n" % spec.get('format'))
+    sys.exit(2)
+os.makedirs(OUT, exist_ok=True)
+import shutil
+shutil.copy(os.path.join(EXPORT, 'scene.toml'), os.path.join(OUT, 'scene.toml'))
+dim = spec['dim']
+vert = dim - 1
+two_d = dim == 2
+
+# Materials: small, large, wall. Friction angles from the per-type table (radians).
+mS = O.materials.append(FrictMat(young=1.0, poisson=1.0, frictionAngle=0.0, density=spec['density'], label='small'))
+mL = O.materials.append(FrictMat(young=1.0, poisson=1.0, frictionAngle=0.0, density=spec['density'], label='large'))
+mW = O.materials.append(FrictMat(young=1.0, poisson=1.0, frictionAngle=0.0, density=0.0, label='wall'))
+fa = lambda mu: math.atan(mu)
+frict = MatchMaker(algo='val', val=fa(spec['friction_ss']),
+                   matches=((mS, mS, fa(spec['friction_ss'])), (mS, mL, fa(spec['friction_ls'])),
+                            (mL, mL, fa(spec['friction_ll'])), (mW, mS, fa(spec['friction_wall'])),
+                            (mW, mL, fa(spec['friction_wall']))))
+kn = MatchMaker(algo='val', val=spec['pair_kn'], matches=((mW, mS, spec['wall_kn']), (mW, mL, spec['wall_kn'])))
+ks = MatchMaker(algo='val', val=spec['pair_ks'], matches=((mW, mS, spec['wall_ks']), (mW, mL, spec['wall_ks'])))
+
+rows = list(csv.DictReader(open(os.path.join(EXPORT, 'particles.csv'))))
+rho = spec['density']
+for k, r in enumerate(rows):
+    if int(r['id']) != k:
+        sys.stderr.write("particles.csv: ids must be 0..N-1 in order (row %d has %s)\n" % (k, r['id']))
+        sys.exit(2)
+    rad = float(r['radius'])
+    pos = (float(r['x']), float(r['y']), float(r['z']) if dim == 3 else 0.0)
+    b = utils.sphere(pos, rad, material=(mL if r['kind'] == 'large' else mS))
+    if two_d:
+        b.state.blockedDOFs = 'zXY'
+    if spec['mass'] == 'disk':
+        m = rho * math.pi * rad ** 2
+        i = 0.5 * m * rad ** 2
+    else:
+        m = rho * 4.0 / 3.0 * math.pi * rad ** 3
+        i = 0.4 * m * rad ** 2
+    b.state.mass = m
+    b.state.inertia = Vector3(i, i, i)
+    O.bodies.append(b)
+N = len(rows)
+wall_ids = []
+for w in spec['walls']:
+    p = [0.0, 0.0, 0.0]
+    p[w['axis']] = w['position']
+    wall_ids.append(O.bodies.append(utils.wall(Vector3(*p), axis=w['axis'], sense=int(w['sign']), material=mW)))
+top = wall_ids[spec['top_wall']]
+
+grav = [0.0, 0.0, 0.0]
+grav[vert] = -spec['gravity']
+O.engines = [
+    ForceResetter(),
+    InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()], verletDist=spec['skin']),
+    InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
+                    [Ip2_FrictMat_FrictMat_FrictPhys(kn=kn, ks=ks, frictAngle=frict)],
+                    [Law2_ScGeom_FrictPhys_CundallStrack()]),
+    NewtonIntegrator(damping=spec['local_damping'], gravity=Vector3(*grav)),
+]
+O.dt = spec['dt']
+mass = [O.bodies[k].state.mass for k in range(N)]
+gvec = Vector3(*grav)
+
+
+def unbalanced_ratio():
+    """bimix's criterion: mean |resultant incl. gravity| over particles / mean |contact force|."""
+    ub = 0.0
+    for k in range(N):
+        ub += (O.forces.f(k) + mass[k] * gvec).norm()
+    cf, nc = 0.0, 0
+    for it in O.interactions:
+        if not it.isReal:
+            continue
+        f = (it.phys.normalForce + it.phys.shearForce).norm()
+        if f > 0:
+            cf += f
+            nc += 1
+    if nc == 0:
+        return float('inf')
+    return (ub / N) / (cf / nc)
+
+
+def floating_fraction():
+    """Fraction of particles touching nothing (still falling)."""
+    touching = set()
+    for it in O.interactions:
+        if it.isReal and (it.phys.normalForce + it.phys.shearForce).norm() > 0:
+            touching.add(it.id1)
+            touching.add(it.id2)
+    return sum(1 for k in range(N) if k not in touching) / float(N)
+
+
+def top_stress():
+    # Particles push the top wall up (+vertical); stress = that force / area.
+    return O.forces.f(top)[vert] / spec['top_area']
+
+
+if PROBE_STEPS is not None:
+    if PROBE_STEPS > 0:
+        O.run(PROBE_STEPS, True)
+    with open(os.path.join(OUT, 'bodies.csv'), 'w', newline='') as f:
+        w = csv.writer(f)
+        w.writerow(['id', 'radius', 'mass', 'inertia', 'x', 'y', 'z', 'vx', 'vy', 'vz'])
+        for k in range(N):
+            b = O.bodies[k]
+            w.writerow([k, repr(b.shape.radius), repr(b.state.mass), repr(b.state.inertia[0])]
+                       + [repr(v) for v in b.state.pos] + [repr(v) for v in b.state.vel])
+    st = {'pair_kn': kn(mS, mL), 'pair_ks': ks(mS, mS), 'wall_kn': kn(mW, mS), 'wall_ks': ks(mW, mL),
+          'dt': O.dt, 'damping': O.engines[-1].damping, 'gravity': list(O.engines[-1].gravity),
+          'walls': [[list(O.bodies[i].state.pos), O.bodies[i].shape.axis, O.bodies[i].shape.sense] for i in wall_ids],
+          'steps': O.iter}
+    json.dump(st, open(os.path.join(OUT, 'stiffness.json'), 'w'), indent=1)
+    print("yade probe: %d bodies, %d steps" % (N, O.iter))
+    sys.exit(0)
+
+log = open(os.path.join(OUT, 'yade.log'), 'w')
+t0 = time.time()
+interval = int(spec['check_interval'])
+
+# The stage checks run inside the simulation loop (a PyRunner every `interval` steps) and pause
+# it when done: O.run(n, True) from Python polls with a sleep, which would cost ~40 ms per call.
+state = {'stage': 'deposit', 'start': 0, 'failed': None}
+
+
+def check():
+    steps = O.iter - state['start']
+    r = unbalanced_ratio()
+    if state['stage'] == 'deposit':
+        if steps % (100 * interval) == 0:
+            log.write("deposit %d ratio %.3e\n" % (steps, r)); log.flush()
+        if r < spec['deposit_unbalanced_tolerance'] and floating_fraction() <= spec['deposit_max_floating_fraction']:
+            O.pause()
+        elif steps >= spec['deposit_max_steps']:
+            state['failed'] = "deposit did not converge within %d steps (ratio %.3e)" % (steps, r)
+            O.pause()
+    else:
+        s = top_stress()
+        if steps % (100 * interval) == 0:
+            log.write("compress %d stress %.1f ratio %.3e\n" % (steps, s, r)); log.flush()
+        if abs(s - spec['target_stress']) / spec['target_stress'] < spec['compress_stress_tolerance'] and r < spec['compress_unbalanced_tolerance']:
+            O.pause()
+        elif steps >= spec['compress_max_steps']:
+            state['failed'] = "compress did not converge within %d steps (stress %.1f, ratio %.3e)" % (steps, s, r)
+            O.pause()
+
+
+O.engines = O.engines + [PyRunner(command='check()', iterPeriod=interval, initRun=False)]
+
+# Stage 1: deposition.
+O.run(); O.wait()
+if state['failed']:
+    sys.stderr.write(state['failed'] + "\n"); sys.exit(3)
+steps_dep = O.iter
+
+# Stage 2: lid to just above the pile, then the servo (PFC rule, as bimix's engine).
+pile = max(O.bodies[k].state.pos[vert] + O.bodies[k].shape.radius for k in range(N))
+tp = O.bodies[top].state.pos
+tp[vert] = pile + spec['lid_gap']
+O.bodies[top].state.pos = tp
+
+
+def servo():
+    ksum = 0.0
+    for it in O.interactions.withBody(top):
+        if it.isReal and it.geom.penetrationDepth > 0:
+            ksum += it.phys.kn
+    stress = top_stress()
+    vmax = spec['max_wall_speed']
+    if ksum > 0:
+        v = spec['servo_gain'] * spec['top_area'] / (ksum * O.dt) * (spec['target_stress'] - stress)
+    else:
+        v = vmax
+    v = max(-vmax, min(vmax, v))
+    vel = Vector3(0, 0, 0)
+    vel[vert] = -v  # the top wall's normal points down, into the sample
+    O.bodies[top].state.vel = vel
+
+
+# The servo reads this step's wall force: it runs after the interaction loop, before Newton moves
+# the wall (bimix: wall motion after the law of motion, from the same step's force).
+O.engines = O.engines[:3] + [PyRunner(command='servo()', iterPeriod=1)] + O.engines[3:]
+state['stage'], state['start'] = 'compress', O.iter
+O.run(); O.wait()
+if state['failed']:
+    sys.stderr.write(state['failed'] + "\n"); sys.exit(3)
+steps_cmp = O.iter - steps_dep
+wall_seconds = time.time() - t0
+
+# Results in bimix's schema.
+with open(os.path.join(OUT, 'particles.csv.tmp'), 'w', newline='') as f:
+    w = csv.writer(f)
+    w.writerow(['id', 'kind', 'radius', 'x', 'y'] + (['z'] if dim == 3 else []))
+    for k in range(N):
+        p = O.bodies[k].state.pos
+        w.writerow([k, rows[k]['kind'], repr(O.bodies[k].shape.radius), repr(p[0]), repr(p[1])] + ([repr(p[2])] if dim == 3 else []))
+os.replace(os.path.join(OUT, 'particles.csv.tmp'), os.path.join(OUT, 'particles.csv'))
+with open(os.path.join(OUT, 'contacts.csv.tmp'), 'w', newline='') as f:
+    w = csv.writer(f)
+    w.writerow(['i', 'j', 'kind', 'overlap', 'fn', 'ft'])
+    for it in O.interactions:
+        if not it.isReal or it.geom.penetrationDepth <= 0:
+            continue
+        a, b = it.id1, it.id2
+        fn = it.phys.normalForce.norm()
+        ft = it.phys.shearForce.norm()
+        if a >= N or b >= N:
+            pid, wid = (b, a) if a >= N else (a, b)
+            w.writerow([pid, wall_ids.index(wid), 'PW', repr(it.geom.penetrationDepth), repr(fn), repr(ft)])
+        else:
+            i, j = min(a, b), max(a, b)
+            ki, kj = rows[i]['kind'], rows[j]['kind']
+            kind = 'LL' if ki == kj == 'large' else ('SS' if ki == kj == 'small' else 'LS')
+            w.writerow([i, j, kind, repr(it.geom.penetrationDepth), repr(fn), repr(ft)])
+os.replace(os.path.join(OUT, 'contacts.csv.tmp'), os.path.join(OUT, 'contacts.csv'))
+run = {
+    'code': 'yade',
+    'version': str(yade.config.version),
+    'command': 'yade -n -x yade_scripts/prepare.py %s %s' % (EXPORT, OUT),
+    'steps_deposit': steps_dep,
+    'steps_compress': steps_cmp,
+    'dt_s': O.dt,
+    'stress_top_pa': top_stress(),
+    'sample_height_m': O.bodies[top].state.pos[vert],
+    'unbalanced_ratio': unbalanced_ratio(),
+    'wall_seconds': wall_seconds,
+    'threads': int(os.environ.get('OMP_NUM_THREADS', '1')),
+}
+with open(os.path.join(OUT, 'run.json.tmp'), 'w') as f:
+    json.dump(run, f, indent=1)
+os.replace(os.path.join(OUT, 'run.json.tmp'), os.path.join(OUT, 'run.json'))
+log.close()
+print("yade: %d + %d steps in %.1f s, stress %.1f Pa" % (steps_dep, steps_cmp, wall_seconds, run['stress_top_pa']))
+sys.exit(0)
