@@ -107,12 +107,13 @@ fn free_fall_leapfrog_exact_and_local_damping_gives_0_3_g() {
         s.set_timestep(1e-5).unwrap();
         let n = 1000;
         s.run(n).unwrap();
-        // Leapfrog from v(-dt/2) = 0. The first step sees v = 0, where local damping (sign(0) = 0)
-        // does not act: v_k = -(g + g_eff (k - 1)) dt, y_n = y0 + dt sum v_k.
+        // Leapfrog from v(-dt/2) = 0; the damping sign is taken on v(t) = v(t - dt/2) + g dt/2,
+        // so the fall runs at g_eff = (1 - alpha) g from the first step: v_n = -g_eff n dt,
+        // y_n = y0 - g_eff dt^2 n (n + 1) / 2 ("exactly 0.3 g t", as PFC and YADE).
         let dt = s.dt;
         let nf = n as f64;
-        let v_n = -(9.81 + g_eff * (nf - 1.0)) * dt;
-        let expected = 1.0 - dt * dt * (9.81 * nf + g_eff * nf * (nf - 1.0) / 2.0);
+        let v_n = -g_eff * nf * dt;
+        let expected = 1.0 - g_eff * dt * dt * nf * (nf + 1.0) / 2.0;
         assert_relative_eq!(s.particles.pos[0].y, expected, max_relative = 1e-12);
         assert_relative_eq!(s.particles.vel[0].y, v_n, max_relative = 1e-12);
     }

@@ -1,6 +1,10 @@
 //! Law of motion: gather contact forces per particle (fixed CSR order), add gravity, apply PFC's
 //! local non-viscous damping, and advance with central differences (leapfrog, PFC's scheme):
 //! v(t + dt/2) = v(t - dt/2) + F_d(t) / m dt,  x(t + dt) = x(t) + v(t + dt/2) dt.
+//!
+//! The damping sign is taken on the velocity at time t, estimated as v(t - dt/2) + F/m dt/2 (as
+//! YADE's NewtonIntegrator does): free fall then runs at exactly (1 - alpha) g from the first step,
+//! and bimix and YADE follow the same trajectory from the same cloud (tests/crosscheck.rs).
 
 use crate::dim::{Dim, Linear};
 use crate::engine::forces::Slots;
@@ -111,11 +115,13 @@ pub fn advance<D: Dim>(p: &mut Particles<D>, s: &Step<'_, D>, unbalanced: Option
         }
         let im = inv_mass[i];
         if im > 0.0 {
-            *v += local_damping(f, *v, s.alpha) * (im * s.dt);
+            let v_now = *v + f * (0.5 * im * s.dt);
+            *v += local_damping(f, v_now, s.alpha) * (im * s.dt);
             *x += *v * s.dt;
         }
         if s.rotations && inv_inertia[i] > 0.0 {
-            *w += local_damping(t, *w, s.alpha) * (inv_inertia[i] * s.dt);
+            let w_now = *w + t * (0.5 * inv_inertia[i] * s.dt);
+            *w += local_damping(t, w_now, s.alpha) * (inv_inertia[i] * s.dt);
         }
         let disp = (*x - nl.ref_pos[i]).norm_sq();
         let speed = v.norm_sq();

@@ -1,0 +1,174 @@
+//! Cross-code tests: recorded YADE / LIGGGHTS runs compared offline with bimix as it is now, the
+//! exporter round trip and short-time dynamics against a real YADE, and a live three-code run.
+//!
+//! Live tests need `yade` and `liggghts` on PATH (`apt-get install -y yade liggghts`). Without them
+//! they print a loud banner and do not pass as if they had run: under CI (CI set) or with
+//! BIMIX_REQUIRE_PEERS=1 they fail.
+
+use bimix::crosscheck::{read_rows, verdicts, Row};
+use bimix::export::{export_scene, Code};
+use bimix::sweep::SweepSpec;
+use std::path::Path;
+use std::process::Command;
+
+fn peers_or_explain(test: &str) -> bool {
+    let missing: Vec<&str> = ["yade", "liggghts"]
+        .into_iter()
+        .filter(|exe| Command::new("sh").arg("-c").arg(format!("command -v {exe}")).output().map(|o| !o.status.success()).unwrap_or(true))
+        .collect();
+    if missing.is_empty() {
+        return true;
+    }
+    let msg = format!(
+        "\n#####################################################################\n\
+         ## {test}: NOT RUN - {} not on PATH.\n\
+         ## Install with: apt-get update && apt-get install -y yade liggghts\n\
+         #####################################################################\n",
+        missing.join(" and ")
+    );
+    if std::env::var_os("CI").is_some() || std::env::var_os("BIMIX_REQUIRE_PEERS").is_some() {
+        panic!("{msg}");
+    }
+    eprintln!("{msg}");
+    false
+}
+
+/// Recorded peer runs (reference/crosscheck/*/crosscheck.csv) against bimix's current results for
+/// the same cases: every P within tolerance (seed-mean difference vs 3 sqrt(2/n) pooled spread,
+/// floors 0.005 porosity and 0.1 ZL).
+fn offline(name: &str, spec: SweepSpec) {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("reference/crosscheck").join(name);
+    let recorded = read_rows(&dir.join("crosscheck.csv")).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    spec.claim(out.path()).unwrap();
+    let mut rows: Vec<Row> = recorded.iter().filter(|r| r.code != "bimix").cloned().collect();
+    for c in spec.cases() {
+        let s = bimix::crosscheck::run_case(&spec, out.path(), &c, None).unwrap();
+        rows.push(Row::of(c.index, &s));
+    }
+    let v = verdicts(&rows);
+    assert!(v.len() >= 2 * spec.p_percent.len(), "both peers at every P: {}", v.len());
+    let report = bimix::crosscheck::report(&rows, &v, name);
+    eprintln!("{report}");
+    assert!(v.iter().all(|x| x.within), "outside tolerance:\n{report}");
+}
+
+#[test]
+fn recorded_peers_agree_with_bimix_2d() {
+    let s = bimix::crosscheck::scene(2, 2.0, Some(24.0), None, 1).unwrap();
+    offline("2d_alpha2_b24", SweepSpec::new(s, vec![0.0, 50.0, 100.0], 3).unwrap());
+}
+
+#[test]
+fn recorded_peers_agree_with_bimix_3d() {
+    let s = bimix::crosscheck::scene(3, 1.0, Some(8.0), None, 1).unwrap();
+    offline("3d_alpha1_b8", SweepSpec::new(s, vec![0.0, 50.0, 100.0], 2).unwrap());
+}
+
+fn tiny_scene(dim: u32) -> bimix::scene::Scene {
+    if dim == 2 {
+        bimix::crosscheck::scene(2, 1.0, Some(12.0), None, 1).unwrap()
+    } else {
+        bimix::crosscheck::scene(3, 1.0, Some(5.0), None, 1).unwrap()
+    }
+}
+
+/// What YADE reads back (zero steps): count, radii, positions, masses, inertia, stiffnesses,
+/// timestep, damping, gravity, walls.
+#[test]
+fn yade_reads_back_what_bimix_exported() {
+    if !peers_or_explain("yade_reads_back_what_bimix_exported") {
+        return;
+    }
+    for dim in [2, 3] {
+        let s = tiny_scene(dim);
+        let dir = tempfile::tempdir().unwrap();
+        let ex = dir.path().join("export");
+        let spec = export_scene(&s, Code::Yade, &ex).unwrap();
+        let out = dir.path().join("probe");
+        let driver = concat!(env!("CARGO_MANIFEST_DIR"), "/yade_scripts/prepare.py");
+        let o = Command::new("yade").args(["-n", "-x", driver]).arg(&ex).arg(&out).args(["--steps", "0"]).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let st: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("stiffness.json")).unwrap()).unwrap();
+        assert_eq!(st["pair_kn"].as_f64().unwrap(), spec.pair_kn);
+        assert_eq!(st["wall_kn"].as_f64().unwrap(), spec.wall_kn);
+        assert_eq!(st["pair_ks"].as_f64().unwrap(), spec.pair_ks);
+        assert!((st["dt"].as_f64().unwrap() - spec.dt).abs() <= 4.0 * f64::EPSILON * spec.dt, "dt");
+        assert_eq!(st["damping"].as_f64().unwrap(), spec.local_damping);
+        assert_eq!(st["walls"].as_array().unwrap().len(), spec.walls.len());
+        let mut r = csv::Reader::from_path(out.join("bodies.csv")).unwrap();
+        let exported = bimix::io::read_particles(&ex.join("particles.csv")).unwrap();
+        let rows: Vec<Vec<f64>> = r.records().map(|x| x.unwrap().iter().map(|v| v.parse().unwrap()).collect()).collect();
+        assert_eq!(rows.len(), exported.len());
+        let rho = spec.density;
+        for (y, e) in rows.iter().zip(&exported) {
+            assert_eq!(y[1], e.radius);
+            assert_eq!((y[4], y[5]), (e.x, e.y));
+            let (m, i) = if dim == 2 {
+                let m = rho * std::f64::consts::PI * e.radius.powi(2);
+                (m, 0.5 * m * e.radius.powi(2))
+            } else {
+                let m = rho * 4.0 / 3.0 * std::f64::consts::PI * e.radius.powi(3);
+                (m, 0.4 * m * e.radius.powi(2))
+            };
+            assert!((y[2] - m).abs() <= 1e-12 * m && (y[3] - i).abs() <= 1e-12 * i, "mass/inertia of {}", e.id);
+        }
+    }
+}
+
+/// Same cloud, same dt, same law: YADE and bimix follow the same trajectory until round-off
+/// differences grow. Measured on this case: the largest distance is 0 after 4000 steps, 2e-15 m
+/// after 8000 (first impacts on the floor and between particles included), then grows
+/// exponentially as collisions amplify the round-off (2e-9 m at 9000, 3e-5 m at 15000): chaos,
+/// not a model difference. So: after 8000 steps every particle within 1e-12 m.
+#[test]
+fn yade_and_bimix_follow_the_same_early_trajectory() {
+    if !peers_or_explain("yade_and_bimix_follow_the_same_early_trajectory") {
+        return;
+    }
+    let s = tiny_scene(2);
+    let dir = tempfile::tempdir().unwrap();
+    let ex = dir.path().join("export");
+    export_scene(&s, Code::Yade, &ex).unwrap();
+    let steps = 8000;
+    let out = dir.path().join("probe");
+    let driver = concat!(env!("CARGO_MANIFEST_DIR"), "/yade_scripts/prepare.py");
+    let o = Command::new("yade").args(["-n", "-x", driver]).arg(&ex).arg(&out).args(["--steps", &steps.to_string()]).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mut sim = bimix::protocol::build::build::<bimix::dim::D2>(&s).unwrap();
+    sim.run(steps).unwrap();
+    let touching = sim.contacts().len();
+    let mut r = csv::Reader::from_path(out.join("bodies.csv")).unwrap();
+    let mut worst: f64 = 0.0;
+    for (k, rec) in r.records().enumerate() {
+        let y: Vec<f64> = rec.unwrap().iter().map(|v| v.parse().unwrap()).collect();
+        let p = sim.particles.pos[k];
+        worst = worst.max(((y[4] - p.x).powi(2) + (y[5] - p.y).powi(2)).sqrt());
+    }
+    eprintln!("after {steps} steps: {touching} contacts, largest YADE-bimix distance {worst:.3e} m");
+    assert!(touching > 0, "the window must include impacts");
+    assert!(worst < 1e-12, "trajectories differ by {worst} m");
+}
+
+/// One tiny case through all three codes for real: each reaches the target stress and a dense
+/// frictionless packing, measured by bimix's code.
+#[test]
+fn live_three_code_run_on_a_tiny_case() {
+    if !peers_or_explain("live_three_code_run_on_a_tiny_case") {
+        return;
+    }
+    let s = tiny_scene(2);
+    let spec = SweepSpec::new(s, vec![50.0], 1).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let (rows, v) = bimix::crosscheck::run(&spec, dir.path(), &[Code::Yade, Code::Liggghts], 3).unwrap();
+    assert_eq!(rows.len(), 3);
+    for r in &rows {
+        assert!((r.stress_top_pa - 1e5).abs() < 2e3, "{}: stress {}", r.code, r.stress_top_pa);
+        assert!(r.z > 3.5 && r.z < 4.6, "{}: Z {}", r.code, r.z);
+        assert!(r.porosity > 0.07 && r.porosity < 0.22, "{}: porosity {}", r.code, r.porosity);
+    }
+    assert_eq!(v.len(), 2);
+    for f in ["crosscheck.csv", "crosscheck.md", "crosscheck_zl_vs_p.png", "crosscheck_porosity_vs_p.svg"] {
+        assert!(dir.path().join(f).exists(), "{f}");
+    }
+}
