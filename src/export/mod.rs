@@ -8,7 +8,7 @@
 
 pub mod liggghts;
 
-use crate::dim::{Dim, Linear, D2, D3};
+use crate::dim::{Dim, D2, D3};
 use crate::engine::Simulation;
 use crate::error::{BimixError, Result};
 use crate::io::results::particle_rows;
@@ -150,27 +150,6 @@ impl ExportSpec {
     }
 }
 
-fn assembly_of<D: Dim>(sim: &Simulation<D>) -> Assembly {
-    let p = &sim.particles;
-    Assembly {
-        dim: D::D,
-        kind: p.kind.clone(),
-        radius: p.radius.clone(),
-        pos: p
-            .pos
-            .iter()
-            .map(|x| {
-                let mut a = [0.0; 3];
-                for k in 0..D::D {
-                    a[k] = x.comp(k);
-                }
-                a
-            })
-            .collect(),
-        contacts: vec![],
-    }
-}
-
 /// Write the generated (not yet deposited) scene for `code` into `out`.
 pub fn export_scene(s: &Scene, code: Code, out: &Path) -> Result<ExportSpec> {
     match s.dim {
@@ -182,7 +161,7 @@ pub fn export_scene(s: &Scene, code: Code, out: &Path) -> Result<ExportSpec> {
 fn export_in<D: Dim>(s: &Scene, code: Code, out: &Path) -> Result<ExportSpec> {
     let sim = build::<D>(s)?;
     let spec = ExportSpec::of(s, &sim, code)?;
-    let a = assembly_of(&sim);
+    let a = Assembly::of(&sim, vec![]);
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in particle_rows(&a) {
         w.serialize(r).map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })?;

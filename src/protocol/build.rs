@@ -78,7 +78,7 @@ pub fn build<D: Dim>(s: &Scene) -> Result<Simulation<D>> {
         }
         k
     };
-    order.sort_by_key(|&i| (key(i), i));
+    order.sort_by_cached_key(|&i| (key(i), i));
     let conv = mass_convention(s);
     let mut p = Particles::<D>::new();
     for &i in &order {

@@ -71,6 +71,30 @@ pub struct Assembly {
     pub contacts: Vec<ContactRecord>,
 }
 
+impl Assembly {
+    /// The particles of a simulation (positions padded to 3 components) with given contacts.
+    pub fn of<D: Dim>(sim: &Simulation<D>, contacts: Vec<ContactRecord>) -> Assembly {
+        let p = &sim.particles;
+        Assembly {
+            dim: D::D,
+            kind: p.kind.clone(),
+            radius: p.radius.clone(),
+            pos: p
+                .pos
+                .iter()
+                .map(|x| {
+                    let mut a = [0.0; 3];
+                    for k in 0..D::D {
+                        a[k] = x.comp(k);
+                    }
+                    a
+                })
+                .collect(),
+            contacts,
+        }
+    }
+}
+
 pub struct Prepared {
     pub scene: Scene,
     pub summary: Summary,
@@ -185,22 +209,5 @@ pub fn measure<D: Dim>(
         threads,
         version: env!("CARGO_PKG_VERSION").into(),
     };
-    let assembly = Assembly {
-        dim: D::D,
-        kind: p.kind.clone(),
-        radius: p.radius.clone(),
-        pos: p
-            .pos
-            .iter()
-            .map(|x| {
-                let mut a = [0.0; 3];
-                for k in 0..D::D {
-                    a[k] = x.comp(k);
-                }
-                a
-            })
-            .collect(),
-        contacts,
-    };
-    Ok((summary, assembly))
+    Ok((summary, Assembly::of(sim, contacts)))
 }
