@@ -51,7 +51,18 @@ fn top_stl(spec: &ExportSpec, zlo: f64, zhi: f64) -> String {
     s
 }
 
+/// LIGGGHTS type of each kind: small 1, large 2; with no small particles (P = 100 %) the large
+/// are type 1, since LIGGGHTS requires the types in use to start at 1.
+pub fn large_type(a: &Assembly) -> u32 {
+    if a.kind.iter().any(|&k| k == Kind::Small) {
+        2
+    } else {
+        1
+    }
+}
+
 pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path) -> Result<()> {
+    let lt = large_type(a);
     let b = spec.box_width;
     let top = spec.walls[spec.top_wall].position;
     let mut s = String::new();
@@ -65,7 +76,7 @@ pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path) -> Result<()> {
     }
     let _ = writeln!(s, "Atoms\n");
     for i in 0..a.pos.len() {
-        let t = if a.kind[i] == Kind::Large { 2 } else { 1 };
+        let t = if a.kind[i] == Kind::Large { lt } else { 1 };
         let p = a.pos[i];
         let _ = writeln!(s, "{} {t} {:e} {:e} {:e} {:e} {:e}", i + 1, 2.0 * a.radius[i], density_for(spec, a.radius[i]), p[0], p[1], p[2]);
     }
@@ -82,9 +93,11 @@ pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path) -> Result<()> {
         ("ks_pp", spec.pair_ks),
         ("kn_pw", spec.wall_kn),
         ("ks_pw", spec.wall_ks),
-        ("mu_ss", spec.friction_ss),
-        ("mu_ls", spec.friction_ls),
-        ("mu_ll", spec.friction_ll),
+        // Friction by LIGGGHTS type pair (types 1, 2 as mapped above).
+        ("mu_11", if lt == 1 { spec.friction_ll } else { spec.friction_ss }),
+        ("mu_12", spec.friction_ls),
+        ("mu_22", spec.friction_ll),
+        ("large_type", lt as f64),
         ("mu_w", spec.friction_wall),
         ("width", b),
         ("top0", top),

@@ -72,6 +72,9 @@ pub struct PeerRun {
     pub unbalanced_ratio: f64,
     pub wall_seconds: f64,
     pub threads: usize,
+    /// LIGGGHTS only: the atom type of large particles in atoms.dump (2, or 1 with no small ones).
+    #[serde(default)]
+    pub large_type: Option<f64>,
 }
 
 /// Measure a peer's result folder (particles.csv, run.json, scene.toml) with bimix's code: the
@@ -82,7 +85,8 @@ pub fn measure_peer(dir: &Path) -> Result<crate::protocol::prepare::Summary> {
     let run: PeerRun = serde_json::from_str(&text).map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() })?;
     let s = load_scene(dir)?;
     if !dir.join("particles.csv").exists() && dir.join("atoms.dump").exists() {
-        dump_to_particles(&dir.join("atoms.dump"), &dir.join("particles.csv"), s.dim)?;
+        let lt = run.large_type.unwrap_or(2.0) as i64;
+        dump_to_particles(&dir.join("atoms.dump"), &dir.join("particles.csv"), s.dim, lt)?;
     }
     match s.dim {
         2 => measure_peer_in::<crate::dim::D2>(dir, &run),
@@ -104,8 +108,8 @@ fn measure_peer_in<D: Dim>(dir: &Path, run: &PeerRun) -> Result<crate::protocol:
 }
 
 /// Convert a LIGGGHTS `write_dump ... custom id type radius x y z` file to particles.csv
-/// (ids from 0, types 1 small / 2 large).
-pub fn dump_to_particles(dump: &Path, csv_path: &Path, dim: u32) -> Result<()> {
+/// (ids from 0; `large_type` is the type of the large particles).
+pub fn dump_to_particles(dump: &Path, csv_path: &Path, dim: u32, large_type: i64) -> Result<()> {
     let text = std::fs::read_to_string(dump).map_err(|e| BimixError::io(dump, e))?;
     let bad = |d: String| BimixError::Input { what: dump.display().to_string(), detail: d };
     let start = text.find("ITEM: ATOMS").ok_or_else(|| bad("no ITEM: ATOMS section".into()))?;
@@ -122,7 +126,7 @@ pub fn dump_to_particles(dump: &Path, csv_path: &Path, dim: u32) -> Result<()> {
         }
         rows.push(crate::io::ParticleRow {
             id: f[0] as usize - 1,
-            kind: if f[1] as i64 == 2 { "large".into() } else { "small".into() },
+            kind: if f[1] as i64 == large_type { "large".into() } else { "small".into() },
             radius: f[2],
             x: f[3],
             y: f[4],
