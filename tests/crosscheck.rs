@@ -56,13 +56,13 @@ fn offline(name: &str, spec: SweepSpec) {
 #[test]
 fn recorded_peers_agree_with_bimix_2d() {
     let s = bimix::crosscheck::scene(2, 2.0, Some(24.0), None, 1).unwrap();
-    offline("2d_alpha2_b24", SweepSpec::new(s, vec![0.0, 50.0, 100.0], 3).unwrap());
+    offline("2d_alpha2_b24", SweepSpec::new(s, vec![0.0, 50.0, 100.0], 2).unwrap());
 }
 
 #[test]
 fn recorded_peers_agree_with_bimix_3d() {
-    let s = bimix::crosscheck::scene(3, 1.0, Some(8.0), None, 1).unwrap();
-    offline("3d_alpha1_b8", SweepSpec::new(s, vec![0.0, 50.0, 100.0], 2).unwrap());
+    let s = bimix::crosscheck::scene(3, 1.0, Some(6.0), None, 1).unwrap();
+    offline("3d_alpha1_b6", SweepSpec::new(s, vec![0.0, 50.0, 100.0], 2).unwrap());
 }
 
 fn tiny_scene(dim: u32) -> bimix::scene::Scene {

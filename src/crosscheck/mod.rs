@@ -15,7 +15,7 @@ use crate::export::{export_scene, Code};
 use crate::io::{read_summary, write_atomic, write_prepared};
 use crate::plot::{Chart, Series};
 use crate::protocol::load::measure_peer;
-use crate::protocol::prepare::{prepare, Summary};
+use crate::protocol::prepare::{prepare_on_current_pool, Summary};
 use crate::protocol::Silent;
 use crate::scene::Scene;
 use crate::sweep::SweepSpec;
@@ -82,7 +82,7 @@ pub fn run_case(spec: &SweepSpec, out: &Path, case: &crate::sweep::Case, code: O
             if dir.join("summary.json").exists() {
                 return read_summary(&dir.join("summary.json"));
             }
-            let p = prepare(&scene, 1, &Silent)?;
+            let p = prepare_on_current_pool(&scene, &Silent)?;
             write_prepared(&dir, &p)?;
             Ok(p.summary)
         }

@@ -115,6 +115,18 @@ pub fn prepare(scene: &Scene, threads: usize, monitor: &dyn Monitor) -> Result<P
     })
 }
 
+/// Run a case on the rayon pool this is called from (no pool of its own): for sweeps, where a
+/// nested pool per case would leave the outer worker spinning while it waits. Results do not
+/// depend on the pool (the engine is deterministic).
+pub fn prepare_on_current_pool(scene: &Scene, monitor: &dyn Monitor) -> Result<Prepared> {
+    scene.validate()?;
+    let used = rayon::current_num_threads();
+    match scene.dim {
+        2 => prepare_in::<D2>(scene, used, monitor),
+        _ => prepare_in::<D3>(scene, used, monitor),
+    }
+}
+
 fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Result<Prepared> {
     let t0 = Instant::now();
     let mut sim = build::<D>(s)?;

@@ -11,7 +11,7 @@ pub mod curves;
 
 use crate::error::{BimixError, Result};
 use crate::io::{read_summary, write_atomic, write_prepared};
-use crate::protocol::prepare::{prepare, Summary};
+use crate::protocol::prepare::{prepare, prepare_on_current_pool, Summary};
 use crate::protocol::Silent;
 use crate::scene::Scene;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -124,7 +124,9 @@ impl SweepSpec {
         if let Some(s) = self.finished(out, c)? {
             return Ok(s);
         }
-        let p = prepare(&self.case_scene(c), threads, &Silent)
+        // threads <= 1: run on the caller's pool (a sweep's workers), not a nested one.
+        let scene = self.case_scene(c);
+        let p = if threads <= 1 { prepare_on_current_pool(&scene, &Silent) } else { prepare(&scene, threads, &Silent) }
             .map_err(|e| BimixError::Input { what: format!("case {} (P = {}%, seed {})", c.index, c.p_percent, c.seed), detail: e.to_string() })?;
         write_prepared(&self.case_dir(out, c), &p)?;
         Ok(p.summary)
