@@ -4,8 +4,11 @@
 //! Each code follows its own trajectory from the same initial cloud (granular packings are
 //! chaotic: round-off differences grow), so agreement is statistical: per P, the seed-mean of a
 //! peer must lie within the tolerance of bimix's seed-mean, with the tolerance derived from the
-//! seed spread: tol = max(3 sqrt(2/n) s, floor), s the pooled standard deviation over seeds, floor
-//! 0.005 for porosity and 0.1 for ZL (the aims of issue 4).
+//! seed spread: tol = max(t sqrt(2/n) s, floor), s the pooled standard deviation over n seeds per
+//! code, t the two-sided 99 % Student quantile for 2n - 2 degrees of freedom (a two-sample t test:
+//! with 2 seeds the spread itself is known to one degree of freedom, so t = 9.9, not 3), floors
+//! 0.005 for porosity and 0.1 for ZL (the aims of issue 4). More seeds tighten it quickly (t = 4.6
+//! at 3 seeds, 3.4 at 5).
 
 pub mod peers;
 
@@ -145,7 +148,7 @@ pub fn verdicts(rows: &[Row]) -> Vec<Verdict> {
                 let (sa, sb) = (mean_std(a).1, mean_std(b).1);
                 ((sa * sa + sb * sb) / 2.0).sqrt()
             };
-            let k = 3.0 * (2.0 / n).sqrt();
+            let k = student_t_99(2.0 * n - 2.0) * (2.0 / n).sqrt();
             let tol_p = (k * pooled(&bp, &cp)).max(0.005);
             let tol_z = (k * pooled(&bz, &cz)).max(0.1);
             let (mp, mz) = (mean_std(&cp).0, mean_std(&cz).0);
@@ -169,10 +172,31 @@ pub fn verdicts(rows: &[Row]) -> Vec<Verdict> {
     out
 }
 
+/// Two-sided 99 % quantile of Student's t distribution (t_0.995) for `df` degrees of freedom.
+pub fn student_t_99(df: f64) -> f64 {
+    const T: [f64; 30] = [
+        63.657, 9.925, 5.841, 4.604, 4.032, 3.707, 3.499, 3.355, 3.250, 3.169, 3.106, 3.055, 3.012, 2.977, 2.947,
+        2.921, 2.898, 2.878, 2.861, 2.845, 2.831, 2.819, 2.807, 2.797, 2.787, 2.779, 2.771, 2.763, 2.756, 2.750,
+    ];
+    if df < 1.0 {
+        return f64::INFINITY;
+    }
+    let k = df.floor() as usize;
+    if k <= 30 {
+        T[k - 1]
+    } else {
+        2.576 // normal limit
+    }
+}
+
 pub fn report(rows: &[Row], v: &[Verdict], title: &str) -> String {
     let mut md = String::new();
     let _ = writeln!(md, "# Cross-code check: {title}\n");
-    let _ = writeln!(md, "Seed-means per P; d = peer - bimix; tolerance max(3 sqrt(2/n) s_pooled, floor) with floors 0.005 (porosity), 0.1 (ZL).\n");
+    let _ = writeln!(
+        md,
+        "Seed-means per P; d = peer - bimix; tolerance max(t sqrt(2/n) s_pooled, floor), t the two-sided 99 % Student \
+         quantile for 2n - 2 degrees of freedom, floors 0.005 (porosity) and 0.1 (ZL).\n"
+    );
     let _ = writeln!(md, "| P (%) | code | seeds | porosity | bimix | d | tol | ZL | bimix | d | tol | verdict |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     for x in v {
@@ -320,4 +344,53 @@ pub fn scene(dim: u32, alpha: f64, box_mm: Option<f64>, kn: Option<f64>, seed: u
 
 pub fn default_out(dim: u32, alpha: f64) -> PathBuf {
     PathBuf::from(format!("out/crosscheck_{dim}d_alpha{alpha}"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(code: &str, p: f64, seed: u64, por: f64, zl: f64) -> Row {
+        Row {
+            case: 0,
+            p_percent: p,
+            seed,
+            code: code.into(),
+            porosity: por,
+            porosity_bulk: por,
+            zl,
+            zs: 0.0,
+            z: 4.0,
+            stress_top_pa: 1e5,
+            steps: 1,
+            wall_seconds: 1.0,
+            particle_steps_per_second: 1.0,
+            version: "t".into(),
+        }
+    }
+
+    #[test]
+    fn verdict_uses_the_t_quantile_and_the_floors() {
+        // Identical spreads 0.01 in porosity: pooled s = 0.00707, n = 2, t(2 df) = 9.925.
+        let rows = vec![
+            row("bimix", 50.0, 1, 0.12, 1.5),
+            row("bimix", 50.0, 2, 0.13, 1.5),
+            row("yade", 50.0, 1, 0.15, 1.5),
+            row("yade", 50.0, 2, 0.16, 1.75),
+        ];
+        let v = verdicts(&rows);
+        assert_eq!(v.len(), 1);
+        let tol = 9.925 * (0.01f64 / 2f64.sqrt()) * 1.0;
+        assert!((v[0].tol_porosity - tol).abs() < 1e-12, "{}", v[0].tol_porosity);
+        assert!((v[0].d_porosity - 0.03).abs() < 1e-12);
+        // ZL: bimix spread 0, yade spread 0.177 -> pooled 0.125; tol = 9.925 * 0.125 = 1.24 > 0.1 floor.
+        assert!(v[0].within);
+        // A large offset with no spread falls back to the floors and fails.
+        let rows = vec![row("bimix", 0.0, 1, 0.12, 0.0), row("bimix", 0.0, 2, 0.12, 0.0), row("liggghts", 0.0, 1, 0.13, 0.0), row("liggghts", 0.0, 2, 0.13, 0.0)];
+        let v = verdicts(&rows);
+        assert_eq!(v[0].tol_porosity, 0.005);
+        assert!(!v[0].within);
+        assert_eq!(student_t_99(4.0), 4.604);
+        assert_eq!(student_t_99(100.0), 2.576);
+    }
 }
