@@ -22,6 +22,10 @@ pub enum BimixError {
     #[error("external code `{code}`: {detail}")]
     External { code: String, detail: String },
 
+    /// The caller asked to stop (Ctrl-C in Python): nothing half-written was left behind.
+    #[error("interrupted during {stage} at step {step}")]
+    Interrupted { stage: String, step: u64 },
+
     #[error("i/o on {path}: {source}")]
     Io { path: String, source: std::io::Error },
 }

@@ -15,6 +15,7 @@
 
 pub mod analysis;
 pub mod bench;
+pub mod cli;
 pub mod crosscheck;
 pub mod dim;
 pub mod export;
@@ -31,3 +32,6 @@ pub mod scene;
 pub mod sweep;
 
 pub use error::{BimixError, Result};
+
+#[cfg(feature = "python")]
+mod python;

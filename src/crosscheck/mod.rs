@@ -19,7 +19,7 @@ use crate::io::{read_summary, write_atomic, write_prepared};
 use crate::plot::{Chart, Series};
 use crate::protocol::load::measure_peer;
 use crate::protocol::prepare::{prepare_on_current_pool, Summary};
-use crate::protocol::Silent;
+use crate::protocol::{Monitor, Silent};
 use crate::scene::Scene;
 use crate::sweep::SweepSpec;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -77,6 +77,12 @@ fn code_name(c: Code) -> &'static str {
 
 /// Run one case in one code (reusing a finished result), returning bimix's measurement of it.
 pub fn run_case(spec: &SweepSpec, out: &Path, case: &crate::sweep::Case, code: Option<Code>) -> Result<Summary> {
+    run_case_with(spec, out, case, code, &Silent)
+}
+
+/// `run_case` with a monitor: a bimix run stops at its next check when cancelled (a peer run
+/// in progress is left to finish: its result is kept for the resume).
+pub fn run_case_with(spec: &SweepSpec, out: &Path, case: &crate::sweep::Case, code: Option<Code>, monitor: &dyn Monitor) -> Result<Summary> {
     let scene = spec.case_scene(case);
     let base = spec.case_dir(out, case);
     match code {
@@ -85,7 +91,7 @@ pub fn run_case(spec: &SweepSpec, out: &Path, case: &crate::sweep::Case, code: O
             if dir.join("summary.json").exists() {
                 return read_summary(&dir.join("summary.json"));
             }
-            let p = prepare_on_current_pool(&scene, &Silent)?;
+            let p = prepare_on_current_pool(&scene, monitor)?;
             write_prepared(&dir, &p)?;
             Ok(p.summary)
         }
@@ -277,6 +283,11 @@ pub fn charts(out: &Path, rows: &[Row], dim: u32) -> Result<()> {
 /// Run every case in every code (bimix always), `jobs` processes at a time, and write
 /// crosscheck.csv, crosscheck.md and the overlay charts.
 pub fn run(spec: &SweepSpec, out: &Path, codes: &[Code], jobs: usize) -> Result<(Vec<Row>, Vec<Verdict>)> {
+    run_with(spec, out, codes, jobs, &Silent)
+}
+
+/// `run` with a monitor for cancellation (finished runs stay on disk; a rerun resumes).
+pub fn run_with(spec: &SweepSpec, out: &Path, codes: &[Code], jobs: usize, monitor: &dyn Monitor) -> Result<(Vec<Row>, Vec<Verdict>)> {
     for &c in codes {
         peers::locate(c)?;
     }
@@ -300,9 +311,15 @@ pub fn run(spec: &SweepSpec, out: &Path, codes: &[Code], jobs: usize) -> Result<
             .par_iter()
             .with_max_len(1)
             .map(|&(k, code)| {
-                let r = run_case(spec, out, &cases[k], code).map(|s| Row::of(k, &s)).map_err(|e| BimixError::Input {
+                if monitor.cancelled() {
+                    return Err(BimixError::Interrupted { stage: format!("crosscheck case {k}"), step: 0 });
+                }
+                let r = run_case_with(spec, out, &cases[k], code, monitor).map(|s| Row::of(k, &s)).map_err(|e| match e {
+                    e @ BimixError::Interrupted { .. } => e,
+                    e => BimixError::Input {
                     what: format!("case {k} (P = {}%, seed {}) in {}", cases[k].p_percent, cases[k].seed, code.map_or("bimix", code_name)),
                     detail: e.to_string(),
+                    },
                 });
                 bar.inc(1);
                 r

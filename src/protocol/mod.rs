@@ -18,6 +18,10 @@ use serde::Serialize;
 pub trait Monitor: Sync {
     fn stage(&self, _name: &str) {}
     fn tick(&self, _step: u64, _message: &str) {}
+    /// Polled at every convergence check: true stops the stage with `BimixError::Interrupted`.
+    fn cancelled(&self) -> bool {
+        false
+    }
 }
 
 pub struct Silent;
@@ -52,6 +56,9 @@ pub fn run_until<D: Dim>(
         sim.step(true)?;
         let (ok, msg) = done(sim);
         monitor.tick(sim.step - start, &msg);
+        if monitor.cancelled() {
+            return Err(BimixError::Interrupted { stage: name.into(), step: sim.step });
+        }
         if ok {
             return Ok(sim.step - start);
         }

@@ -286,9 +286,6 @@ impl Scene {
 
     /// Check every value a run depends on; the error names the field and the value.
     pub fn validate(&self) -> Result<()> {
-        fn bad(field: &str, value: impl ToString, why: &str) -> BimixError {
-            BimixError::Invalid { field: field.into(), value: value.to_string(), why: why.into() }
-        }
         fn pos(field: &str, v: f64) -> Result<()> {
             if v.is_finite() && v > 0.0 { Ok(()) } else { Err(bad(field, v, "must be a positive number")) }
         }
@@ -438,6 +435,55 @@ const FIELD_DOCS: &[(&str, &str)] = &[
     ("guard.max_overlap_fraction", "stop when an overlap exceeds this fraction of the smaller radius"),
     ("guard.max_speed", "stop when a particle moves faster (energy blow-up)"),
 ];
+
+fn bad(field: &str, value: impl ToString, why: &str) -> BimixError {
+    BimixError::invalid(field, value, why)
+}
+
+/// One case as the CLI flags or the Python keywords give it: a scene from a file (`base`) with
+/// some of these replaced, or, without a file, the defaults of (dim, alpha, P).
+#[derive(Clone, Debug, Default)]
+pub struct CaseOptions {
+    pub dim: Option<u32>,
+    pub alpha: Option<f64>,
+    pub p_percent: Option<f64>,
+    pub box_mm: Option<f64>,
+    pub kn: Option<f64>,
+    pub seed: Option<u64>,
+}
+
+impl Scene {
+    /// The scene of a case, validated. `prefix` is how the caller spells option names in errors
+    /// ("--" for the CLI's `--alpha`, "" for Python's `alpha=`).
+    pub fn for_case(base: Option<Scene>, c: &CaseOptions, prefix: &str) -> Result<Scene> {
+        let name = |f: &str| format!("{prefix}{f}");
+        let mut s = match base {
+            Some(s) => {
+                if let Some(d) = c.dim {
+                    if d != s.dim {
+                        return Err(bad(&name("dim"), d, &format!("the scene file says dim = {}", s.dim)));
+                    }
+                }
+                s
+            }
+            None => {
+                let dim = c.dim.ok_or_else(|| bad(&name("dim"), "(missing)", "give dim 2 or 3, or a scene"))?;
+                if dim != 2 && dim != 3 {
+                    return Err(bad(&name("dim"), dim, "must be 2 or 3"));
+                }
+                let alpha = c.alpha.ok_or_else(|| bad(&name("alpha"), "(missing)", "give the size ratio DL/DS"))?;
+                let p = c.p_percent.ok_or_else(|| bad(&name("p"), "(missing)", "give P, the large content by mass in percent"))?;
+                if !(alpha.is_finite() && alpha >= 1.0) {
+                    return Err(bad(&name("alpha"), alpha, "the size ratio DL/DS must be >= 1"));
+                }
+                Scene::default_for(dim, alpha, p)
+            }
+        };
+        s.override_with(&Overrides { alpha: c.alpha, p_percent: c.p_percent, box_mm: c.box_mm, kn: c.kn, seed: c.seed });
+        s.validate()?;
+        Ok(s)
+    }
+}
 
 /// Command-line overrides of a scene.
 #[derive(Clone, Debug, Default)]

@@ -12,7 +12,7 @@ pub mod curves;
 use crate::error::{BimixError, Result};
 use crate::io::{read_summary, write_atomic, write_prepared};
 use crate::protocol::prepare::{prepare, prepare_on_current_pool, Summary};
-use crate::protocol::Silent;
+use crate::protocol::{Monitor, Silent};
 use crate::scene::Scene;
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -121,13 +121,22 @@ impl SweepSpec {
 
     /// Run one case (or reuse it when finished).
     pub fn run_case(&self, out: &Path, c: &Case, threads: usize) -> Result<Summary> {
+        self.run_case_with(out, c, threads, &Silent)
+    }
+
+    /// `run_case` with a monitor (progress, and cancellation from the Python module).
+    pub fn run_case_with(&self, out: &Path, c: &Case, threads: usize, monitor: &dyn Monitor) -> Result<Summary> {
         if let Some(s) = self.finished(out, c)? {
             return Ok(s);
         }
         // threads <= 1: run on the caller's pool (a sweep's workers), not a nested one.
         let scene = self.case_scene(c);
-        let p = if threads <= 1 { prepare_on_current_pool(&scene, &Silent) } else { prepare(&scene, threads, &Silent) }
-            .map_err(|e| BimixError::Input { what: format!("case {} (P = {}%, seed {})", c.index, c.p_percent, c.seed), detail: e.to_string() })?;
+        let p = if threads <= 1 { prepare_on_current_pool(&scene, monitor) } else { prepare(&scene, threads, monitor) }
+            .map_err(|e| match e {
+                // An interruption is the caller's, not the case's: keep it recognisable.
+                BimixError::Interrupted { .. } => e,
+                e => BimixError::Input { what: format!("case {} (P = {}%, seed {})", c.index, c.p_percent, c.seed), detail: e.to_string() },
+            })?;
         write_prepared(&self.case_dir(out, c), &p)?;
         Ok(p.summary)
     }
@@ -135,6 +144,11 @@ impl SweepSpec {
     /// Run every unfinished case, `jobs` at a time (each on `threads` threads), then collect.
     /// Results do not depend on jobs or threads (the engine is deterministic).
     pub fn run(&self, out: &Path, jobs: usize, threads: usize, label: &str) -> Result<Vec<Summary>> {
+        self.run_with(out, jobs, threads, label, &Silent)
+    }
+
+    /// `run` with a monitor for cancellation: finished cases stay on disk, so a rerun resumes.
+    pub fn run_with(&self, out: &Path, jobs: usize, threads: usize, label: &str, monitor: &dyn Monitor) -> Result<Vec<Summary>> {
         self.claim(out)?;
         let cases = self.cases();
         let done = cases.iter().filter(|c| self.finished(out, c).ok().flatten().is_some()).count();
@@ -154,7 +168,11 @@ impl SweepSpec {
                 .with_max_len(1)
                 .map(|c| {
                     let was_done = self.finished(out, c).ok().flatten().is_some();
-                    let r = self.run_case(out, c, threads);
+                    let r = if monitor.cancelled() {
+                        Err(BimixError::Interrupted { stage: format!("{label} case {}", c.index), step: 0 })
+                    } else {
+                        self.run_case_with(out, c, threads, monitor)
+                    };
                     if !was_done {
                         bar.inc(1);
                         bar.set_message(format!("P {}% seed {}", c.p_percent, c.seed));

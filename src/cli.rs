@@ -1,0 +1,399 @@
+//! The `bimix` command line: parsed by clap, shared by the binary (`src/main.rs`) and the Python
+//! module's `bimix` script.
+
+use crate::dim::{D2, D3};
+use crate::error::{BimixError, Result};
+use crate::protocol::{prepare::prepare, Monitor};
+use crate::scene::{CaseOptions, Scene};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::PathBuf;
+use std::time::Duration;
+
+#[derive(Parser)]
+#[command(name = "bimix", version, about = "DEM and cross-code validation for binary granular mixtures")]
+struct Cli {
+    /// Without a command: the embedded default job (`bimix demo`).
+    #[command(subcommand)]
+    cmd: Option<Cmd>,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// The embedded default: a small reproduction (2D alpha 2 and 3D alpha 1.4, P = 50 %).
+    Demo {
+        #[arg(long, default_value = "out/demo")]
+        out: PathBuf,
+    },
+    /// Prepare one case: deposit, compress to the target stress, measure.
+    Prepare {
+        #[command(flatten)]
+        case: CaseArgs,
+        /// Worker threads (0 = all cores).
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Output folder.
+        #[arg(long, default_value = "out/prepare")]
+        out: PathBuf,
+        /// A TOML scene with every parameter; flags override it.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+    },
+    /// Run `prepare` over P (and seeds); resumes, and writes curves.csv and charts.
+    Sweep {
+        #[arg(long)]
+        dim: Option<u32>,
+        #[arg(long)]
+        alpha: Option<f64>,
+        /// P values in percent, comma-separated.
+        #[arg(long = "p", value_delimiter = ',', default_value = "0,10,20,30,40,50,60,70,80,90,100")]
+        p_list: Vec<f64>,
+        #[arg(long = "box-mm")]
+        box_mm: Option<f64>,
+        #[arg(long)]
+        kn: Option<f64>,
+        /// First seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Seeds per P (seed, seed + 1, ...).
+        #[arg(long, default_value_t = 1)]
+        seeds: u64,
+        #[arg(long, default_value = "out/sweep")]
+        out: PathBuf,
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        /// List the cases (index, P, seed, folder, finished) and exit.
+        #[arg(long)]
+        plan: bool,
+        /// Run only case K (e.g. from a Slurm array task), then exit.
+        #[arg(long = "case")]
+        case_index: Option<usize>,
+        /// Cases run at once (each on --threads threads).
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
+    },
+    /// Regenerate Table 6 (2D) or 7 (3D) beside the paper's values.
+    Tables {
+        #[arg(long)]
+        table: u32,
+        #[arg(long, value_enum, default_value = "reduced")]
+        scale: crate::analysis::tables::Scale,
+        #[arg(long, default_value_t = 1)]
+        seeds: u64,
+        /// Restrict to some of the table's alphas (comma-separated).
+        #[arg(long, value_delimiter = ',')]
+        alphas: Option<Vec<f64>>,
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Write a case's scene (the generated cloud, walls, materials, stages) for YADE or LIGGGHTS.
+    Export {
+        #[arg(long, value_enum)]
+        to: crate::export::Code,
+        #[command(flatten)]
+        case: CaseArgs,
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        #[arg(long, default_value = "out/export")]
+        out: PathBuf,
+    },
+    /// Run the same scenes in bimix and the peer codes and compare them case by case.
+    Crosscheck {
+        #[arg(long)]
+        dim: u32,
+        #[arg(long)]
+        alpha: f64,
+        #[arg(long = "p", value_delimiter = ',', default_value = "0,25,50,75,100")]
+        p_list: Vec<f64>,
+        #[arg(long = "box-mm")]
+        box_mm: Option<f64>,
+        /// Particle normal stiffness, N/m (3D default 4e4: the peers need a constant stiffness).
+        #[arg(long)]
+        kn: Option<f64>,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(long, default_value_t = 2)]
+        seeds: u64,
+        /// Codes besides bimix (always run).
+        #[arg(long, value_delimiter = ',', default_value = "yade,liggghts")]
+        codes: Vec<String>,
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
+    /// Measure a peer code's result folder (particles.csv, run.json, scene.toml) -> summary.json.
+    Measure {
+        #[arg(long)]
+        from: PathBuf,
+    },
+    /// Print the full default scene of a case as TOML.
+    Scene {
+        #[command(flatten)]
+        case: CaseArgs,
+    },
+    /// Throughput (particle-steps per second) on settled packings, 1 and 2 threads.
+    Bench {
+        #[arg(long, default_value_t = 2)]
+        dim: u32,
+        #[arg(long, default_value_t = 1.0)]
+        alpha: f64,
+        /// Target particle count.
+        #[arg(long, default_value_t = 10_000)]
+        n: usize,
+        #[arg(long, default_value_t = 2_000)]
+        steps: u64,
+        /// Write the rows as JSON here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Also time a single uniform grid sized by the largest particle.
+        #[arg(long)]
+        uniform_grid: bool,
+        /// Time this prepared assembly (a `prepare` output folder) instead of settling one.
+        #[arg(long)]
+        from: Option<PathBuf>,
+    },
+}
+
+#[derive(clap::Args)]
+struct CaseArgs {
+    #[arg(long)]
+    dim: Option<u32>,
+    /// Size ratio DL/DS.
+    #[arg(long)]
+    alpha: Option<f64>,
+    /// Large content by mass, percent.
+    #[arg(long)]
+    p: Option<f64>,
+    /// Box side B in mm.
+    #[arg(long = "box-mm")]
+    box_mm: Option<f64>,
+    /// Particle normal stiffness in N/m (replaces the 3D 4 Ec R rule).
+    #[arg(long)]
+    kn: Option<f64>,
+    #[arg(long)]
+    seed: Option<u64>,
+}
+
+impl CaseArgs {
+    fn scene(&self, file: Option<&PathBuf>) -> Result<Scene> {
+        let base = match file {
+            Some(f) => Some(Scene::from_toml(&std::fs::read_to_string(f).map_err(|e| BimixError::io(f, e))?)?),
+            None => None,
+        };
+        let case = CaseOptions { dim: self.dim, alpha: self.alpha, p_percent: self.p, box_mm: self.box_mm, kn: self.kn, seed: self.seed };
+        Scene::for_case(base, &case, "--")
+    }
+}
+
+/// The peer codes named in a list (bimix itself always runs, so it is accepted and skipped).
+pub fn peer_codes(names: &[String], field: &str) -> Result<Vec<crate::export::Code>> {
+    let mut list = vec![];
+    for c in names {
+        match c.as_str() {
+            "bimix" => {}
+            "yade" => list.push(crate::export::Code::Yade),
+            "liggghts" => list.push(crate::export::Code::Liggghts),
+            other => return Err(BimixError::invalid(field, other, "known codes: bimix, yade, liggghts")),
+        }
+    }
+    Ok(list)
+}
+
+/// indicatif spinner: stage name, steps, and the stage's convergence message.
+struct Bar(ProgressBar);
+
+impl Bar {
+    fn new() -> Self {
+        let pb = ProgressBar::new_spinner();
+        pb.set_style(ProgressStyle::with_template("{spinner} [{elapsed_precise}] {prefix:>9} {pos:>9} steps  {msg}").unwrap());
+        pb.enable_steady_tick(Duration::from_millis(200));
+        Bar(pb)
+    }
+}
+
+impl Monitor for Bar {
+    fn stage(&self, name: &str) {
+        self.0.set_prefix(name.to_string());
+        self.0.set_position(0);
+    }
+    fn tick(&self, step: u64, message: &str) {
+        self.0.set_position(step);
+        self.0.set_message(message.to_string());
+    }
+}
+
+/// Parse `args` (the program name first) and run; returns the process exit code (0 ok, 2 error).
+pub fn main_with<I, T>(args: I) -> i32
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = match Cli::try_parse_from(args) {
+        Ok(c) => c,
+        Err(e) => {
+            let _ = e.print();
+            return if e.use_stderr() { 2 } else { 0 };
+        }
+    };
+    match run(cli) {
+        Ok(()) => 0,
+        Err(e) => {
+            eprintln!("error: {e}");
+            2
+        }
+    }
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.cmd.unwrap_or(Cmd::Demo { out: PathBuf::from("out/demo") }) {
+        Cmd::Demo { out } => {
+            for (dim, alpha, b) in [(2u32, 2.0, Some(40.0)), (3, 1.4, None)] {
+                let case = CaseArgs { dim: Some(dim), alpha: Some(alpha), p: Some(50.0), box_mm: b, kn: None, seed: None };
+                let dir = out.join(format!("{dim}d_alpha{alpha}_p50"));
+                eprintln!("demo: bimix prepare --dim {dim} --alpha {alpha} --p 50{}", b.map(|b| format!(" --box-mm {b}")).unwrap_or_default());
+                prepare_case(&case.scene(None)?, 0, &dir)?;
+            }
+        }
+        Cmd::Export { to, case, scene, out } => {
+            let s = case.scene(scene.as_ref())?;
+            let spec = crate::export::export_scene(&s, to, &out)?;
+            println!("exported {} particles for {:?} -> {}", spec.n_particles, to, out.display());
+        }
+        Cmd::Crosscheck { dim, alpha, p_list, box_mm, kn, seed, seeds, codes, jobs, out } => {
+            let list = peer_codes(&codes, "--codes")?;
+            let s = crate::crosscheck::scene(dim, alpha, box_mm, kn, seed)?;
+            let spec = crate::sweep::SweepSpec::new(s, p_list, seeds)?;
+            let out = out.unwrap_or_else(|| crate::crosscheck::default_out(dim, alpha));
+            let (_, v) = crate::crosscheck::run(&spec, &out, &list, jobs)?;
+            print!("{}", std::fs::read_to_string(out.join("crosscheck.md")).unwrap_or_default());
+            let outside = v.iter().filter(|x| !x.within).count();
+            println!("-> {} ({} of {} comparisons outside tolerance)", out.join("crosscheck.md").display(), outside, v.len());
+        }
+        Cmd::Measure { from } => {
+            let m = crate::protocol::load::measure_peer(&from)?;
+            crate::io::write_atomic(&from.join("summary.json"), serde_json::to_string_pretty(&m).unwrap().as_bytes())?;
+            println!("{}: porosity {:.4}, Z {:.3}, ZL {:.3}, stress {:.1} kPa -> {}", m.code, m.porosity, m.z, m.zl, m.stress_top_pa / 1e3, from.join("summary.json").display());
+        }
+        Cmd::Scene { case } => {
+            print!("{}", case.scene(None)?.to_toml());
+        }
+        Cmd::Prepare { case, threads, out, scene } => {
+            prepare_case(&case.scene(scene.as_ref())?, threads, &out)?;
+        }
+        Cmd::Sweep { dim, alpha, p_list, box_mm, kn, seed, seeds, out, scene, plan, case_index, jobs, threads } => {
+            let case = CaseArgs { dim, alpha, p: p_list.first().copied(), box_mm, kn, seed };
+            let s = case.scene(scene.as_ref())?;
+            let spec = crate::sweep::SweepSpec::new(s, p_list, seeds)?;
+            let cases = spec.cases();
+            if plan {
+                println!("index,p_percent,seed,folder,finished");
+                for c in &cases {
+                    let done = spec.finished(&out, c)?.is_some();
+                    println!("{},{},{},{},{}", c.index, c.p_percent, c.seed, spec.case_dir(&out, c).display(), done);
+                }
+                return Ok(());
+            }
+            if let Some(k) = case_index {
+                let c = cases.get(k).ok_or_else(|| {
+                    BimixError::invalid("--case", k, &format!("the sweep has cases 0..{}", cases.len().saturating_sub(1)))
+                })?;
+                spec.claim(&out)?;
+                let m = spec.run_case(&out, c, threads)?;
+                println!("case {k}: P {}% seed {}: porosity {:.4}, ZL {:.3}", c.p_percent, c.seed, m.porosity, m.zl);
+                return Ok(());
+            }
+            let rows = spec.run(&out, jobs, threads, "sweep")?;
+            println!("{} cases -> {}", rows.len(), out.join("curves.csv").display());
+            for c in crate::sweep::curves::mean_curve(&rows) {
+                println!(
+                    "P {:5.1}%: porosity {:.4} +- {:.4}, ZL {:.3} +- {:.3}, Z {:.3} ({} seeds)",
+                    c.p_percent, c.porosity, c.porosity_std, c.zl, c.zl_std, c.z, c.seeds
+                );
+            }
+        }
+        Cmd::Tables { table, scale, seeds, alphas, jobs, out } => {
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("out/table{table}_{}", format!("{scale:?}").to_lowercase())));
+            let r = crate::analysis::tables::run_table(table, scale, seeds, alphas.as_deref(), &out, jobs)?;
+            println!("{}", r.markdown);
+            println!("-> {}", out.join(format!("table{table}.md")).display());
+        }
+        Cmd::Bench { dim, alpha, n, steps, out, uniform_grid, from } => {
+            let rows = if let Some(dir) = from {
+                let s = crate::protocol::load::load_scene(&dir)?;
+                if s.dim == 2 {
+                    bench_sim::<D2>(&crate::protocol::load::load_prepared(&dir)?.1, steps, uniform_grid)?
+                } else {
+                    bench_sim::<D3>(&crate::protocol::load::load_prepared(&dir)?.1, steps, uniform_grid)?
+                }
+            } else {
+                let s = crate::bench::bench_scene(dim, alpha, n);
+                eprintln!("settling a {dim}D packing of ~{n} particles (alpha {alpha}) ...");
+                if dim == 2 {
+                    bench_sim::<D2>(&crate::bench::settled::<D2>(&s)?, steps, uniform_grid)?
+                } else {
+                    bench_sim::<D3>(&crate::bench::settled::<D3>(&s)?, steps, uniform_grid)?
+                }
+            };
+            if let Some(o) = out {
+                crate::io::write_atomic(&o, serde_json::to_string_pretty(&rows).unwrap().as_bytes())?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn prepare_case(s: &Scene, threads: usize, out: &std::path::Path) -> Result<()> {
+    let bar = Bar::new();
+    let res = prepare(s, threads, &bar);
+    bar.0.finish_and_clear();
+    let p = res?;
+    crate::io::write_prepared(out, &p)?;
+    let m = &p.summary;
+    println!(
+        "{}D alpha {} P {}%: N = {} ({} large), porosity {:.4}, Z {:.3}, ZL {:.3}, ZS {:.3}, Z_nr {:.3}, \
+         stress {:.1} kPa, {} steps in {:.1} s ({:.2e} particle-steps/s, {} threads) -> {}",
+        m.dim,
+        m.alpha,
+        m.p_percent,
+        m.n_small + m.n_large,
+        m.n_large,
+        m.porosity,
+        m.z,
+        m.zl,
+        m.zs,
+        m.z_nr,
+        m.stress_top_pa / 1e3,
+        m.steps,
+        m.wall_seconds,
+        m.particle_steps_per_second,
+        m.threads,
+        out.display()
+    );
+    Ok(())
+}
+
+fn bench_sim<D: crate::dim::Dim>(sim: &crate::engine::Simulation<D>, steps: u64, uniform: bool) -> Result<Vec<crate::bench::Rate>> {
+    if uniform {
+        let mut u = sim.clone();
+        u.use_uniform_grid();
+        let (ru, _) = crate::bench::rate(&u, steps, 1)?;
+        println!("uniform grid, 1 thread: {:.3e} particle-steps/s, one rebuild {:.2} ms", ru.particle_steps_per_second, ru.rebuild_ms);
+    }
+    let (r1, x1) = crate::bench::rate(sim, steps, 1)?;
+    let (r2, x2) = crate::bench::rate(sim, steps, 2)?;
+    println!("particles {}  steps {}  grid levels {}  candidate pairs {}", r1.particles, steps, sim.neighbours.n_levels(), r1.candidate_pairs);
+    println!("1 thread : {:.3e} particle-steps/s ({} rebuilds; one rebuild {:.2} ms)", r1.particle_steps_per_second, r1.rebuilds, r1.rebuild_ms);
+    println!(
+        "2 threads: {:.3e} particle-steps/s (x{:.2}), positions identical to 1 thread: {}",
+        r2.particle_steps_per_second,
+        r2.particle_steps_per_second / r1.particle_steps_per_second,
+        x1 == x2
+    );
+    Ok(vec![r1, r2])
+}
+
