@@ -133,7 +133,7 @@ impl PyScene {
         self.inner.to_toml()
     }
 
-    /// Every field as nested dicts (quantities in SI units).
+    /// Every field as nested dicts; quantities keep their units as strings ("1 mm"), as in the TOML.
     fn to_dict(&self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         to_object(py, &self.inner)
     }

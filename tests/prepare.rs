@@ -1,5 +1,6 @@
 //! The preparation stage end to end on small boxes: physically sane dense frictionless packings.
 
+use bimix::model::ContactType;
 use bimix::protocol::{prepare::prepare, Silent};
 use bimix::scene::{units::Quantity, Scene};
 
@@ -19,6 +20,18 @@ fn small_2d_packing_is_dense_isostatic_and_at_the_target_stress() {
     // alpha = 1: the large are the small, relabelled; ZL ~ P Z.
     assert!((m.zl - 0.5 * m.z).abs() < 0.5, "ZL {} vs Z {}", m.zl, m.z);
     assert!((m.p_actual_percent - 50.0).abs() < 5.0);
+    // The reported contacts belong to the final state: the top wall's contact forces add up to
+    // the measured stress (unit-thickness disks), and a frictionless packing has no shear force.
+    let c = &p.assembly.contacts;
+    let top: f64 = c.iter().filter(|c| c.kind == ContactType::PW && c.j == 1).map(|c| c.fn_).sum();
+    assert!((top / 20e-3 - m.stress_top_pa).abs() < 1e-9 * m.stress_top_pa, "{} vs {}", top / 20e-3, m.stress_top_pa);
+    let fmax = c.iter().map(|c| c.fn_).fold(0.0, f64::max);
+    assert!(c.iter().all(|c| c.fn_ > 0.0 && c.ft <= 1e-12 * fmax));
+    // Every particle in force balance to the equilibrium tolerance: sum of contact forces on the
+    // particles = weight carried by the bottom wall minus the top wall's push (vertical balance).
+    let bottom: f64 = c.iter().filter(|c| c.kind == ContactType::PW && c.j == 0).map(|c| c.fn_).sum();
+    let weight: f64 = p.assembly.radius.iter().map(|r| 2650.0 * std::f64::consts::PI * r * r * 9.81).sum();
+    assert!((bottom - top - weight).abs() < 0.01 * (bottom + top), "bottom {bottom} top {top} weight {weight}");
 }
 
 #[test]

@@ -10,12 +10,23 @@ use glam::DVec2;
 
 #[test]
 fn timestep_past_the_limit_is_refused_before_running() {
+    // In a scene: refused at validation, naming the field.
     let mut s = Scene::default_for(2, 1.0, 50.0);
     s.box_.width = Quantity::new(15.0, "mm");
     s.integration.dt_fraction = 1.5;
     match prepare(&s, 1, &Silent) {
-        Err(BimixError::Unstable { step: 0, what, .. }) => assert!(what.contains("critical estimate"), "{what}"),
+        Err(BimixError::Invalid { field, value, why }) => {
+            assert_eq!((field.as_str(), value.as_str()), ("integration.dt_fraction", "1.5"));
+            assert!(why.contains("stability limit"), "{why}");
+        }
         other => panic!("expected a refusal, got {:?}", other.map(|p| p.summary)),
+    }
+    // On an engine built by hand: refused by the guard before the first step.
+    let r = 0.5e-3;
+    let mut e = sim::<D2>(&[(r, DVec2::new(0.0, r))], vec![bimix::engine::Wall::plane("bottom", 1, 1.0, 0.0)], model(1.5e7, 0.0, 0.0));
+    match e.set_timestep_fraction(1.5) {
+        Err(BimixError::Unstable { step: 0, what, .. }) => assert!(what.contains("critical estimate"), "{what}"),
+        other => panic!("expected the guard's refusal, got {other:?}"),
     }
 }
 

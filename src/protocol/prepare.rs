@@ -132,6 +132,11 @@ fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Resul
     let mut sim = build::<D>(s)?;
     let steps_deposit = deposit(&mut sim, s, monitor)?;
     let steps_compress = compress(&mut sim, s, monitor)?;
+    // The force slots hold the last pass, made before the last position update: recompute them
+    // at the final positions so reported forces, normals and wall stress belong to one state.
+    // (Frictionless here, so this adds no shear increment.)
+    debug_assert!(!sim.tangential());
+    sim.evaluate_forces();
     let wall_seconds = t0.elapsed().as_secs_f64();
     let (summary, assembly) = measure(&sim, s, threads, steps_deposit, steps_compress, wall_seconds)?;
     Ok(Prepared { scene: s.clone(), summary, assembly })

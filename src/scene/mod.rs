@@ -361,7 +361,36 @@ impl Scene {
         pos("compress.stress_tolerance", self.compress.stress_tolerance)?;
         pos("compress.unbalanced_tolerance", self.compress.unbalanced_tolerance)?;
         frac("measure.clearance_large_diameters", self.measure.clearance_large_diameters, 0.0, 100.0)?;
+        // Refuse before the run a circle that cannot fit (the sample is about as high as wide; the
+        // exact check with the final height follows the compression).
+        let dl = self.mixture.alpha * self.mixture.d_small.value();
+        let radius = 0.5 * self.box_.width.value() - self.measure.clearance_large_diameters * dl;
+        if radius < 0.5 * dl {
+            return Err(bad(
+                "measure.clearance_large_diameters",
+                self.measure.clearance_large_diameters,
+                &format!(
+                    "leaves no measurement circle in a {:.1} mm box (radius {:.2} mm < DL/2 = {:.2} mm): \
+                     B must exceed {:.1} mm, or lower the clearance",
+                    self.box_.width.value() * 1e3,
+                    radius * 1e3,
+                    0.5 * dl * 1e3,
+                    (2.0 * self.measure.clearance_large_diameters + 1.0) * dl * 1e3
+                ),
+            ));
+        }
         pos("guard.max_dt_fraction", self.guard.max_dt_fraction)?;
+        if self.integration.dt_fraction > self.guard.max_dt_fraction {
+            return Err(bad(
+                "integration.dt_fraction",
+                self.integration.dt_fraction,
+                &format!(
+                    "is past the stability limit (guard.max_dt_fraction = {} x the critical estimate \
+                     sqrt(m_min/k_max)); 0.3 is the tested default",
+                    self.guard.max_dt_fraction
+                ),
+            ));
+        }
         pos("guard.max_overlap_fraction", self.guard.max_overlap_fraction)?;
         pos("guard.max_speed", self.guard.max_speed.value())?;
         Ok(())

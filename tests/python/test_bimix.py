@@ -36,13 +36,13 @@ def rust_binary():
 
 
 def small_2d(seed=3):
-    return bimix.Scene(2, alpha=2.0, p=50, box_mm=12, seed=seed)
+    return bimix.Scene(2, alpha=2.0, p=50, box_mm=24, seed=seed)
 
 
 def test_prepare_from_python_equals_the_cli(tmp_path):
     cli_out = tmp_path / "cli"
     subprocess.run(
-        [rust_binary(), "prepare", "--dim", "2", "--alpha", "2", "--p", "50", "--box-mm", "12", "--seed", "3",
+        [rust_binary(), "prepare", "--dim", "2", "--alpha", "2", "--p", "50", "--box-mm", "24", "--seed", "3",
          "--threads", "1", "--out", str(cli_out)],
         check=True, capture_output=True,
     )
@@ -71,31 +71,31 @@ def test_arrays_have_the_right_shapes_units_and_counts():
     assert res.kinds.shape == (n,)
     assert int((res.kinds == 1).sum()) == m["n_large"]
     # Radii in metres: DS = 1 mm, DL = alpha DS, each +-12.5 %.
-    ds = res.scene.to_dict()["mixture"]["d_small"]
-    assert math.isclose(ds, 1e-3)
+    assert res.scene.to_dict()["mixture"]["d_small"] == "1 mm"  # quantities keep their units, as in the TOML
+    ds = 1e-3
     small, large = res.radii[res.kinds == 0], res.radii[res.kinds == 1]
     assert small.min() >= 0.5 * ds * 0.875 - 1e-15 and small.max() <= 0.5 * ds * 1.125 + 1e-15
     assert large.min() >= ds * 0.875 - 1e-15 and large.max() <= ds * 1.125 + 1e-15
     # Every centre inside the 12 mm box and below the top wall.
-    assert res.positions[:, 0].min() > 0 and res.positions[:, 0].max() < 12e-3
+    assert res.positions[:, 0].min() > 0 and res.positions[:, 0].max() < 24e-3
     assert res.positions[:, 1].max() < m["sample_height_mm"] * 1e-3
     c = res.contacts
     mtot = len(c["i"])
     assert all(len(c[k]) == mtot for k in ("j", "type", "overlap", "normal_force", "shear_force"))
     assert mtot == m["c_ll"] + m["c_ls"] + m["c_ss"] + m["c_pw"]
     assert int((c["type"] == 2).sum()) == m["c_ll"] and int((c["type"] == 0).sum()) == m["c_ss"]
-    # No tension, compressive overlaps, frictionless preparation: no shear force.
+    # No tension, compressive overlaps, frictionless preparation: no shear force (to rounding).
     assert (c["normal_force"] > 0).all() and (c["overlap"] > 0).all()
-    assert np.abs(c["shear_force"]).max() == 0.0
+    assert np.abs(c["shear_force"]).max() <= 1e-12 * c["normal_force"].max()
     # The top wall's contact forces carry the measured stress (2D disks: unit thickness).
     top = (c["type"] == 3) & (c["j"] == 1)
-    assert math.isclose(c["normal_force"][top].sum() / 12e-3, m["stress_top_pa"], rel_tol=1e-9)
+    assert math.isclose(c["normal_force"][top].sum() / 24e-3, m["stress_top_pa"], rel_tol=1e-9)
     # ZL = 2 C_LL / N_L, from the arrays themselves.
     assert math.isclose(m["zl"], 2 * m["c_ll"] / m["n_large"])
 
 
 def test_3d_positions_have_three_columns():
-    res = bimix.prepare(bimix.Scene(3, alpha=1.4, p=50, box_mm=6, seed=1))
+    res = bimix.prepare(bimix.Scene(3, alpha=1.0, p=50, box_mm=6, seed=1))
     assert res.positions.shape == (len(res.radii), 3)
     assert 0.25 < res.summary["porosity"] < 0.5
 
@@ -105,7 +105,7 @@ def test_scene_round_trips_through_toml_and_keywords_override():
     t = bimix.Scene(toml=s.to_toml())
     assert t.to_dict() == s.to_dict()
     u = t.replace(p=30, seed=9)
-    assert (u.p, u.seed, u.alpha, u.box_mm) == (30, 9, 2.0, 12.0)
+    assert (u.p, u.seed, u.alpha, u.box_mm) == (30, 9, 2.0, 24.0)
 
 
 @pytest.mark.parametrize(
@@ -116,6 +116,7 @@ def test_scene_round_trips_through_toml_and_keywords_override():
         (lambda: bimix.Scene(2, alpha=2), "p"),
         (lambda: bimix.Scene(2, alpha=2, p=150), "p_percent"),
         (lambda: bimix.Scene(2, alpha=2, p=50, box_mm=-3), "box"),
+        (lambda: bimix.Scene(2, alpha=2, p=50, box_mm=12), "measure.clearance_large_diameters"),
         (lambda: bimix.Scene(toml=small_2d().to_toml().replace("dt_fraction = 0.3", "dt_fraction = 5.0")),
          "integration.dt_fraction"),
         (lambda: bimix.Scene(toml="dim = 2\n[mixture]\nalpha = 'two'\n"), "mixture"),
@@ -128,7 +129,7 @@ def test_bad_input_raises_value_error_naming_the_field(make, field):
 
 
 def test_sweep_returns_the_curve_and_resumes(tmp_path):
-    s = bimix.Scene(2, alpha=2.0, p=0, box_mm=12, seed=1)
+    s = bimix.Scene(2, alpha=2.0, p=0, box_mm=20, seed=1)
     a = bimix.sweep(s, [0, 100], out=tmp_path / "sw")
     assert [c["p_percent"] for c in a["curve"]] == [0, 100]
     assert a["curve"][0]["zl"] == 0.0 and a["curve"][1]["zl"] > 3.0  # no large disks / all large
