@@ -39,6 +39,23 @@ enum Cmd {
         #[arg(long)]
         scene: Option<PathBuf>,
     },
+    /// Direct shear test of a prepared assembly (a `prepare` output) with Table 2's friction case.
+    Shear {
+        /// The `prepare` output folder.
+        #[arg(long)]
+        from: PathBuf,
+        /// Table 2 case: 1 (fLL 0.5 fLS 0.5 fSS 1), 2 (all 1), 3 (1, 0.5, 0.5), 4 (all 0.5).
+        #[arg(long)]
+        case: u32,
+        /// Shear displacement in mm (default: shear.displacement_fraction x B of the scene).
+        #[arg(long = "displacement-mm")]
+        displacement_mm: Option<f64>,
+        #[arg(long, default_value_t = 0)]
+        threads: usize,
+        /// Output folder (default: FROM/shear_caseK).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Run `prepare` over P (and seeds); resumes, and writes curves.csv and charts.
     Sweep {
         #[arg(long)]
@@ -273,6 +290,35 @@ fn run(cli: Cli) -> Result<()> {
             print!("{}", std::fs::read_to_string(out.join("crosscheck.md")).unwrap_or_default());
             let outside = v.iter().filter(|x| !x.within).count();
             println!("-> {} ({} of {} comparisons outside tolerance)", out.join("crosscheck.md").display(), outside, v.len());
+        }
+        Cmd::Shear { from, case, displacement_mm, threads, out } => {
+            let out = out.unwrap_or_else(|| from.join(format!("shear_case{case}")));
+            let bar = Bar::new();
+            let res = crate::protocol::shear::shear_prepared(&from, case, displacement_mm.map(|d| d * 1e-3), threads, &bar);
+            bar.0.finish_and_clear();
+            let o = res?;
+            crate::io::write_shear(&out, &o)?;
+            let m = &o.summary;
+            for w in &m.warnings {
+                eprintln!("warning: {w}");
+            }
+            println!(
+                "case {} (fLL {} fLS {} fSS {}): phi_max {:.2} deg (tau {:.1} kPa, sigma {:.1} kPa) at {:.3} mm; \
+                 inertial number {:.1e}; {} steps in {:.1} s ({:.2e} particle-steps/s) -> {}",
+                m.case,
+                m.f_ll,
+                m.f_ls,
+                m.f_ss,
+                m.phi_max_deg,
+                m.tau_peak_pa / 1e3,
+                m.sigma_pa / 1e3,
+                m.displacement_at_peak_m * 1e3,
+                m.inertial_number,
+                m.steps,
+                m.wall_seconds,
+                m.particle_steps_per_second,
+                out.display()
+            );
         }
         Cmd::Measure { from } => {
             let m = crate::protocol::load::measure_peer(&from)?;

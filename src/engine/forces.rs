@@ -164,8 +164,7 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
         let (i, w) = (wp[k].0 as usize, wp[k].1 as usize);
         let wall = &walls_ro[w];
         let r = p.radius[i];
-        let h = wall.height(p.pos[i]);
-        if h >= r || !wall.covers(p.pos[i], 0.0) {
+        let Some((normal, overlap, lever)) = wall.touch(p.pos[i], r) else {
             *f = D::Vec::ZERO;
             if let Some(t) = t {
                 *t = (D::Spin::ZERO, D::Spin::ZERO);
@@ -174,14 +173,13 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
                 *s = D::Vec::ZERO;
             }
             return;
-        }
-        let overlap = r - h;
+        };
         if overlap / r > peak.ratio {
             *peak = OverlapPeak { ratio: overlap / r, i, j: w };
         }
-        let n = -wall.normal(); // from the particle into the wall
+        let n = -normal; // from the particle into the wall
         let (kn, ks) = model.stiffness.wall(r);
-        let a = r - overlap; // lever arm to the contact point on the plane
+        let a = lever; // lever arm to the contact point on the wall
         let dv = if need_v {
             let vi = p.vel[i] + if L::TANGENTIAL { D::spin_cross(p.spin[i], n * a) } else { D::Vec::ZERO };
             wall.velocity - vi

@@ -171,8 +171,7 @@ impl<D: Dim> NeighbourList<D> {
         let mut wall_start = vec![0u32; n + 1];
         for i in 0..n {
             for (w, wall) in walls.iter().enumerate() {
-                let h = wall.height(pos[i]);
-                if h < radius[i] + skin && h > -radius[i] && wall.covers(pos[i], radius[i] + skin) {
+                if wall.within_reach(pos[i], radius[i], skin) {
                     wall_pairs.push((i as u32, w as u32));
                 }
             }

@@ -262,9 +262,7 @@ impl<D: Dim> Simulation<D> {
         for (k, &(i, w)) in self.neighbours.wall_pairs.iter().enumerate() {
             let (i, w) = (i as usize, w as usize);
             let wall = &self.walls[w];
-            let overlap = p.radius[i] - wall.height(p.pos[i]);
-            if overlap > 0.0 && wall.covers(p.pos[i], 0.0) {
-                let n = wall.normal();
+            if let Some((n, overlap, _)) = wall.touch(p.pos[i], p.radius[i]) {
                 let f = self.wall_slots.f.get(k).copied().unwrap_or(D::Vec::ZERO);
                 let fn_ = D::dot(f, n);
                 let ft = (f - n * fn_).norm();
@@ -290,8 +288,7 @@ impl<D: Dim> Simulation<D> {
             }
         }
         for &(i, w) in &self.neighbours.wall_pairs {
-            let overlap = p.radius[i as usize] - self.walls[w as usize].height(p.pos[i as usize]);
-            if overlap > 0.0 {
+            if let Some((_, overlap, _)) = self.walls[w as usize].touch(p.pos[i as usize], p.radius[i as usize]) {
                 let (kn, _) = self.model.stiffness.wall(p.radius[i as usize]);
                 e += 0.5 * kn * overlap * overlap;
             }

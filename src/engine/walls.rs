@@ -61,6 +61,58 @@ impl<D: Dim> Wall<D> {
             }),
         }
     }
+    /// Contact with a particle at `x` of radius `r`: (unit normal from the wall to the particle,
+    /// overlap, distance from the contact point to the centre = lever arm). An unbounded wall is a
+    /// one-sided plane (a centre pushed behind it is still pushed back to the sample side). A
+    /// bounded wall is a finite segment (2D) or rectangle (3D), two-sided, whose ends and edges
+    /// touch too: the contact point is the nearest point of the wall. Without the ends, a
+    /// particle straddling the shear box's split would meet a sliding flange edge-on with an
+    /// overlap of nearly its radius.
+    #[inline]
+    pub fn touch(&self, x: D::Vec, r: f64) -> Option<(D::Vec, f64, f64)> {
+        match &self.bounds {
+            None => {
+                let h = self.height(x);
+                (h < r).then(|| (self.normal(), r - h, h))
+            }
+            Some(_) => {
+                let d = x - self.nearest(x);
+                let dist = d.norm();
+                if dist >= r {
+                    return None;
+                }
+                let n = if dist > 0.0 { d * (1.0 / dist) } else { self.normal() };
+                Some((n, r - dist, dist))
+            }
+        }
+    }
+
+    /// Whether a particle at `x` of radius `r` could touch the wall before moving `skin`.
+    #[inline]
+    pub fn within_reach(&self, x: D::Vec, r: f64, skin: f64) -> bool {
+        match &self.bounds {
+            None => {
+                let h = self.height(x);
+                h < r + skin && h > -r
+            }
+            Some(_) => (x - self.nearest(x)).norm() < r + skin,
+        }
+    }
+
+    /// The point of the (bounded) wall nearest to `x`.
+    #[inline]
+    fn nearest(&self, x: D::Vec) -> D::Vec {
+        let mut q = x;
+        *q.comp_mut(self.axis) = self.origin.comp(self.axis);
+        if let Some(b) = &self.bounds {
+            for k in (0..D::D).filter(|&k| k != self.axis) {
+                let o = self.origin.comp(k);
+                *q.comp_mut(k) = x.comp(k).clamp(o + b[k].0, o + b[k].1);
+            }
+        }
+        q
+    }
+
     /// Normal stress the particles exert on the wall, for a wall of area `area`.
     pub fn normal_stress(&self, area: f64) -> f64 {
         -D::dot(self.force, self.normal()) / area

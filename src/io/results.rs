@@ -126,3 +126,48 @@ pub fn read_summary(path: &Path) -> Result<Summary> {
     let text = std::fs::read_to_string(path).map_err(|e| BimixError::io(path, e))?;
     serde_json::from_str(&text).map_err(|e| input_err(path, e))
 }
+
+/// Write a shear test into `dir`: shear.csv (the series), the charts, summary.json last.
+pub fn write_shear(dir: &Path, o: &crate::protocol::shear::ShearOutcome) -> Result<()> {
+    write_atomic(&dir.join("shear.csv"), &csv_bytes(&o.rows)?)?;
+    shear_charts(dir, o)?;
+    let json = serde_json::to_string_pretty(&o.summary).expect("summary serialises");
+    write_atomic(&dir.join("summary.json"), json.as_bytes())
+}
+
+/// Read a shear summary.json.
+pub fn read_shear_summary(path: &Path) -> Result<crate::protocol::shear::ShearSummary> {
+    let text = std::fs::read_to_string(path).map_err(|e| BimixError::io(path, e))?;
+    serde_json::from_str(&text).map_err(|e| input_err(path, e))
+}
+
+/// tau/sigma and dilatancy against shear displacement (PNG and SVG).
+fn shear_charts(dir: &Path, o: &crate::protocol::shear::ShearOutcome) -> Result<()> {
+    use crate::plot::{Chart, Series};
+    let m = &o.summary;
+    let title = format!(
+        "{}D alpha {} P {}% case {} (fLL {} fLS {} fSS {})",
+        m.dim, m.alpha, m.p_percent, m.case, m.f_ll, m.f_ls, m.f_ss
+    );
+    let mm = |r: &crate::protocol::shear::ShearRow| r.displacement_m * 1e3;
+    Chart {
+        title: title.clone(),
+        x_label: "shear displacement (mm)".into(),
+        y_label: "tau / sigma".into(),
+        series: vec![Series { name: "tau / sigma".into(), points: o.rows.iter().map(|r| (mm(r), r.ratio, 0.0)).collect(), line: true, hollow: false }],
+        hlines: vec![(m.phi_max_deg.to_radians().tan(), format!("peak: phi_max = {:.1} deg", m.phi_max_deg))],
+        vlines: vec![],
+        log_x: false,
+    }
+    .save(&dir.join("shear_ratio"))?;
+    Chart {
+        title,
+        x_label: "shear displacement (mm)".into(),
+        y_label: "top wall rise, dilatancy (mm)".into(),
+        series: vec![Series { name: "dilatancy".into(), points: o.rows.iter().map(|r| (mm(r), r.dilatancy_m * 1e3, 0.0)).collect(), line: true, hollow: false }],
+        hlines: vec![],
+        vlines: vec![(m.displacement_at_peak_m * 1e3, "peak".into())],
+        log_x: false,
+    }
+    .save(&dir.join("shear_dilatancy"))
+}

@@ -8,6 +8,7 @@ pub mod compress;
 pub mod deposit;
 pub mod load;
 pub mod prepare;
+pub mod shear;
 
 use crate::dim::Dim;
 use crate::engine::Simulation;

@@ -29,6 +29,9 @@ pub struct Scene {
     pub compress: CompressSpec,
     pub measure: MeasureSpec,
     pub guard: GuardSpec,
+    /// The direct shear stage (defaults in scene files written before it existed).
+    #[serde(default)]
+    pub shear: ShearSpec,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -169,6 +172,33 @@ pub struct MeasureSpec {
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
+pub struct ShearSpec {
+    /// Speed of the lower half (paper: 0.005 m/s).
+    pub speed: Quantity<Velocity>,
+    /// Shear displacement run by default, as a fraction of the box side B.
+    pub displacement_fraction: f64,
+    /// Height of the shear plane as a fraction of the sample height (the box's split: 0.5).
+    pub split_fraction: f64,
+    /// Displacement between rows of shear.csv (wall forces averaged over it).
+    pub record_every: Quantity<Length>,
+    /// Warn when the inertial number (v/H) d sqrt(rho/sigma) exceeds this (quasi-static: 1e-3).
+    pub max_inertial_number: f64,
+}
+
+impl Default for ShearSpec {
+    fn default() -> Self {
+        ShearSpec {
+            speed: Quantity::new(0.005, "m/s"),
+            displacement_fraction: 0.06,
+            split_fraction: 0.5,
+            record_every: Quantity::new(0.01, "mm"),
+            max_inertial_number: 1e-3,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
 pub struct GuardSpec {
     /// Refuse a run whose timestep exceeds this multiple of the critical estimate.
     pub max_dt_fraction: f64,
@@ -250,6 +280,7 @@ impl Scene {
                 max_overlap_fraction: 0.2,
                 max_speed: Quantity::new(10.0, "m/s"),
             },
+            shear: ShearSpec::default(),
         }
     }
 
@@ -393,6 +424,11 @@ impl Scene {
         }
         pos("guard.max_overlap_fraction", self.guard.max_overlap_fraction)?;
         pos("guard.max_speed", self.guard.max_speed.value())?;
+        pos("shear.speed", self.shear.speed.value())?;
+        frac("shear.displacement_fraction", self.shear.displacement_fraction, 1e-6, 0.5)?;
+        frac("shear.split_fraction", self.shear.split_fraction, 0.05, 0.95)?;
+        pos("shear.record_every", self.shear.record_every.value())?;
+        pos("shear.max_inertial_number", self.shear.max_inertial_number)?;
         Ok(())
     }
 
@@ -463,6 +499,11 @@ const FIELD_DOCS: &[(&str, &str)] = &[
     ("guard.max_dt_fraction", "refuse dt above this multiple of the critical estimate"),
     ("guard.max_overlap_fraction", "stop when an overlap exceeds this fraction of the smaller radius"),
     ("guard.max_speed", "stop when a particle moves faster (energy blow-up)"),
+    ("shear.speed", "speed of the lower half of the shear box (paper: 0.005 m/s)"),
+    ("shear.displacement_fraction", "shear displacement run by default, fraction of B (--displacement-mm overrides)"),
+    ("shear.split_fraction", "height of the shear plane, fraction of the sample height"),
+    ("shear.record_every", "displacement between rows of shear.csv (forces averaged over it)"),
+    ("shear.max_inertial_number", "warn above this inertial number (v/H) d sqrt(rho/sigma): not quasi-static"),
 ];
 
 fn bad(field: &str, value: impl ToString, why: &str) -> BimixError {

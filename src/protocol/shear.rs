@@ -1,0 +1,419 @@
+//! Direct shear (the paper's Fig. 3 and section 2, step 4): the prepared, compressed sample in a
+//! split box of rigid frictionless walls; friction reset per contact type to a Table 2 case; the
+//! lower half moved horizontally at constant speed while a servo holds the vertical stress on the
+//! top wall. Shear stress = horizontal reaction on the lower half / nominal shear area.
+//!
+//! The box (wall indices, as in contacts.csv during shear):
+//!
+//! ```text
+//!            1 top (servo)
+//!   4 |                       | 5        upper half: fixed
+//!     |                       |________  7 flange (upper half, x = B .. B + L, faces down)
+//!  ___|                       |
+//!  6  | 2                   3 |          lower half: moves +x at `speed`
+//!     |_______________________|
+//!            0 bottom
+//! ```
+//!
+//! The flanges close the gaps that open at the split as the halves offset: 6 (on the lower half,
+//! left of wall 2) carries upper-half particles over the opening on the left, 7 (on the upper half,
+//! right of wall 5) keeps lower-half particles from rising out on the right. In 3D the y walls
+//! (8, 9) stay whole and fixed: they are frictionless and normal to y, so splitting them would
+//! change no force. Wall ends are not contacts (planes only): a particle at a corner meets the
+//! neighbouring flange or wall instead.
+
+use super::build::{BOTTOM, TOP};
+use super::compress::top_area;
+use super::Monitor;
+use crate::dim::{Dim, Linear};
+use crate::engine::{Servo, Simulation, Wall};
+use crate::error::{BimixError, Result};
+use crate::model::FrictionTable;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+use std::time::Instant;
+
+pub const X0_LOWER: usize = 2;
+pub const X1_LOWER: usize = 3;
+pub const X0_UPPER: usize = 4;
+pub const X1_UPPER: usize = 5;
+pub const FLANGE_LOWER: usize = 6;
+pub const FLANGE_UPPER: usize = 7;
+/// The walls that move with the lower half (their reaction is the shear force).
+pub const LOWER: [usize; 4] = [BOTTOM, X0_LOWER, X1_LOWER, FLANGE_LOWER];
+
+/// Table 2: friction coefficients (LL, LS, SS) of the four shear cases; walls stay frictionless.
+/// Contacts take the smaller of the two particles' coefficients (PFC's rule), which is how the
+/// paper's per-particle columns give its per-contact ones.
+pub fn table2_case(case: u32) -> Result<FrictionTable> {
+    let (ll, ls, ss) = match case {
+        1 => (0.5, 0.5, 1.0),
+        2 => (1.0, 1.0, 1.0),
+        3 => (1.0, 0.5, 0.5),
+        4 => (0.5, 0.5, 0.5),
+        _ => return Err(BimixError::invalid("--case", case, "Table 2 has cases 1, 2, 3 and 4")),
+    };
+    Ok(FrictionTable { ll, ls, ss, wall: 0.0 })
+}
+
+/// Everything the shear stage needs besides the particles (SI units).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ShearSetup {
+    /// Box side B.
+    pub width: f64,
+    /// Height of the shear plane above the bottom.
+    pub split: f64,
+    /// Lower-half speed along +x.
+    pub speed: f64,
+    /// Shear displacement to run.
+    pub displacement: f64,
+    /// Displacement between recorded rows (wall forces are averaged over it).
+    pub record_every: f64,
+    pub target_stress: f64,
+    pub servo_gain: f64,
+    pub max_wall_speed: f64,
+    pub friction: FrictionTable,
+    /// Convergence / cancellation check interval, steps.
+    pub check_interval: u64,
+}
+
+/// One recorded row of shear.csv.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ShearRow {
+    pub step: u64,
+    /// Displacement of the lower half, m.
+    pub displacement_m: f64,
+    /// Shear stress from the lower half's reaction, Pa (averaged over the row's interval).
+    pub tau_pa: f64,
+    /// The same from the upper half's walls (equal to tau_pa at quasi-static equilibrium).
+    pub tau_upper_pa: f64,
+    /// Vertical stress on the top wall, Pa (averaged likewise).
+    pub sigma_pa: f64,
+    pub ratio: f64,
+    pub phi_deg: f64,
+    /// Top wall rise since the start (dilatancy > 0), m.
+    pub dilatancy_m: f64,
+    /// Porosity of the whole sample (box below the top wall).
+    pub porosity_bulk: f64,
+}
+
+/// Peak values of a shear series.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Peak {
+    pub phi_max_deg: f64,
+    pub tau_peak_pa: f64,
+    pub sigma_pa: f64,
+    pub displacement_at_peak_m: f64,
+    /// The peak is the last row: the test may not have reached it.
+    pub at_end: bool,
+}
+
+/// The row of largest tau/sigma (the first row, at zero displacement, excluded).
+pub fn peak(rows: &[ShearRow]) -> Option<Peak> {
+    let (k, r) = rows.iter().enumerate().skip(1).max_by(|a, b| a.1.ratio.total_cmp(&b.1.ratio))?;
+    Some(Peak {
+        phi_max_deg: r.phi_deg,
+        tau_peak_pa: r.tau_pa,
+        sigma_pa: r.sigma_pa,
+        displacement_at_peak_m: r.displacement_m,
+        at_end: k + 1 == rows.len(),
+    })
+}
+
+/// Inertial number of the test, I = gamma_dot d sqrt(rho / sigma) with gamma_dot = v / H (the
+/// box-scale rate; a shear band of thickness h < H shears faster by H / h). Quasi-static: I < 1e-3.
+pub fn inertial_number(speed: f64, height: f64, d_mean: f64, density: f64, sigma: f64) -> f64 {
+    speed / height * d_mean * (density / sigma).sqrt()
+}
+
+/// Replace the preparation box by the split shear box around the sample (top wall kept at its
+/// height), reset friction, and hand the top wall to the servo.
+pub fn install_shear_box<D: Dim>(sim: &mut Simulation<D>, setup: &ShearSetup) -> Result<()> {
+    let v = D::D - 1;
+    let height = sim.walls[TOP].position();
+    let (b, split) = (setup.width, setup.split);
+    if !(split > 0.0 && split < height) {
+        return Err(BimixError::invalid("shear.split_fraction", split / height, "the shear plane must lie inside the sample"));
+    }
+    let inf = f64::INFINITY;
+    // Bounds along every axis other than the wall's own, relative to its origin.
+    let bounded = |w: Wall<D>, axis: usize, lo: f64, hi: f64| {
+        let mut bounds = [(-inf, inf); 3];
+        bounds[axis] = (lo, hi);
+        Wall { bounds: Some(bounds), ..w }
+    };
+    let flange = setup.displacement + 2.0 * sim.particles.radius.iter().cloned().fold(0.0, f64::max);
+    let mut walls = vec![
+        Wall::plane("bottom", v, 1.0, 0.0),
+        Wall::plane("top", v, -1.0, height),
+        bounded(Wall::plane("x0_lower", 0, 1.0, 0.0), v, -inf, split),
+        bounded(Wall::plane("x1_lower", 0, -1.0, b), v, -inf, split),
+        bounded(Wall::plane("x0_upper", 0, 1.0, 0.0), v, split, inf),
+        bounded(Wall::plane("x1_upper", 0, -1.0, b), v, split, inf),
+        bounded(Wall::plane("flange_lower", v, 1.0, split), 0, -flange, 0.0),
+        bounded(Wall::plane("flange_upper", v, -1.0, split), 0, 0.0, flange),
+    ];
+    *walls[FLANGE_UPPER].origin.comp_mut(0) = b;
+    if D::D == 3 {
+        walls.push(Wall::plane("y0", 1, 1.0, 0.0));
+        walls.push(Wall::plane("y1", 1, -1.0, b));
+    }
+    for &w in &LOWER {
+        walls[w].velocity = D::unit(0) * setup.speed;
+    }
+    sim.walls = walls;
+    sim.model.friction = setup.friction;
+    sim.servo = Some(Servo {
+        wall: TOP,
+        target: setup.target_stress,
+        area: top_area(b, D::D),
+        gain: setup.servo_gain,
+        v_max: setup.max_wall_speed,
+    });
+    // New walls, new contact law (tangential springs from zero: friction starts now).
+    sim.evaluate_forces();
+    Ok(())
+}
+
+/// Shear to `setup.displacement`, recording a row every `setup.record_every`.
+pub fn run_shear<D: Dim>(sim: &mut Simulation<D>, setup: &ShearSetup, monitor: &dyn Monitor) -> Result<Vec<ShearRow>> {
+    if !(setup.speed > 0.0 && setup.displacement > 0.0 && setup.record_every > 0.0) {
+        return Err(BimixError::invalid(
+            "shear",
+            format!("speed {} displacement {} record_every {}", setup.speed, setup.displacement, setup.record_every),
+            "speed, displacement and record interval must be positive",
+        ));
+    }
+    monitor.stage("shear");
+    let area = top_area(setup.width, D::D);
+    let h0 = sim.walls[TOP].position();
+    let solid: f64 = sim.particles.radius.iter().map(|&r| D::ball_measure(r)).sum();
+    let porosity = |h: f64| 1.0 - solid / (area * h);
+    let per_row = ((setup.record_every / (setup.speed * sim.dt)).round() as u64).max(1);
+    let total = (setup.displacement / (setup.speed * sim.dt)).ceil() as u64;
+    let start = sim.step;
+    let row = |sim: &Simulation<D>, lower: f64, upper: f64, sigma: f64| {
+        let tau = lower / area;
+        let ratio = tau / sigma;
+        ShearRow {
+            step: sim.step - start,
+            displacement_m: sim.walls[X0_LOWER].position(),
+            tau_pa: tau,
+            tau_upper_pa: upper / area,
+            sigma_pa: sigma,
+            ratio,
+            phi_deg: ratio.atan().to_degrees(),
+            dilatancy_m: sim.walls[TOP].position() - h0,
+            porosity_bulk: porosity(sim.walls[TOP].position()),
+        }
+    };
+    // x reaction of the lower half on the sample, of the upper half (and top) on the sample.
+    let reactions = |sim: &Simulation<D>| {
+        let mut lower = 0.0;
+        let mut upper = 0.0;
+        for (k, w) in sim.walls.iter().enumerate() {
+            if LOWER.contains(&k) {
+                lower -= w.force.comp(0);
+            } else {
+                upper += w.force.comp(0);
+            }
+        }
+        (lower, upper, sim.walls[TOP].normal_stress(area))
+    };
+    let (l0, u0, s0) = reactions(sim);
+    let mut rows = vec![row(sim, l0, u0, s0)];
+    let (mut sum_l, mut sum_u, mut sum_s, mut n) = (0.0, 0.0, 0.0, 0u64);
+    while sim.step - start < total {
+        sim.step(false)?;
+        let (l, u, s) = reactions(sim);
+        sum_l += l;
+        sum_u += u;
+        sum_s += s;
+        n += 1;
+        let k = sim.step - start;
+        if n == per_row || k == total {
+            let m = n as f64;
+            rows.push(row(sim, sum_l / m, sum_u / m, sum_s / m));
+            (sum_l, sum_u, sum_s, n) = (0.0, 0.0, 0.0, 0);
+        }
+        if k % setup.check_interval == 0 {
+            let last = rows.last().expect("one row at least");
+            monitor.tick(k, &format!("displacement {:.3} mm, tau/sigma {:.3}", last.displacement_m * 1e3, last.ratio));
+            if monitor.cancelled() {
+                return Err(BimixError::Interrupted { stage: "shear".into(), step: sim.step });
+            }
+            if !(last.sigma_pa.is_finite() && last.sigma_pa > 0.0) {
+                return Err(BimixError::Unstable {
+                    step: sim.step,
+                    particle: None,
+                    what: format!("the top wall lost contact with the sample (vertical stress {:.1} Pa)", last.sigma_pa),
+                    advice: "Lower shear.speed or raise compress.max_wall_speed so the servo can follow".into(),
+                });
+            }
+        }
+    }
+    Ok(rows)
+}
+
+/// What `bimix shear` reports in summary.json (SI units unless a name says otherwise).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ShearSummary {
+    pub code: String,
+    pub dim: u32,
+    pub alpha: f64,
+    pub p_percent: f64,
+    pub seed: u64,
+    /// Table 2 case (0: the friction given by hand).
+    pub case: u32,
+    pub f_ll: f64,
+    pub f_ls: f64,
+    pub f_ss: f64,
+    pub f_wall: f64,
+    pub phi_max_deg: f64,
+    pub tau_peak_pa: f64,
+    pub sigma_pa: f64,
+    pub displacement_at_peak_m: f64,
+    /// The largest ratio was the last row: raise the displacement to see the peak.
+    pub peak_at_end: bool,
+    pub displacement_m: f64,
+    pub speed_m_s: f64,
+    pub box_mm: f64,
+    pub sample_height_mm: f64,
+    pub inertial_number: f64,
+    pub quasi_static: bool,
+    pub warnings: Vec<String>,
+    pub n_particles: usize,
+    pub steps: u64,
+    pub dt_s: f64,
+    pub wall_seconds: f64,
+    pub particle_steps_per_second: f64,
+    pub threads: usize,
+    /// The `prepare` folder the assembly came from.
+    pub prepared_from: String,
+    pub version: String,
+}
+
+pub struct ShearOutcome {
+    pub summary: ShearSummary,
+    pub rows: Vec<ShearRow>,
+}
+
+/// Shear the assembly of a `prepare` folder with Table 2's `case` (`displacement` in m replaces
+/// the scene's `shear.displacement_fraction` x B) on `threads` threads (0 = all cores).
+pub fn shear_prepared(dir: &Path, case: u32, displacement: Option<f64>, threads: usize, monitor: &dyn Monitor) -> Result<ShearOutcome> {
+    let friction = table2_case(case)?;
+    let s = super::load::load_scene(dir)?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .map_err(|e| BimixError::invalid("threads", threads, &e.to_string()))?;
+    let used = pool.current_num_threads();
+    pool.install(|| match s.dim {
+        2 => shear_in::<crate::dim::D2>(dir, case, friction, displacement, used, monitor),
+        _ => shear_in::<crate::dim::D3>(dir, case, friction, displacement, used, monitor),
+    })
+}
+
+/// `shear_prepared` on the caller's rayon pool (for table runs, like `prepare_on_current_pool`).
+pub fn shear_prepared_on_current_pool(dir: &Path, case: u32, displacement: Option<f64>, monitor: &dyn Monitor) -> Result<ShearOutcome> {
+    let friction = table2_case(case)?;
+    let s = super::load::load_scene(dir)?;
+    let used = rayon::current_num_threads();
+    match s.dim {
+        2 => shear_in::<crate::dim::D2>(dir, case, friction, displacement, used, monitor),
+        _ => shear_in::<crate::dim::D3>(dir, case, friction, displacement, used, monitor),
+    }
+}
+
+fn shear_in<D: Dim>(
+    dir: &Path,
+    case: u32,
+    friction: FrictionTable,
+    displacement: Option<f64>,
+    threads: usize,
+    monitor: &dyn Monitor,
+) -> Result<ShearOutcome> {
+    let t0 = Instant::now();
+    let (s, mut sim) = super::load::load_prepared::<D>(dir)?;
+    let prepared = crate::io::read_summary(&dir.join("summary.json"))?;
+    let width = s.box_.width.value();
+    let height = sim.walls[TOP].position();
+    let displacement = displacement.unwrap_or(s.shear.displacement_fraction * width);
+    if !(displacement.is_finite() && displacement > 0.0 && displacement <= 0.5 * width) {
+        return Err(BimixError::invalid(
+            "--displacement-mm",
+            displacement * 1e3,
+            &format!("must be positive and at most half the box ({:.1} mm)", 0.5 * width * 1e3),
+        ));
+    }
+    let setup = ShearSetup {
+        width,
+        split: s.shear.split_fraction * height,
+        speed: s.shear.speed.value(),
+        displacement,
+        record_every: s.shear.record_every.value().min(displacement / 20.0),
+        target_stress: s.compress.target_stress.value(),
+        servo_gain: s.compress.servo_gain,
+        max_wall_speed: s.compress.max_wall_speed.value(),
+        friction,
+        check_interval: s.integration.check_interval,
+    };
+    install_shear_box(&mut sim, &setup)?;
+    // Friction brings shear springs and spins: the timestep estimate is the same (kn = ks rule).
+    sim.set_timestep_fraction(s.integration.dt_fraction)?;
+    let p = &sim.particles;
+    let d_mean = 2.0 * p.radius.iter().sum::<f64>() / p.len() as f64;
+    let inertial = inertial_number(setup.speed, height, d_mean, s.material.density.value(), setup.target_stress);
+    let mut warnings = vec![];
+    if inertial > s.shear.max_inertial_number {
+        warnings.push(format!(
+            "inertial number {inertial:.2e} exceeds {:.0e} (shear.max_inertial_number): the test is not quasi-static; \
+             lower shear.speed",
+            s.shear.max_inertial_number
+        ));
+    }
+    let rows = run_shear(&mut sim, &setup, monitor)?;
+    let pk = peak(&rows).ok_or_else(|| BimixError::invalid("--displacement-mm", displacement * 1e3, "too short to record a row"))?;
+    if pk.at_end {
+        warnings.push(format!(
+            "tau/sigma was still rising at the end ({:.2} mm): phi_max is a lower bound; raise --displacement-mm",
+            displacement * 1e3
+        ));
+    }
+    let steps = rows.last().map_or(0, |r| r.step);
+    let wall_seconds = t0.elapsed().as_secs_f64();
+    let n = sim.particles.len();
+    let summary = ShearSummary {
+        code: "bimix".into(),
+        dim: D::D as u32,
+        alpha: s.mixture.alpha,
+        p_percent: s.mixture.p_percent,
+        seed: s.seed,
+        case,
+        f_ll: friction.ll,
+        f_ls: friction.ls,
+        f_ss: friction.ss,
+        f_wall: friction.wall,
+        phi_max_deg: pk.phi_max_deg,
+        tau_peak_pa: pk.tau_peak_pa,
+        sigma_pa: pk.sigma_pa,
+        displacement_at_peak_m: pk.displacement_at_peak_m,
+        peak_at_end: pk.at_end,
+        displacement_m: displacement,
+        speed_m_s: setup.speed,
+        box_mm: width * 1e3,
+        sample_height_mm: prepared.sample_height_mm,
+        inertial_number: inertial,
+        quasi_static: inertial <= s.shear.max_inertial_number,
+        warnings,
+        n_particles: n,
+        steps,
+        dt_s: sim.dt,
+        wall_seconds,
+        particle_steps_per_second: if wall_seconds > 0.0 { n as f64 * steps as f64 / wall_seconds } else { 0.0 },
+        threads,
+        prepared_from: dir.display().to_string(),
+        version: env!("CARGO_PKG_VERSION").into(),
+    };
+    Ok(ShearOutcome { summary, rows })
+}
