@@ -126,6 +126,30 @@ pub fn inertial_number(speed: f64, height: f64, d_mean: f64, density: f64, sigma
     speed / height * d_mean * (density / sigma).sqrt()
 }
 
+/// The shear stage of a scene for a sample of `height`, run to `displacement` with `friction`.
+pub fn setup_for(s: &crate::scene::Scene, height: f64, displacement: f64, friction: FrictionTable) -> ShearSetup {
+    ShearSetup {
+        width: s.box_.width.value(),
+        split: s.shear.split_fraction * height,
+        speed: s.shear.speed.value(),
+        displacement,
+        // At least 20 rows whatever the displacement.
+        record_every: s.shear.record_every.value().min(displacement / 20.0),
+        target_stress: s.compress.target_stress.value(),
+        servo_gain: s.compress.servo_gain,
+        max_wall_speed: s.compress.max_wall_speed.value(),
+        friction,
+        check_interval: s.integration.check_interval,
+    }
+}
+
+/// Set the lower half in motion along +x (0 holds it).
+pub fn drive_lower_half<D: Dim>(sim: &mut Simulation<D>, speed: f64) {
+    for &w in &LOWER {
+        sim.walls[w].velocity = D::unit(0) * speed;
+    }
+}
+
 /// Replace the preparation box by the split shear box around the sample (top wall kept at its
 /// height), reset friction, and hand the top wall to the servo.
 pub fn install_shear_box<D: Dim>(sim: &mut Simulation<D>, setup: &ShearSetup) -> Result<()> {
@@ -158,10 +182,8 @@ pub fn install_shear_box<D: Dim>(sim: &mut Simulation<D>, setup: &ShearSetup) ->
         walls.push(Wall::plane("y0", 1, 1.0, 0.0));
         walls.push(Wall::plane("y1", 1, -1.0, b));
     }
-    for &w in &LOWER {
-        walls[w].velocity = D::unit(0) * setup.speed;
-    }
     sim.walls = walls;
+    drive_lower_half(sim, setup.speed);
     sim.model.friction = setup.friction;
     sim.servo = Some(Servo {
         wall: TOP,
@@ -293,6 +315,7 @@ pub struct ShearSummary {
     pub version: String,
 }
 
+#[derive(Debug)]
 pub struct ShearOutcome {
     pub summary: ShearSummary,
     pub rows: Vec<ShearRow>,
@@ -346,18 +369,7 @@ fn shear_in<D: Dim>(
             &format!("must be positive and at most half the box ({:.1} mm)", 0.5 * width * 1e3),
         ));
     }
-    let setup = ShearSetup {
-        width,
-        split: s.shear.split_fraction * height,
-        speed: s.shear.speed.value(),
-        displacement,
-        record_every: s.shear.record_every.value().min(displacement / 20.0),
-        target_stress: s.compress.target_stress.value(),
-        servo_gain: s.compress.servo_gain,
-        max_wall_speed: s.compress.max_wall_speed.value(),
-        friction,
-        check_interval: s.integration.check_interval,
-    };
+    let setup = setup_for(&s, height, displacement, friction);
     install_shear_box(&mut sim, &setup)?;
     // Friction brings shear springs and spins: the timestep estimate is the same (kn = ks rule).
     sim.set_timestep_fraction(s.integration.dt_fraction)?;

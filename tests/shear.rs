@@ -1,0 +1,143 @@
+//! Direct shear: an analytical sliding block, invariances of the split box, and the CI gate on a
+//! reduced random assembly (reference/regression/shear_2d_alpha2_b24.toml).
+
+mod common;
+use bimix::dim::D2;
+use bimix::engine::Simulation;
+use bimix::model::FrictionTable;
+use bimix::protocol::prepare::prepare;
+use bimix::protocol::shear::{drive_lower_half, install_shear_box, peak, run_shear, setup_for, shear_prepared, ShearSetup};
+use bimix::protocol::Silent;
+use bimix::scene::{units::Quantity, Scene};
+use common::*;
+use glam::DVec2;
+
+const R: f64 = 0.5e-3;
+/// One column: the sliding pair's horizontal load path (two wall springs) stays stiff; a wide
+/// row would be a soft chain that must compress by about mu sigma B / (k / N) before its
+/// middle columns slip.
+const N: usize = 1;
+const KN: f64 = 1.5e7;
+
+/// Two rows of N equal disks filling the box width exactly, one in each half, spins blocked
+/// (PFC's "fix rotation"), no gravity: shearing can only slide the upper row over the lower one.
+fn block(mu: f64) -> (Simulation<D2>, ShearSetup) {
+    let balls: Vec<(f64, DVec2)> = (0..2 * N).map(|k| (R, DVec2::new(R + 2.0 * R * (k % N) as f64, R + 2.0 * R * (k / N) as f64))).collect();
+    let mut s = sim::<D2>(&balls, bimix::protocol::build::box_walls::<D2>(2.0 * R * N as f64, 4.0 * R), model(KN, 0.0, 0.0));
+    s.particles.inv_inertia.iter_mut().for_each(|x| *x = 0.0);
+    s.local_damping = 0.7;
+    s.set_timestep_fraction(0.3).unwrap();
+    let setup = ShearSetup {
+        width: 2.0 * R * N as f64,
+        split: 2.0 * R,
+        speed: 0.005,
+        displacement: 0.2 * R,
+        record_every: 0.002 * R,
+        target_stress: 1e5,
+        servo_gain: 0.5,
+        max_wall_speed: 0.05,
+        friction: FrictionTable { ll: mu, ls: mu, ss: mu, wall: 0.0 },
+        check_interval: 100,
+    };
+    install_shear_box(&mut s, &setup).unwrap();
+    // Load to the target stress with the lower half held, then drive it.
+    drive_lower_half(&mut s, 0.0);
+    s.run(30_000).unwrap();
+    drive_lower_half(&mut s, setup.speed);
+    (s, setup)
+}
+
+#[test]
+fn a_sliding_block_peaks_at_the_coulomb_angle() {
+    for mu in [0.5, 1.0] {
+        let (mut s, setup) = block(mu);
+        let rows = run_shear(&mut s, &setup, &Silent).unwrap();
+        let pk = peak(&rows).unwrap();
+        if std::env::var_os("SHEAR_DEBUG").is_some() {
+            for r in rows.iter().step_by(5) {
+                eprintln!("{:.3e} tau {:.1} up {:.1} sigma {:.1} ratio {:.4} dil {:.3e}", r.displacement_m, r.tau_pa, r.tau_upper_pa, r.sigma_pa, r.ratio, r.dilatancy_m);
+            }
+            for c in s.contacts() {
+                eprintln!("{:?}", c);
+            }
+        }
+        // Sliding starts when the shear spring reaches mu Fn, after an elastic displacement
+        // d_e = mu Fn / ks (ks of two disks in series); the contact normal has then tilted by
+        // asin(d_e / 2R) against the motion: phi = atan(mu) - tilt.
+        let fn_col = setup.target_stress * 2.0 * R;
+        let tilt = (mu * fn_col / (0.5 * KN) / (2.0 * R)).asin().to_degrees();
+        let expected = mu.atan().to_degrees() - tilt;
+        eprintln!("mu {mu}: phi_max {:.3} deg, expected {expected:.3} (atan mu {:.3}, tilt {tilt:.3})", pk.phi_max_deg, mu.atan().to_degrees());
+        assert!((pk.phi_max_deg - expected).abs() < 0.25, "mu {mu}: phi_max {} vs {expected}", pk.phi_max_deg);
+        assert!((pk.sigma_pa - 1e5).abs() < 1e3, "servo holds sigma: {}", pk.sigma_pa);
+        // The lower half's reaction is the upper half's: the block is in equilibrium at the peak.
+        let at = rows.iter().find(|r| r.displacement_m == pk.displacement_at_peak_m).unwrap();
+        assert!((at.tau_pa - at.tau_upper_pa).abs() < 0.01 * at.tau_pa, "{} vs {}", at.tau_pa, at.tau_upper_pa);
+    }
+    // Without friction the rows slide freely: the only resistance is the small tilt.
+    let (mut s, setup) = block(0.0);
+    let setup = ShearSetup { friction: FrictionTable::FRICTIONLESS, ..setup };
+    let rows = run_shear(&mut s, &setup, &Silent).unwrap();
+    assert!(peak(&rows).unwrap().phi_max_deg.abs() < 0.5, "{:?}", peak(&rows));
+}
+
+fn prepared_dir(seed: u64) -> tempfile::TempDir {
+    let mut s = Scene::default_for(2, 2.0, 50.0);
+    s.box_.width = Quantity::new(24.0, "mm");
+    s.seed = seed;
+    let dir = tempfile::tempdir().unwrap();
+    bimix::io::write_prepared(dir.path(), &prepare(&s, 2, &Silent).unwrap()).unwrap();
+    dir
+}
+
+#[test]
+fn friction_cases_share_the_assembly_and_order_the_peaks() {
+    let dir = prepared_dir(1);
+    let c2 = shear_prepared(dir.path(), 2, None, 2, &Silent).unwrap();
+    let c4 = shear_prepared(dir.path(), 4, None, 1, &Silent).unwrap();
+    // Same assembly: the first row (before any motion) is identical; only friction differs.
+    assert_eq!(c2.rows[0], c4.rows[0]);
+    assert!(c2.summary.phi_max_deg > c4.summary.phi_max_deg + 2.0, "{} vs {}", c2.summary.phi_max_deg, c4.summary.phi_max_deg);
+    for o in [&c2, &c4] {
+        let m = &o.summary;
+        assert!(m.quasi_static && m.inertial_number < 1e-4, "I = {}", m.inertial_number);
+        assert!(!m.peak_at_end, "the default displacement reaches the peak");
+        // The shear force read on the lower half equals the upper half's reaction at the peak.
+        let r = o.rows.iter().find(|r| r.displacement_m == m.displacement_at_peak_m).unwrap();
+        assert!((r.tau_pa - r.tau_upper_pa).abs() < 0.03 * r.tau_pa, "lower {} upper {}", r.tau_pa, r.tau_upper_pa);
+        // Dense sample: it dilates past the peak.
+        assert!(o.rows.last().unwrap().dilatancy_m > 0.0);
+    }
+    // Frictionless: geometry alone (interlocking) gives a small but non-zero angle.
+    let (s, mut sim) = bimix::protocol::load::load_prepared::<D2>(dir.path()).unwrap();
+    let h = sim.walls[bimix::protocol::build::TOP].position();
+    let setup = setup_for(&s, h, 0.06 * 24e-3, FrictionTable::FRICTIONLESS);
+    install_shear_box(&mut sim, &setup).unwrap();
+    let pk = peak(&run_shear(&mut sim, &setup, &Silent).unwrap()).unwrap();
+    eprintln!("frictionless phi_max {:.2} deg, case 4 {:.2}, case 2 {:.2}", pk.phi_max_deg, c4.summary.phi_max_deg, c2.summary.phi_max_deg);
+    // Measured here: 16.9 deg (B/Dmax = 10.7: a few large disks span the shear zone), against
+    // 33.2 (case 4) and 40.1 (case 2).
+    assert!(pk.phi_max_deg > 0.0 && pk.phi_max_deg < 0.6 * c4.summary.phi_max_deg, "frictionless phi_max {}", pk.phi_max_deg);
+}
+
+#[test]
+fn a_fast_shear_is_flagged_not_quasi_static() {
+    let dir = prepared_dir(2);
+    let path = dir.path().join("scene.toml");
+    let text = std::fs::read_to_string(&path).unwrap().replace("speed = \"0.005 m/s\"", "speed = \"0.3 m/s\"");
+    std::fs::write(&path, text).unwrap();
+    let o = shear_prepared(dir.path(), 4, Some(0.2e-3), 2, &Silent).unwrap();
+    assert!(!o.summary.quasi_static);
+    assert!(o.summary.warnings.iter().any(|w| w.contains("inertial number")), "{:?}", o.summary.warnings);
+}
+
+#[test]
+fn bad_shear_requests_name_the_problem() {
+    let dir = prepared_dir(3);
+    let e = shear_prepared(dir.path(), 5, None, 1, &Silent).unwrap_err().to_string();
+    assert!(e.contains("--case") && e.contains("5"), "{e}");
+    let e = shear_prepared(dir.path(), 1, Some(0.02), 1, &Silent).unwrap_err().to_string();
+    assert!(e.contains("--displacement-mm") && e.contains("20"), "{e}");
+    let e = shear_prepared(&dir.path().join("nothing"), 1, None, 1, &Silent).unwrap_err().to_string();
+    assert!(e.contains("scene.toml"), "{e}");
+}
