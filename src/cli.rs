@@ -91,7 +91,7 @@ enum Cmd {
         #[arg(long, default_value_t = 1)]
         threads: usize,
     },
-    /// Regenerate Table 6 (2D) or 7 (3D) beside the paper's values.
+    /// Regenerate Table 4 or 5 (2D direct shear), 6 (2D) or 7 (3D) beside the paper's values.
     Tables {
         #[arg(long)]
         table: u32,
@@ -363,10 +363,23 @@ fn run(cli: Cli) -> Result<()> {
             }
         }
         Cmd::Tables { table, scale, seeds, alphas, jobs, out } => {
-            let out = out.unwrap_or_else(|| PathBuf::from(format!("out/table{table}_{}", format!("{scale:?}").to_lowercase())));
-            let r = crate::analysis::tables::run_table(table, scale, seeds, alphas.as_deref(), &out, jobs)?;
+            let scale_name = format!("{scale:?}").to_lowercase();
+            let r = if table == 4 || table == 5 {
+                if seeds != 1 {
+                    return Err(BimixError::invalid("--seeds", seeds, "Tables 4 and 5 run one assembly per case (the paper's design)"));
+                }
+                // Tables 4-6 share the 2D assemblies: Table 6's folder by default.
+                let out = out.unwrap_or_else(|| PathBuf::from(format!("out/table6_{scale_name}")));
+                let r = crate::analysis::shear_tables::run_shear_tables(table, scale, alphas.as_deref(), &out, jobs)?;
+                println!("-> {}", out.join(format!("table{table}.md")).display());
+                r
+            } else {
+                let out = out.unwrap_or_else(|| PathBuf::from(format!("out/table{table}_{scale_name}")));
+                let r = crate::analysis::tables::run_table(table, scale, seeds, alphas.as_deref(), &out, jobs)?;
+                println!("-> {}", out.join(format!("table{table}.md")).display());
+                r
+            };
             println!("{}", r.markdown);
-            println!("-> {}", out.join(format!("table{table}.md")).display());
         }
         Cmd::Bench { dim, alpha, n, steps, out, uniform_grid, from } => {
             let rows = if let Some(dir) = from {

@@ -1,4 +1,5 @@
 //! Analysis of results: thresholds from curves, fits, tables side by side with the paper.
 
+pub mod shear_tables;
 pub mod tables;
 pub mod thresholds;

@@ -114,7 +114,7 @@ fn row(quantity: &str, alpha: f64, paper: Option<f64>, ours: Option<f64>, seeds:
 /// Run (or reuse) the sweeps of Table 6 or 7 and write `table{N}.md`, `table{N}.csv` and charts.
 pub fn run_table(table: u32, scale: Scale, seeds: u64, only: Option<&[f64]>, out: &Path, jobs: usize) -> Result<TableResult> {
     if table != 6 && table != 7 {
-        return Err(BimixError::invalid("--table", table, "this command regenerates Tables 6 and 7 (4 and 5 need shear tests)"));
+        return Err(BimixError::invalid("--table", table, "run_table regenerates Tables 6 and 7 (Tables 4 and 5: analysis::shear_tables)"));
     }
     let t0 = Instant::now();
     let dim = if table == 6 { 2 } else { 3 };

@@ -14,7 +14,7 @@ pub struct Guard {
 
 impl Default for Guard {
     fn default() -> Self {
-        Guard { max_dt_fraction: 1.0, max_overlap_fraction: 0.2, max_speed: 10.0 }
+        Guard { max_dt_fraction: 1.0, max_overlap_fraction: 0.35, max_speed: 10.0 }
     }
 }
 

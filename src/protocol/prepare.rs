@@ -47,6 +47,9 @@ pub struct Summary {
     pub c_ss: usize,
     pub c_pw: usize,
     pub stress_top_pa: f64,
+    /// Largest overlap / smaller radius over the final contacts (walls included).
+    #[serde(default)]
+    pub max_overlap_fraction: f64,
     pub steps: u64,
     pub steps_deposit: u64,
     pub steps_compress: u64,
@@ -214,6 +217,13 @@ pub fn measure<D: Dim>(
         c_ss: c.c_ss,
         c_pw: c.c_pw,
         stress_top_pa: stress,
+        max_overlap_fraction: contacts
+            .iter()
+            .map(|c| {
+                let r = if c.kind == crate::model::ContactType::PW { p.radius[c.i] } else { p.radius[c.i].min(p.radius[c.j]) };
+                c.overlap / r
+            })
+            .fold(0.0, f64::max),
         steps,
         steps_deposit,
         steps_compress,

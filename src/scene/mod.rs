@@ -277,7 +277,11 @@ impl Scene {
             },
             guard: GuardSpec {
                 max_dt_fraction: 1.0,
-                max_overlap_fraction: 0.2,
+                // The paper's stiffness is soft for 100 kPa on unit-thickness disks (kn / (sigma d)
+                // = 150): static force chains reach 20 % of a small radius at alpha 5, P 80 %,
+                // and during shear at alpha 2 (both measured). 35 % leaves them be and still
+                // stops a runaway, which grows past it within a few steps.
+                max_overlap_fraction: 0.35,
                 max_speed: Quantity::new(10.0, "m/s"),
             },
             shear: ShearSpec::default(),
