@@ -141,3 +141,48 @@ fn bad_shear_requests_name_the_problem() {
     let e = shear_prepared(&dir.path().join("nothing"), 1, None, 1, &Silent).unwrap_err().to_string();
     assert!(e.contains("scene.toml"), "{e}");
 }
+
+/// Table 2's cases differ only on some contact types: where a sample has none of those, two
+/// cases are the same test, and a deterministic engine must give the same numbers bit for bit.
+#[test]
+fn cases_that_differ_on_absent_contacts_give_identical_tests() {
+    for (p, same) in [(0.0, [(1, 2), (3, 4)]), (100.0, [(2, 3), (1, 4)])] {
+        let mut s = Scene::default_for(2, 2.0, p);
+        s.box_.width = Quantity::new(20.0, "mm");
+        let dir = tempfile::tempdir().unwrap();
+        bimix::io::write_prepared(dir.path(), &prepare(&s, 2, &Silent).unwrap()).unwrap();
+        for (a, b) in same {
+            let x = shear_prepared(dir.path(), a, Some(0.3e-3), 2, &Silent).unwrap();
+            let y = shear_prepared(dir.path(), b, Some(0.3e-3), 1, &Silent).unwrap();
+            assert_eq!(x.rows, y.rows, "P {p}%: cases {a} and {b}");
+        }
+    }
+}
+
+/// The CI gate: 2D alpha 2, B = 24 mm, P = 50 %, three seeds, cases 2 and 4 at the default
+/// displacement; the seed-mean phi_max must stay within the tolerance of the recorded one.
+#[test]
+fn reduced_shear_matches_the_recorded_peak_angles() {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/reference/regression/shear_2d_alpha2_b24.toml");
+    let rec: toml::Value = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let mut report = String::new();
+    let mut failed = false;
+    let mut phis = [vec![], vec![]];
+    for seed in 1..=3 {
+        let dir = prepared_dir(seed);
+        for (k, case) in [2u32, 4].iter().enumerate() {
+            phis[k].push(shear_prepared(dir.path(), *case, None, 2, &Silent).unwrap().summary.phi_max_deg);
+        }
+    }
+    for (k, case) in [2u32, 4].iter().enumerate() {
+        let t = &rec[&format!("case{case}")];
+        let (mean_rec, std_rec) = (t["phi_max_mean_deg"].as_float().unwrap(), t["phi_max_std_deg"].as_float().unwrap());
+        let mean = phis[k].iter().sum::<f64>() / 3.0;
+        let tol = (3.0 * (2.0f64 / 3.0).sqrt() * std_rec).max(1.0);
+        let ok = (mean - mean_rec).abs() <= tol;
+        failed |= !ok;
+        report += &format!("case {case}: now {mean:.2} ({:?}) recorded {mean_rec:.2} tol {tol:.2} {}\n", phis[k], if ok { "ok" } else { "FAIL" });
+    }
+    eprintln!("{report}");
+    assert!(!failed, "the shear physics moved:\n{report}");
+}
