@@ -269,6 +269,36 @@ fn prepare(py: Python<'_>, scene: &PyScene, threads: usize, out: Option<PathBuf>
     Ok(PyPrepared { inner: p })
 }
 
+/// `bimix shear`: a direct shear test of a `prepare` folder with Table 2's `case` (1-4).
+/// Returns {"summary": dict (phi_max_deg, tau_peak_pa, ...), "series": dict of numpy arrays
+/// (displacement_m, tau_pa, tau_upper_pa, sigma_pa, ratio, phi_deg, dilatancy_m, porosity_bulk)};
+/// with `out`, also writes shear.csv, summary.json and the charts there.
+#[pyfunction]
+#[pyo3(signature = (prepared, case, *, displacement_mm=None, threads=0, out=None))]
+fn shear(py: Python<'_>, prepared: PathBuf, case: u32, displacement_mm: Option<f64>, threads: usize, out: Option<PathBuf>) -> PyResult<Py<PyAny>> {
+    let o = interruptible(py, move |m| {
+        let o = crate::protocol::shear::shear_prepared(&prepared, case, displacement_mm.map(|d| d * 1e-3), threads, m)?;
+        if let Some(dir) = &out {
+            crate::io::write_shear(dir, &o)?;
+        }
+        Ok(o)
+    })?;
+    let series = PyDict::new(py);
+    let col = |f: fn(&crate::protocol::shear::ShearRow) -> f64| PyArray1::from_vec(py, o.rows.iter().map(f).collect());
+    series.set_item("displacement_m", col(|r| r.displacement_m))?;
+    series.set_item("tau_pa", col(|r| r.tau_pa))?;
+    series.set_item("tau_upper_pa", col(|r| r.tau_upper_pa))?;
+    series.set_item("sigma_pa", col(|r| r.sigma_pa))?;
+    series.set_item("ratio", col(|r| r.ratio))?;
+    series.set_item("phi_deg", col(|r| r.phi_deg))?;
+    series.set_item("dilatancy_m", col(|r| r.dilatancy_m))?;
+    series.set_item("porosity_bulk", col(|r| r.porosity_bulk))?;
+    let d = PyDict::new(py);
+    d.set_item("summary", to_object(py, &o.summary)?)?;
+    d.set_item("series", series)?;
+    Ok(d.into_any().unbind())
+}
+
 /// `bimix sweep`: the scene's case over `p` (percent) and `seeds`, resumable in `out`. Returns
 /// {"cases": [summary dicts], "curve": [per-P means with seed spread], "out": folder}; `out` also
 /// gets curves.csv, curve_mean.csv and the ZL/porosity charts (PNG and SVG).
@@ -331,6 +361,7 @@ fn _bimix(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyPrepared>()?;
     m.add_function(wrap_pyfunction!(prepare, m)?)?;
     m.add_function(wrap_pyfunction!(sweep, m)?)?;
+    m.add_function(wrap_pyfunction!(shear, m)?)?;
     m.add_function(wrap_pyfunction!(crosscheck, m)?)?;
     m.add_function(wrap_pyfunction!(cli, m)?)?;
     m.add("UnstableError", m.py().get_type::<UnstableError>())?;

@@ -4,6 +4,8 @@
     scene = bimix.Scene(2, alpha=2.0, p=50, box_mm=24, seed=1)
     res = bimix.prepare(scene)            # deposit, compress to 100 kPa, measure
     res.summary["zl"], res.positions.shape, res.contacts["normal_force"]
+    res.write("out/p"); sh = bimix.shear("out/p", case=2)   # Table 2's case 2
+    sh["summary"]["phi_max_deg"], sh["series"]["ratio"]
 
 Every function here calls the Rust library (the code `bimix prepare/sweep/crosscheck` runs);
 long runs release the GIL and stop on Ctrl-C with KeyboardInterrupt. Bad input raises ValueError
@@ -21,6 +23,7 @@ from ._bimix import (  # noqa: F401
     cli,
     crosscheck,
     prepare,
+    shear,
     sweep,
 )
 
@@ -28,6 +31,7 @@ __all__ = [
     "Scene",
     "Prepared",
     "prepare",
+    "shear",
     "sweep",
     "crosscheck",
     "cli",

@@ -169,3 +169,24 @@ def test_ctrl_c_interrupts_a_long_run_with_keyboard_interrupt(tmp_path):
     assert rc == 42, "prepare should raise KeyboardInterrupt on Ctrl-C"
     assert time.monotonic() - t0 < 10
     assert not (tmp_path / "never").exists(), "an interrupted run must not leave an output folder"
+
+
+def test_shear_from_python_equals_the_cli(tmp_path):
+    res = bimix.prepare(small_2d(seed=5), out=tmp_path / "p")
+    py = bimix.shear(tmp_path / "p", 4, displacement_mm=0.4, out=tmp_path / "py")
+    subprocess.run(
+        [rust_binary(), "shear", "--from", str(tmp_path / "p"), "--case", "4", "--displacement-mm", "0.4",
+         "--threads", "1", "--out", str(tmp_path / "cli")],
+        check=True, capture_output=True,
+    )
+    cli = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    for k in cli:
+        if k not in VOLATILE:
+            assert py["summary"][k] == cli[k], k
+    assert (tmp_path / "py" / "shear.csv").read_bytes() == (tmp_path / "cli" / "shear.csv").read_bytes()
+    s = py["series"]
+    assert s["ratio"].shape == s["displacement_m"].shape and len(s["ratio"]) > 20
+    assert np.allclose(np.tan(np.radians(s["phi_deg"])), s["ratio"])
+    assert py["summary"]["f_ll"] == 0.5 and py["summary"]["case"] == 4
+    with pytest.raises(ValueError, match="--case"):
+        bimix.shear(tmp_path / "p", 7)
