@@ -111,6 +111,9 @@ enum Cmd {
     Export {
         #[arg(long, value_enum)]
         to: crate::export::Code,
+        /// Export a prepared assembly (a `prepare` output folder) instead of a generated cloud.
+        #[arg(long)]
+        from: Option<PathBuf>,
         #[command(flatten)]
         case: CaseArgs,
         #[arg(long)]
@@ -276,9 +279,16 @@ fn run(cli: Cli) -> Result<()> {
                 prepare_case(&case.scene(None)?, 0, &dir)?;
             }
         }
-        Cmd::Export { to, case, scene, out } => {
-            let s = case.scene(scene.as_ref())?;
-            let spec = crate::export::export_scene(&s, to, &out)?;
+        Cmd::Export { to, from, case, scene, out } => {
+            let spec = match from {
+                Some(dir) => {
+                    if case.dim.is_some() || case.alpha.is_some() || case.p.is_some() || scene.is_some() {
+                        return Err(BimixError::invalid("--from", dir.display(), "takes the scene from the folder: drop --dim/--alpha/--p/--scene"));
+                    }
+                    crate::export::export_prepared(&dir, to, &out)?
+                }
+                None => crate::export::export_scene(&case.scene(scene.as_ref())?, to, &out)?,
+            };
             println!("exported {} particles for {:?} -> {}", spec.n_particles, to, out.display());
         }
         Cmd::Crosscheck { dim, alpha, p_list, box_mm, kn, seed, seeds, codes, jobs, out } => {

@@ -172,3 +172,30 @@ fn live_three_code_run_on_a_tiny_case() {
         assert!(dir.path().join(f).exists(), "{f}");
     }
 }
+
+/// The strongest like-for-like check: bimix's own prepared packing, exported with `--from`, is
+/// re-equilibrated under the servo by each peer and measured with bimix's code. The peers only
+/// resettle it, so porosity and ZL must agree far below the seed spread.
+#[test]
+fn peers_measure_a_bimix_packing_as_bimix_does() {
+    if !peers_or_explain("peers_measure_a_bimix_packing_as_bimix_does") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let prep = dir.path().join("prepared");
+    let p = bimix::protocol::prepare::prepare(&tiny_scene(2), 2, &bimix::protocol::Silent).unwrap();
+    bimix::io::write_prepared(&prep, &p).unwrap();
+    for code in [Code::Yade, Code::Liggghts] {
+        let export = dir.path().join(format!("{code:?}/export"));
+        let res = dir.path().join(format!("{code:?}/result"));
+        let spec = bimix::export::export_prepared(&prep, code, &export).unwrap();
+        assert!(spec.prepared && spec.n_particles == p.assembly.radius.len());
+        bimix::crosscheck::peers::run(code, &export, &res, &dir.path().join(format!("{code:?}.log"))).unwrap();
+        let m = bimix::protocol::load::measure_peer(&res).unwrap();
+        eprintln!("{code:?}: porosity {:.5} vs {:.5}, ZL {:.4} vs {:.4}", m.porosity, p.summary.porosity, m.zl, p.summary.zl);
+        assert_eq!(m.steps_deposit, 0, "{code:?} went straight to the servo");
+        assert!((m.porosity - p.summary.porosity).abs() < 1e-3, "{code:?} porosity {} vs {}", m.porosity, p.summary.porosity);
+        assert!((m.zl - p.summary.zl).abs() < 0.05, "{code:?} ZL {} vs {}", m.zl, p.summary.zl);
+        assert!((m.stress_top_pa - 1e5).abs() < 1e3, "{code:?} stress {}", m.stress_top_pa);
+    }
+}

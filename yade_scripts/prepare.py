@@ -185,16 +185,22 @@ def check():
 
 O.engines = O.engines + [PyRunner(command='check()', iterPeriod=interval, initRun=False)]
 
-# Stage 1: deposition.
-O.run(); O.wait()
-if state['failed']:
-    sys.stderr.write(state['failed'] + "\n"); sys.exit(3)
+# Stage 1: deposition (skipped for a prepared assembly, `bimix export --from DIR`: released, a
+# compressed packing would spring apart; it goes straight to the servo with the lid where it was).
+prepared = spec.get('prepared', False)
+if not prepared:
+    O.run(); O.wait()
+    if state['failed']:
+        sys.stderr.write(state['failed'] + "\n"); sys.exit(3)
 steps_dep = O.iter
 
 # Stage 2: lid to just above the pile, then the servo (PFC rule, as bimix's engine).
-pile = max(O.bodies[k].state.pos[vert] + O.bodies[k].shape.radius for k in range(N))
 tp = O.bodies[top].state.pos
-tp[vert] = pile + spec['lid_gap']
+if prepared:
+    tp[vert] = spec['walls'][spec['top_wall']]['position']
+else:
+    pile = max(O.bodies[k].state.pos[vert] + O.bodies[k].shape.radius for k in range(N))
+    tp[vert] = pile + spec['lid_gap']
 O.bodies[top].state.pos = tp
 
 

@@ -69,10 +69,14 @@ pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path) -> Result<()> {
     let _ = writeln!(s, "LIGGGHTS data file written by bimix {}\n", env!("CARGO_PKG_VERSION"));
     let _ = writeln!(s, "{} atoms\n3 atom types\n", a.pos.len());
     let (zlo, zhi) = if spec.dim == 2 { (-0.5 * b, 0.5 * b) } else { (0.0, b) };
+    // Headroom above the top wall: LIGGGHTS drops atoms that leave a fixed boundary, and a
+    // prepared (compressed) assembly springs up when released before the lid returns: its top
+    // particles leave at ~1 m/s and climb a few cm before the (damped) gravity brings them back.
+    let ceiling = top + (2.0 * top).max(0.05);
     if spec.dim == 2 {
-        let _ = writeln!(s, "0 {b:e} xlo xhi\n0 {:e} ylo yhi\n{zlo:e} {zhi:e} zlo zhi\n", 1.05 * top);
+        let _ = writeln!(s, "0 {b:e} xlo xhi\n0 {ceiling:e} ylo yhi\n{zlo:e} {zhi:e} zlo zhi\n");
     } else {
-        let _ = writeln!(s, "0 {b:e} xlo xhi\n0 {b:e} ylo yhi\n0 {:e} zlo zhi\n", 1.05 * top);
+        let _ = writeln!(s, "0 {b:e} xlo xhi\n0 {b:e} ylo yhi\n0 {ceiling:e} zlo zhi\n");
     }
     let _ = writeln!(s, "Atoms\n");
     for i in 0..a.pos.len() {
@@ -101,6 +105,7 @@ pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path) -> Result<()> {
         ("mu_w", spec.friction_wall),
         ("width", b),
         ("top0", top),
+        ("prepared", if spec.prepared { 1.0 } else { 0.0 }),
         ("target_force", spec.target_stress * spec.top_area),
         ("target_stress", spec.target_stress),
         ("top_area", spec.top_area),

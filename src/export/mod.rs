@@ -79,6 +79,10 @@ pub struct ExportSpec {
     pub compress_unbalanced_tolerance: f64,
     pub compress_max_steps: u64,
     pub skin: f64,
+    /// A prepared (compressed) assembly: the drivers skip deposition and start the servo with the
+    /// lid where `prepare` left it (a released compressed packing would spring apart first).
+    #[serde(default)]
+    pub prepared: bool,
 }
 
 impl ExportSpec {
@@ -146,6 +150,7 @@ impl ExportSpec {
             compress_unbalanced_tolerance: s.compress.unbalanced_tolerance,
             compress_max_steps: s.compress.max_steps,
             skin: sim.neighbours.skin,
+            prepared: false,
         })
     }
 }
@@ -158,10 +163,33 @@ pub fn export_scene(s: &Scene, code: Code, out: &Path) -> Result<ExportSpec> {
     }
 }
 
+/// Write a prepared assembly (a `prepare` output folder: scene.toml, particles.csv, summary.json)
+/// for `code`: the particles where `prepare` left them, the box with its top wall at the measured
+/// height. The drivers then run the same stages from there (deposition ends at once, compression
+/// re-equilibrates), which is how the peers measure bimix's own packing.
+pub fn export_prepared(dir: &Path, code: Code, out: &Path) -> Result<ExportSpec> {
+    let s = crate::protocol::load::load_scene(dir)?;
+    match s.dim {
+        2 => {
+            let (s, sim) = crate::protocol::load::load_prepared::<D2>(dir)?;
+            write_export(&s, &sim, code, out, true)
+        }
+        _ => {
+            let (s, sim) = crate::protocol::load::load_prepared::<D3>(dir)?;
+            write_export(&s, &sim, code, out, true)
+        }
+    }
+}
+
 fn export_in<D: Dim>(s: &Scene, code: Code, out: &Path) -> Result<ExportSpec> {
     let sim = build::<D>(s)?;
-    let spec = ExportSpec::of(s, &sim, code)?;
-    let a = Assembly::of(&sim, vec![]);
+    write_export(s, &sim, code, out, false)
+}
+
+fn write_export<D: Dim>(s: &Scene, sim: &Simulation<D>, code: Code, out: &Path, prepared: bool) -> Result<ExportSpec> {
+    let mut spec = ExportSpec::of(s, sim, code)?;
+    spec.prepared = prepared;
+    let a = Assembly::of(sim, vec![]);
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in particle_rows(&a) {
         w.serialize(r).map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })?;
