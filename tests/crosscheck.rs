@@ -183,7 +183,9 @@ fn peers_measure_a_bimix_packing_as_bimix_does() {
     }
     let dir = tempfile::tempdir().unwrap();
     let prep = dir.path().join("prepared");
-    let p = bimix::protocol::prepare::prepare(&tiny_scene(2), 2, &bimix::protocol::Silent).unwrap();
+    let mut s = bimix::crosscheck::scene(2, 2.0, Some(24.0), None, 1).unwrap();
+    s.mixture.p_percent = 50.0;
+    let p = bimix::protocol::prepare::prepare(&s, 2, &bimix::protocol::Silent).unwrap();
     bimix::io::write_prepared(&prep, &p).unwrap();
     for code in [Code::Yade, Code::Liggghts] {
         let export = dir.path().join(format!("{code:?}/export"));
