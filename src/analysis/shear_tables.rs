@@ -11,9 +11,7 @@ use crate::error::{BimixError, Result};
 use crate::io::{read_shear_summary, write_atomic, write_shear};
 use crate::plot::{Chart, Series};
 use crate::protocol::shear::{shear_prepared_on_current_pool, ShearSummary};
-use crate::protocol::Silent;
-use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
+use crate::protocol::{run_jobs, Silent};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::Path;
@@ -123,35 +121,20 @@ pub fn run_shear_tables(table: u32, scale: Scale, only: Option<&[f64]>, out: &Pa
         spec.run(&dir, jobs, 1, &format!("prepare alpha {alpha}"))?;
         let cases = spec.cases();
         let tasks: Vec<(usize, u32)> = (0..cases.len()).flat_map(|c| (1..=4).map(move |k| (c, k))).collect();
-        let bar = ProgressBar::new(tasks.len() as u64);
-        bar.set_style(ProgressStyle::with_template("shear alpha {prefix} [{elapsed_precise}] {bar:30} {pos}/{len} tests (eta {eta}) {msg}").unwrap());
-        bar.set_prefix(alpha.to_string());
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(jobs.max(1))
-            .build()
-            .map_err(|e| BimixError::invalid("--jobs", jobs, &e.to_string()))?;
-        let results: Vec<Result<ShearSummary>> = pool.install(|| {
-            tasks
-                .par_iter()
-                .with_max_len(1)
-                .map(|&(c, k)| {
-                    let case_dir = spec.case_dir(&dir, &cases[c]);
-                    let sdir = case_dir.join(format!("shear_case{k}"));
-                    let r = match read_shear_summary(&sdir.join("summary.json")) {
-                        Ok(s) => Ok(s),
-                        Err(_) => shear_prepared_on_current_pool(&case_dir, k, None, &Silent)
-                            .and_then(|o| write_shear(&sdir, &o).map(|_| o.summary))
-                            .map_err(|e| BimixError::Input {
-                                what: format!("alpha {alpha}, P = {}%, case {k}", cases[c].p_percent),
-                                detail: e.to_string(),
-                            }),
-                    };
-                    bar.inc(1);
-                    r
-                })
-                .collect()
-        });
-        bar.finish_and_clear();
+        let template = format!("shear alpha {alpha} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}} tests (eta {{eta}})");
+        let results: Vec<Result<ShearSummary>> = run_jobs(&tasks, jobs, &template, |&(c, k)| {
+            let case_dir = spec.case_dir(&dir, &cases[c]);
+            let sdir = case_dir.join(format!("shear_case{k}"));
+            match read_shear_summary(&sdir.join("summary.json")) {
+                Ok(s) => Ok(s),
+                Err(_) => shear_prepared_on_current_pool(&case_dir, k, None, &Silent)
+                    .and_then(|o| write_shear(&sdir, &o).map(|_| o.summary))
+                    .map_err(|e| BimixError::Input {
+                        what: format!("alpha {alpha}, P = {}%, case {k}", cases[c].p_percent),
+                        detail: e.to_string(),
+                    }),
+            }
+        })?;
         let paper_row = t4.row.iter().find(|r| r.alpha == alpha);
         for s in results {
             let s = s?;

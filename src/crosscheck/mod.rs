@@ -19,11 +19,9 @@ use crate::io::{read_summary, write_atomic, write_prepared};
 use crate::plot::{Chart, Series};
 use crate::protocol::load::measure_peer;
 use crate::protocol::prepare::{prepare_on_current_pool, Summary};
-use crate::protocol::{Monitor, Silent};
+use crate::protocol::{run_jobs, Monitor, Silent};
 use crate::scene::Scene;
 use crate::sweep::SweepSpec;
-use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -300,33 +298,18 @@ pub fn run_with(spec: &SweepSpec, out: &Path, codes: &[Code], jobs: usize, monit
             tasks.push((c.index, Some(code)));
         }
     }
-    let bar = ProgressBar::new(tasks.len() as u64);
-    bar.set_style(ProgressStyle::with_template("crosscheck [{elapsed_precise}] {bar:30} {pos}/{len} runs {msg}").unwrap());
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
-        .build()
-        .map_err(|e| BimixError::invalid("--jobs", jobs, &e.to_string()))?;
-    let results: Vec<Result<Row>> = pool.install(|| {
-        tasks
-            .par_iter()
-            .with_max_len(1)
-            .map(|&(k, code)| {
-                if monitor.cancelled() {
-                    return Err(BimixError::Interrupted { stage: format!("crosscheck case {k}"), step: 0 });
-                }
-                let r = run_case_with(spec, out, &cases[k], code, monitor).map(|s| Row::of(k, &s)).map_err(|e| match e {
-                    e @ BimixError::Interrupted { .. } => e,
-                    e => BimixError::Input {
-                    what: format!("case {k} (P = {}%, seed {}) in {}", cases[k].p_percent, cases[k].seed, code.map_or("bimix", code_name)),
-                    detail: e.to_string(),
-                    },
-                });
-                bar.inc(1);
-                r
-            })
-            .collect()
-    });
-    bar.finish_and_clear();
+    let results: Vec<Result<Row>> = run_jobs(&tasks, jobs, "crosscheck [{elapsed_precise}] {bar:30} {pos}/{len} runs", |&(k, code)| {
+        if monitor.cancelled() {
+            return Err(BimixError::Interrupted { stage: format!("crosscheck case {k}"), step: 0 });
+        }
+        run_case_with(spec, out, &cases[k], code, monitor).map(|s| Row::of(k, &s)).map_err(|e| match e {
+            e @ BimixError::Interrupted { .. } => e,
+            e => BimixError::Input {
+                what: format!("case {k} (P = {}%, seed {}) in {}", cases[k].p_percent, cases[k].seed, code.map_or("bimix", code_name)),
+                detail: e.to_string(),
+            },
+        })
+    })?;
     let rows: Vec<Row> = results.into_iter().collect::<Result<_>>()?;
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in &rows {

@@ -15,6 +15,34 @@ use crate::engine::Simulation;
 use crate::error::{BimixError, Result};
 use serde::Serialize;
 
+/// A rayon pool of `threads` workers (0 = one per core); `field` names the option in errors.
+pub fn thread_pool(threads: usize, field: &str) -> Result<rayon::ThreadPool> {
+    rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| BimixError::invalid(field, threads, &e.to_string()))
+}
+
+/// Run independent `tasks` (cases, tests, peer runs) `jobs` at a time, one task per worker, with
+/// a progress bar drawn from `template` (indicatif); results come back in the order of `tasks`.
+pub fn run_jobs<T: Sync, R: Send>(tasks: &[T], jobs: usize, template: &str, f: impl Fn(&T) -> R + Sync) -> Result<Vec<R>> {
+    use indicatif::{ProgressBar, ProgressStyle};
+    use rayon::prelude::*;
+    let bar = ProgressBar::new(tasks.len() as u64);
+    bar.set_style(ProgressStyle::with_template(template).expect("a valid progress template"));
+    let pool = thread_pool(jobs.max(1), "--jobs")?;
+    let out = pool.install(|| {
+        tasks
+            .par_iter()
+            .with_max_len(1)
+            .map(|t| {
+                let r = f(t);
+                bar.inc(1);
+                r
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    Ok(out)
+}
+
 /// Where long runs report progress (a terminal bar in the CLI, nothing in tests).
 pub trait Monitor: Sync {
     fn stage(&self, _name: &str) {}

@@ -107,10 +107,7 @@ pub struct Prepared {
 /// Run a case on `threads` worker threads (0 = rayon's default).
 pub fn prepare(scene: &Scene, threads: usize, monitor: &dyn Monitor) -> Result<Prepared> {
     scene.validate()?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| BimixError::invalid("threads", threads, &e.to_string()))?;
+    let pool = super::thread_pool(threads, "threads")?;
     let used = pool.current_num_threads();
     pool.install(|| match scene.dim {
         2 => prepare_in::<D2>(scene, used, monitor),

@@ -326,10 +326,7 @@ pub struct ShearOutcome {
 pub fn shear_prepared(dir: &Path, case: u32, displacement: Option<f64>, threads: usize, monitor: &dyn Monitor) -> Result<ShearOutcome> {
     let friction = table2_case(case)?;
     let s = super::load::load_scene(dir)?;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .map_err(|e| BimixError::invalid("threads", threads, &e.to_string()))?;
+    let pool = super::thread_pool(threads, "threads")?;
     let used = pool.current_num_threads();
     pool.install(|| match s.dim {
         2 => shear_in::<crate::dim::D2>(dir, case, friction, displacement, used, monitor),

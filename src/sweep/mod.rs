@@ -158,10 +158,7 @@ impl SweepSpec {
         );
         bar.set_prefix(label.to_string());
         bar.set_position(done as u64);
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(jobs.max(1))
-            .build()
-            .map_err(|e| BimixError::invalid("--jobs", jobs, &e.to_string()))?;
+        let pool = crate::protocol::thread_pool(jobs.max(1), "--jobs")?;
         let results: Vec<Result<Summary>> = pool.install(|| {
             cases
                 .par_iter()
