@@ -201,3 +201,48 @@ fn peers_measure_a_bimix_packing_as_bimix_does() {
         assert!((m.stress_top_pa - 1e5).abs() < 1e3, "{code:?} stress {}", m.stress_top_pa);
     }
 }
+
+/// What LIGGGHTS reads back (zero steps, liggghts_inputs/readback.in): count, types, radii,
+/// positions bit for bit, and the disk mass rho pi r^2 (2D) / sphere mass (3D).
+#[test]
+fn liggghts_reads_back_what_bimix_exported() {
+    if !peers_or_explain("liggghts_reads_back_what_bimix_exported") {
+        return;
+    }
+    for dim in [2u32, 3] {
+        let dir = tempfile::tempdir().unwrap();
+        let (ex, out) = (dir.path().join("ex"), dir.path().join("out"));
+        let mut s = tiny_scene(dim);
+        s.mixture.alpha = 2.0;
+        s.mixture.p_percent = 50.0;
+        s.measure.clearance_large_diameters = 0.0;
+        s.box_.width = bimix::scene::units::Quantity::new(if dim == 2 { 24.0 } else { 9.0 }, "mm");
+        let spec = export_scene(&s, Code::Liggghts, &ex).unwrap();
+        std::fs::create_dir_all(&out).unwrap();
+        let deck = Path::new(env!("CARGO_MANIFEST_DIR")).join("liggghts_inputs/readback.in");
+        let st = Command::new("liggghts")
+            .arg("-in").arg(&deck).arg("-var").arg("export").arg(&ex).arg("-var").arg("out").arg(&out).arg("-log").arg("none")
+            .stdout(std::process::Stdio::null())
+            .status()
+            .unwrap();
+        assert!(st.success(), "liggghts readback failed");
+        let rows = bimix::io::read_particles(&ex.join("particles.csv")).unwrap();
+        let dump = std::fs::read_to_string(out.join("readback.dump")).unwrap();
+        let atoms: Vec<Vec<f64>> = dump.lines().skip(9).map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect()).collect();
+        assert_eq!(atoms.len(), rows.len(), "{dim}D count");
+        assert_eq!(spec.n_particles, rows.len());
+        let rho = spec.density;
+        for (a, r) in atoms.iter().zip(&rows) {
+            assert_eq!(a[0] as usize, r.id + 1, "ids are bimix's + 1");
+            let large = r.kind == "large";
+            assert_eq!(a[1] as u32, if large { 2 } else { 1 }, "type of {}", r.id);
+            assert_eq!(a[2], r.radius, "radius of {}", r.id);
+            let m = if dim == 2 { rho * std::f64::consts::PI * r.radius.powi(2) } else { rho * 4.0 / 3.0 * std::f64::consts::PI * r.radius.powi(3) };
+            assert!((a[3] - m).abs() <= 1e-12 * m, "{dim}D mass of {}: {} vs {m}", r.id, a[3]);
+            assert_eq!((a[4], a[5]), (r.x, r.y), "position of {}", r.id);
+            if dim == 3 {
+                assert_eq!(a[6], r.z.unwrap());
+            }
+        }
+    }
+}
