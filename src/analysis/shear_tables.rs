@@ -115,6 +115,7 @@ pub fn run_shear_tables(table: u32, scale: Scale, only: Option<&[f64]>, out: &Pa
     let t4 = paper_table4()?;
     let t5 = paper_table5()?;
     let mut all: Vec<Table4Row> = vec![];
+    let mut failures: Vec<String> = vec![];
     for &alpha in &list {
         let spec = sweep_spec(6, alpha, scale, 1)?;
         let dir = out.join("sweeps").join(format!("2d_alpha{alpha}"));
@@ -127,17 +128,21 @@ pub fn run_shear_tables(table: u32, scale: Scale, only: Option<&[f64]>, out: &Pa
             let sdir = case_dir.join(format!("shear_case{k}"));
             match read_shear_summary(&sdir.join("summary.json")) {
                 Ok(s) => Ok(s),
-                Err(_) => shear_prepared_on_current_pool(&case_dir, k, None, &Silent)
-                    .and_then(|o| write_shear(&sdir, &o).map(|_| o.summary))
-                    .map_err(|e| BimixError::Input {
-                        what: format!("alpha {alpha}, P = {}%, case {k}", cases[c].p_percent),
-                        detail: e.to_string(),
-                    }),
+                Err(_) => shear_prepared_on_current_pool(&case_dir, k, None, &Silent).and_then(|o| write_shear(&sdir, &o).map(|_| o.summary)),
             }
         })?;
         let paper_row = t4.row.iter().find(|r| r.alpha == alpha);
-        for s in results {
-            let s = s?;
+        for (&(c, k), r) in tasks.iter().zip(results) {
+            let what = format!("alpha {alpha}, P = {}%, case {k}", cases[c].p_percent);
+            let s = match r {
+                Ok(s) => s,
+                // A test the guard stopped is a result too: its cell says so, the table goes on.
+                Err(e @ BimixError::Unstable { .. }) => {
+                    failures.push(format!("{what}: {e}"));
+                    continue;
+                }
+                Err(e) => return Err(BimixError::Input { what, detail: e.to_string() }),
+            };
             let paper = paper_row.and_then(|r| {
                 let k = t4.meta.p_percent.iter().position(|&p| p == s.p_percent)?;
                 r.case(s.case).get(k).copied()
@@ -177,7 +182,7 @@ pub fn run_shear_tables(table: u32, scale: Scale, only: Option<&[f64]>, out: &Pa
                         if r.peak_at_end { "*" } else { "" },
                         r.paper_deg.map(|x| format!("{x:.1}")).unwrap_or("-".into())
                     ),
-                    None => "-".into(),
+                    None => "stopped".into(),
                 })
                 .collect();
             let _ = writeln!(md4, "| {alpha} | {k} | {} |", cells.join(" | "));
@@ -188,6 +193,12 @@ pub fn run_shear_tables(table: u32, scale: Scale, only: Option<&[f64]>, out: &Pa
         let mean = diffs.iter().sum::<f64>() / diffs.len() as f64;
         let rms = (diffs.iter().map(|d| d * d).sum::<f64>() / diffs.len() as f64).sqrt();
         let _ = writeln!(md4, "\nbimix - paper over {} cells: mean {mean:+.1} deg, rms {rms:.1} deg.", diffs.len());
+    }
+    if !failures.is_empty() {
+        let _ = writeln!(md4, "\n{} test(s) stopped by the stability guard (cells `stopped`; rerunning repeats them):\n", failures.len());
+        for f in &failures {
+            let _ = writeln!(md4, "- {f}");
+        }
     }
     let _ = writeln!(md4, "\nShear tests: {} ({cost:.0} s of test time; this run {wall_seconds:.0} s wall, reused tests count zero).", all.len());
 
