@@ -2,7 +2,7 @@
 //! pure-Python package `python/bimix`).
 //!
 //! A thin skin over the library: every protocol step is the Rust one the CLI runs (`prepare`,
-//! `SweepSpec::run_with`, `crosscheck::run`, and `cli::main_with` itself); this file only converts
+//! `SweepSpec::run_with`, `crosscheck::run_with`, and `cli::main_with` itself); this file only converts
 //! arguments and results. Long runs release the interpreter lock and run on a worker thread while
 //! the calling thread polls for Ctrl-C, which cancels the run at its next convergence check
 //! (`Monitor::cancelled`) and raises `KeyboardInterrupt`. Errors keep the CLI's messages: bad input

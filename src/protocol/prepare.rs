@@ -106,13 +106,7 @@ pub struct Prepared {
 
 /// Run a case on `threads` worker threads (0 = rayon's default).
 pub fn prepare(scene: &Scene, threads: usize, monitor: &dyn Monitor) -> Result<Prepared> {
-    scene.validate()?;
-    let pool = super::thread_pool(threads, "threads")?;
-    let used = pool.current_num_threads();
-    pool.install(|| match scene.dim {
-        2 => prepare_in::<D2>(scene, used, monitor),
-        _ => prepare_in::<D3>(scene, used, monitor),
-    })
+    super::thread_pool(threads, "threads")?.install(|| prepare_on_current_pool(scene, monitor))
 }
 
 /// Run a case on the rayon pool this is called from (no pool of its own): for sweeps, where a

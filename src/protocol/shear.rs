@@ -19,8 +19,8 @@
 //! left of wall 2) carries upper-half particles over the opening on the left, 7 (on the upper half,
 //! right of wall 5) keeps lower-half particles from rising out on the right. In 3D the y walls
 //! (8, 9) stay whole and fixed: they are frictionless and normal to y, so splitting them would
-//! change no force. Wall ends are not contacts (planes only): a particle at a corner meets the
-//! neighbouring flange or wall instead.
+//! change no force. The split walls and flanges are bounded walls, so their ends touch too
+//! (`Wall::touch`: nearest point): a particle straddling the split meets the flange's edge.
 
 use super::build::{BOTTOM, TOP};
 use super::compress::top_area;
@@ -324,14 +324,7 @@ pub struct ShearOutcome {
 /// Shear the assembly of a `prepare` folder with Table 2's `case` (`displacement` in m replaces
 /// the scene's `shear.displacement_fraction` x B) on `threads` threads (0 = all cores).
 pub fn shear_prepared(dir: &Path, case: u32, displacement: Option<f64>, threads: usize, monitor: &dyn Monitor) -> Result<ShearOutcome> {
-    let friction = table2_case(case)?;
-    let s = super::load::load_scene(dir)?;
-    let pool = super::thread_pool(threads, "threads")?;
-    let used = pool.current_num_threads();
-    pool.install(|| match s.dim {
-        2 => shear_in::<crate::dim::D2>(dir, case, friction, displacement, used, monitor),
-        _ => shear_in::<crate::dim::D3>(dir, case, friction, displacement, used, monitor),
-    })
+    super::thread_pool(threads, "threads")?.install(|| shear_prepared_on_current_pool(dir, case, displacement, monitor))
 }
 
 /// `shear_prepared` on the caller's rayon pool (for table runs, like `prepare_on_current_pool`).
