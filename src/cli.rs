@@ -156,7 +156,9 @@ enum Cmd {
         #[command(flatten)]
         case: CaseArgs,
     },
-    /// Throughput (particle-steps per second) on settled packings, 1 and 2 threads.
+    /// Throughput (particle-steps per second) on settled packings, 1 and 2 threads. With
+    /// `--vs yade,liggghts`: the race on the same settled scenes (OUT/bench.json, bench.md); with
+    /// `--scaling`: cost per particle-step against N (10^3 to 10^5) and alpha (OUT/scaling.csv).
     Bench {
         #[arg(long, default_value_t = 2)]
         dim: u32,
@@ -176,6 +178,22 @@ enum Cmd {
         /// Time this prepared assembly (a `prepare` output folder) instead of settling one.
         #[arg(long)]
         from: Option<PathBuf>,
+        /// Race these peers (yade, liggghts) on the three scenes (or the --dim/--alpha/--n
+        /// one with --single); settled scenes and runs are kept under --dir, and the race resumes.
+        #[arg(long, value_delimiter = ',')]
+        vs: Vec<String>,
+        /// Thread (rank) counts for the race and the scaling study.
+        #[arg(long, value_delimiter = ',', default_value = "1,2")]
+        threads: Vec<usize>,
+        /// Race only the scene given by --dim, --alpha and --n.
+        #[arg(long)]
+        single: bool,
+        /// Cost per particle-step against N and alpha.
+        #[arg(long)]
+        scaling: bool,
+        /// Working and output folder of the race and the scaling study.
+        #[arg(long, default_value = "out/bench")]
+        dir: PathBuf,
     },
 }
 
@@ -391,7 +409,36 @@ fn run(cli: Cli) -> Result<()> {
             };
             println!("{}", r.markdown);
         }
-        Cmd::Bench { dim, alpha, n, steps, out, uniform_grid, from } => {
+        Cmd::Bench { dim, alpha, n, steps, out, uniform_grid, from, vs, threads, single, scaling, dir: bench_dir } => {
+            if scaling {
+                let bar = Bar::new();
+                let mut rows = vec![];
+                for &t in &threads {
+                    rows.extend(crate::bench::scaling::scaling(&bench_dir.join(format!("scaling_t{t}")), t, &bar)?);
+                }
+                bar.0.finish_and_clear();
+                println!("study  dim  alpha  tiles  particles  steps  threads  ns/particle-step  pairs/particle");
+                for r in &rows {
+                    println!(
+                        "{:5}  {:3}  {:5}  {:5}  {:9}  {:5}  {:7}  {:16.1}  {:14.2}",
+                        r.study, r.dim, r.alpha, r.tiles, r.particles, r.steps, r.threads, r.ns_per_particle_step, r.pairs_per_particle
+                    );
+                }
+                println!("-> {}/scaling_t*/scaling.csv, scaling_n.png, scaling_alpha.png", bench_dir.display());
+                return Ok(());
+            }
+            if !vs.is_empty() {
+                let peers = peer_codes(&vs, "--vs")?;
+                let scenes = if single { vec![crate::bench::race::RaceScene::new(dim, alpha, n)] } else { crate::bench::race::default_scenes() };
+                let opts = crate::bench::race::RaceOptions { scenes, peers, threads, steps, out: bench_dir.clone() };
+                let bar = Bar::new();
+                let res = crate::bench::race::race(&opts, &bar);
+                bar.0.finish_and_clear();
+                res?;
+                print!("{}", std::fs::read_to_string(bench_dir.join("bench.md")).map_err(|e| BimixError::io(bench_dir.join("bench.md"), e))?);
+                println!("-> {}/bench.json", bench_dir.display());
+                return Ok(());
+            }
             let rows = if let Some(dir) = from {
                 let s = crate::protocol::load::load_scene(&dir)?;
                 if s.dim == 2 {

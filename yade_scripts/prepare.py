@@ -12,10 +12,8 @@
 # writes OUT_DIR/particles.csv, contacts.csv (bimix's result schema) and run.json. `bimix measure
 # --from OUT_DIR` then computes porosity and coordination with bimix's own code.
 #
-# Mapping (README, "Cross-code"): 2D disks are spheres held in the plane (blockedDOFs 'zXY') with
-# the disk mass and inertia set by hand; contact stiffnesses are the series values bimix uses, set
-# through MatchMaker (particle pairs: val, particle-wall: matches); NewtonIntegrator(damping) is the
-# same local non-viscous damping; the servo is a PyRunner every step (PFC rule, as bimix).
+# The model (materials, stiffness mapping, 2D disks, damping) is built by bimix_scene.py, shared with
+# race.py; the servo here is a PyRunner every step (PFC rule, as bimix).
 import csv
 import json
 import math
@@ -35,70 +33,12 @@ if len(args) < 2:
     sys.stderr.write("usage: yade -n -x prepare.py EXPORT_DIR OUT_DIR [--steps N]\n")
     sys.exit(2)
 EXPORT, OUT = args[0], args[1]
-spec = json.load(open(os.path.join(EXPORT, 'export.json')))
-if spec.get('format') != 'bimix-export-1':
-    sys.stderr.write("export.json: unknown format %r\n" % spec.get('format'))
-    sys.exit(2)
-os.makedirs(OUT, exist_ok=True)
-import shutil
-shutil.copy(os.path.join(EXPORT, 'scene.toml'), os.path.join(OUT, 'scene.toml'))
-dim = spec['dim']
-vert = dim - 1
-two_d = dim == 2
-
-# Materials: small, large, wall. Friction angles from the per-type table (radians).
-mS = O.materials.append(FrictMat(young=1.0, poisson=1.0, frictionAngle=0.0, density=spec['density'], label='small'))
-mL = O.materials.append(FrictMat(young=1.0, poisson=1.0, frictionAngle=0.0, density=spec['density'], label='large'))
-mW = O.materials.append(FrictMat(young=1.0, poisson=1.0, frictionAngle=0.0, density=0.0, label='wall'))
-fa = lambda mu: math.atan(mu)
-frict = MatchMaker(algo='val', val=fa(spec['friction_ss']),
-                   matches=((mS, mS, fa(spec['friction_ss'])), (mS, mL, fa(spec['friction_ls'])),
-                            (mL, mL, fa(spec['friction_ll'])), (mW, mS, fa(spec['friction_wall'])),
-                            (mW, mL, fa(spec['friction_wall']))))
-kn = MatchMaker(algo='val', val=spec['pair_kn'], matches=((mW, mS, spec['wall_kn']), (mW, mL, spec['wall_kn'])))
-ks = MatchMaker(algo='val', val=spec['pair_ks'], matches=((mW, mS, spec['wall_ks']), (mW, mL, spec['wall_ks'])))
-
-rows = list(csv.DictReader(open(os.path.join(EXPORT, 'particles.csv'))))
-rho = spec['density']
-for k, r in enumerate(rows):
-    if int(r['id']) != k:
-        sys.stderr.write("particles.csv: ids must be 0..N-1 in order (row %d has %s)\n" % (k, r['id']))
-        sys.exit(2)
-    rad = float(r['radius'])
-    pos = (float(r['x']), float(r['y']), float(r['z']) if dim == 3 else 0.0)
-    b = utils.sphere(pos, rad, material=(mL if r['kind'] == 'large' else mS))
-    if two_d:
-        b.state.blockedDOFs = 'zXY'
-    if spec['mass'] == 'disk':
-        m = rho * math.pi * rad ** 2
-        i = 0.5 * m * rad ** 2
-    else:
-        m = rho * 4.0 / 3.0 * math.pi * rad ** 3
-        i = 0.4 * m * rad ** 2
-    b.state.mass = m
-    b.state.inertia = Vector3(i, i, i)
-    O.bodies.append(b)
-N = len(rows)
-wall_ids = []
-for w in spec['walls']:
-    p = [0.0, 0.0, 0.0]
-    p[w['axis']] = w['position']
-    wall_ids.append(O.bodies.append(utils.wall(Vector3(*p), axis=w['axis'], sense=int(w['sign']), material=mW)))
-top = wall_ids[spec['top_wall']]
-
-grav = [0.0, 0.0, 0.0]
-grav[vert] = -spec['gravity']
-O.engines = [
-    ForceResetter(),
-    InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()], verletDist=spec['skin']),
-    InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
-                    [Ip2_FrictMat_FrictMat_FrictPhys(kn=kn, ks=ks, frictAngle=frict)],
-                    [Law2_ScGeom_FrictPhys_CundallStrack()]),
-    NewtonIntegrator(damping=spec['local_damping'], gravity=Vector3(*grav)),
-]
-O.dt = spec['dt']
-mass = [O.bodies[k].state.mass for k in range(N)]
-gvec = Vector3(*grav)
+sys.path.insert(0, os.path.dirname(os.path.abspath([a for a in sys.argv if a.endswith('.py')][0])))
+import bimix_scene
+sc = bimix_scene.load(EXPORT, OUT)
+spec, rows, N, dim, vert = sc.spec, sc.rows, sc.N, sc.dim, sc.vert
+mS, mL, mW, kn, ks = sc.mS, sc.mL, sc.mW, sc.kn, sc.ks
+wall_ids, top, mass, gvec = sc.wall_ids, sc.top, sc.mass, sc.gvec
 
 
 def unbalanced_ratio():

@@ -1,4 +1,8 @@
 //! Running the peer codes as real processes, with their logs kept.
+//!
+//! Two drivers per code: the preparation protocol (`prepare.py` / `prepare.in`) and the timed
+//! benchmark (`race.py` / `race.in`); both build the model from the same shared scene file
+//! (`bimix_scene.py` / `setup.in`).
 
 use crate::error::{BimixError, Result};
 use crate::export::Code;
@@ -10,14 +14,27 @@ fn on_path(exe: &str) -> Option<PathBuf> {
     std::env::split_paths(&path).map(|d| d.join(exe)).find(|p| p.is_file())
 }
 
+/// Which of a peer's drivers to run.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Driver {
+    Prepare,
+    Race,
+}
+
 /// The executable and the driver file for `code`, or an error saying how to install it.
 pub fn locate(code: Code) -> Result<(PathBuf, PathBuf)> {
+    locate_driver(code, Driver::Prepare)
+}
+
+pub fn locate_driver(code: Code, driver: Driver) -> Result<(PathBuf, PathBuf)> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let (exe, driver, env) = match code {
-        Code::Yade => ("yade", root.join("yade_scripts/prepare.py"), "BIMIX_YADE_DRIVER"),
-        Code::Liggghts => ("liggghts", root.join("liggghts_inputs/prepare.in"), "BIMIX_LIGGGHTS_DRIVER"),
+    let (exe, file, env) = match (code, driver) {
+        (Code::Yade, Driver::Prepare) => ("yade", "yade_scripts/prepare.py", "BIMIX_YADE_DRIVER"),
+        (Code::Liggghts, Driver::Prepare) => ("liggghts", "liggghts_inputs/prepare.in", "BIMIX_LIGGGHTS_DRIVER"),
+        (Code::Yade, Driver::Race) => ("yade", "yade_scripts/race.py", "BIMIX_YADE_RACE"),
+        (Code::Liggghts, Driver::Race) => ("liggghts", "liggghts_inputs/race.in", "BIMIX_LIGGGHTS_RACE"),
     };
-    let driver = std::env::var_os(env).map(PathBuf::from).unwrap_or(driver);
+    let driver = std::env::var_os(env).map(PathBuf::from).unwrap_or_else(|| root.join(file));
     let exe_path = on_path(exe).ok_or_else(|| BimixError::External {
         code: exe.into(),
         detail: format!("`{exe}` is not on PATH; install it with `apt-get update && apt-get install -y {exe}` (Debian)"),
@@ -28,26 +45,48 @@ pub fn locate(code: Code) -> Result<(PathBuf, PathBuf)> {
     Ok((exe_path, driver))
 }
 
-/// Run the peer's protocol driver on an export folder; stdout and stderr go to `log`.
-pub fn run(code: Code, export: &Path, out: &Path, log: &Path) -> Result<()> {
-    let (exe, driver) = locate(code)?;
-    std::fs::create_dir_all(out).map_err(|e| BimixError::io(out, e))?;
-    let logf = std::fs::File::create(log).map_err(|e| BimixError::io(log, e))?;
-    let errf = logf.try_clone().map_err(|e| BimixError::io(log, e))?;
-    let mut cmd = match code {
+/// The command line of `driver` for `code` on `threads` threads (YADE -j) or MPI ranks (LIGGGHTS).
+fn command(code: Code, driver: Driver, export: &Path, out: &Path, threads: usize, steps: u64) -> Result<(PathBuf, Command)> {
+    let (exe, file) = locate_driver(code, driver)?;
+    let cmd = match code {
         Code::Yade => {
             let mut c = Command::new(&exe);
-            c.arg("-n").arg("-x").arg(&driver).arg(export).arg(out);
+            c.arg("-n").arg(format!("-j{threads}")).arg("-x").arg(&file).arg(export).arg(out);
+            if driver == Driver::Race {
+                c.arg(steps.to_string());
+            }
             c
         }
         Code::Liggghts => {
             // stdbuf keeps the error message when LIGGGHTS calls MPI_Abort (peers.md).
             let mut c = Command::new("stdbuf");
-            c.args(["-oL", "-eL"]).arg(&exe).arg("-in").arg(&driver).arg("-var").arg("export").arg(export).arg("-var").arg("out").arg(out);
+            c.args(["-oL", "-eL"]);
+            if threads > 1 {
+                let mpirun = on_path("mpirun").ok_or_else(|| BimixError::External {
+                    code: "mpirun".into(),
+                    detail: format!("LIGGGHTS on {threads} ranks needs `mpirun` (apt-get install -y openmpi-bin)"),
+                })?;
+                c.arg(mpirun).args(["--allow-run-as-root", "--oversubscribe", "-np"]).arg(threads.to_string());
+            }
+            c.arg(&exe).arg("-in").arg(&file);
+            let dir = file.parent().unwrap_or(Path::new("."));
+            c.arg("-var").arg("drivers").arg(dir).arg("-var").arg("export").arg(export).arg("-var").arg("out").arg(out);
+            if driver == Driver::Race {
+                c.arg("-var").arg("steps").arg(steps.to_string()).arg("-var").arg("ranks").arg(threads.to_string());
+            }
             c.arg("-log").arg(out.join("log.liggghts"));
             c
         }
     };
+    Ok((exe, cmd))
+}
+
+/// Run `cmd` with stdout and stderr into `log`; an exit failure is an error quoting the log's end.
+/// Returns the process's wall time, s.
+fn run_logged(exe: &Path, mut cmd: Command, out: &Path, log: &Path) -> Result<f64> {
+    std::fs::create_dir_all(out).map_err(|e| BimixError::io(out, e))?;
+    let logf = std::fs::File::create(log).map_err(|e| BimixError::io(log, e))?;
+    let errf = logf.try_clone().map_err(|e| BimixError::io(log, e))?;
     cmd.env("OMP_NUM_THREADS", "1").stdin(Stdio::null()).stdout(logf).stderr(errf);
     let t0 = std::time::Instant::now();
     let status = cmd.status().map_err(|e| BimixError::External { code: exe.display().to_string(), detail: e.to_string() })?;
@@ -60,23 +99,94 @@ pub fn run(code: Code, export: &Path, out: &Path, log: &Path) -> Result<()> {
             detail: format!("exited with {status}; last lines of {}:\n{}", log.display(), tail.into_iter().rev().collect::<Vec<_>>().join("\n")),
         });
     }
-    let run = out.join("run.json");
-    if !run.exists() {
+    Ok(secs)
+}
+
+/// Read the JSON file a driver must leave behind, or say that it did not (quoting ERROR lines).
+fn driver_output(exe: &Path, path: &Path, log: &Path) -> Result<serde_json::Value> {
+    if !path.exists() {
         let tail = std::fs::read_to_string(log).unwrap_or_default();
         let err: Vec<&str> = tail.lines().filter(|l| l.contains("ERROR")).collect();
         return Err(BimixError::External {
             code: exe.display().to_string(),
-            detail: format!("finished without writing {}: {}", run.display(), err.join("; ")),
+            detail: format!("finished without writing {}: {}", path.display(), err.join("; ")),
         });
     }
+    let text = std::fs::read_to_string(path).map_err(|e| BimixError::io(path, e))?;
+    serde_json::from_str(&text).map_err(|e| BimixError::External { code: exe.display().to_string(), detail: format!("{}: {e}", path.display()) })
+}
+
+/// Run the peer's protocol driver on an export folder; stdout and stderr go to `log`.
+pub fn run(code: Code, export: &Path, out: &Path, log: &Path) -> Result<()> {
+    let (exe, cmd) = command(code, Driver::Prepare, export, out, 1, 0)?;
+    let secs = run_logged(&exe, cmd, out, log)?;
+    let run = out.join("run.json");
+    let mut v = driver_output(&exe, &run, log)?;
     // The measurement needs the scene; LIGGGHTS cannot time itself (wall_seconds = -1): fill both in.
     std::fs::copy(export.join("scene.toml"), out.join("scene.toml")).map_err(|e| BimixError::io(out.join("scene.toml"), e))?;
-    let text = std::fs::read_to_string(&run).map_err(|e| BimixError::io(&run, e))?;
-    let mut v: serde_json::Value = serde_json::from_str(&text)
-        .map_err(|e| BimixError::External { code: exe.display().to_string(), detail: format!("{}: {e}", run.display()) })?;
     if v["wall_seconds"].as_f64().unwrap_or(-1.0) < 0.0 {
         v["wall_seconds"] = serde_json::json!(secs);
         crate::io::write_atomic(&run, serde_json::to_string_pretty(&v).expect("json").as_bytes())?;
     }
     Ok(())
+}
+
+/// What a peer's race driver reports (race.json).
+#[derive(Clone, Debug, serde::Deserialize, serde::Serialize)]
+pub struct RaceRun {
+    pub code: String,
+    pub version: String,
+    pub threads: usize,
+    pub particles: usize,
+    pub steps: u64,
+    /// The timed steps only (LIGGGHTS: its "Loop time" line), s.
+    pub wall_seconds: f64,
+    pub max_displacement_m: f64,
+}
+
+/// Time `steps` steps of the exported scene in `code` on `threads` threads/ranks.
+pub fn race(code: Code, export: &Path, out: &Path, steps: u64, threads: usize) -> Result<RaceRun> {
+    let log = out.join("race.log");
+    let _ = std::fs::remove_file(out.join("race.json"));
+    let (exe, cmd) = command(code, Driver::Race, export, out, threads, steps)?;
+    run_logged(&exe, cmd, out, &log)?;
+    let mut v = driver_output(&exe, &out.join("race.json"), &log)?;
+    if v["wall_seconds"].as_f64().unwrap_or(-1.0) < 0.0 {
+        let text = std::fs::read_to_string(out.join("log.liggghts")).unwrap_or_default();
+        v["wall_seconds"] = serde_json::json!(loop_time(&text, steps).ok_or_else(|| BimixError::External {
+            code: exe.display().to_string(),
+            detail: format!("no \"Loop time of ... for {steps} steps\" line in {}", out.join("log.liggghts").display()),
+        })?);
+    }
+    let run: RaceRun = serde_json::from_value(v)
+        .map_err(|e| BimixError::External { code: exe.display().to_string(), detail: format!("race.json: {e}") })?;
+    if run.steps != steps || run.threads != threads {
+        return Err(BimixError::External {
+            code: exe.display().to_string(),
+            detail: format!("ran {} steps on {} threads, asked for {steps} on {threads}", run.steps, run.threads),
+        });
+    }
+    Ok(run)
+}
+
+/// The time of the last LAMMPS/LIGGGHTS run of `steps` steps: "Loop time of T on R procs for S steps".
+pub fn loop_time(log: &str, steps: u64) -> Option<f64> {
+    log.lines().rev().find_map(|l| {
+        let rest = l.trim().strip_prefix("Loop time of ")?;
+        let w: Vec<&str> = rest.split_whitespace().collect();
+        let t: f64 = w.first()?.parse().ok()?;
+        let s: u64 = w.get(w.iter().position(|x| *x == "for")? + 1)?.parse().ok()?;
+        (s == steps).then_some(t)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn reads_the_loop_time_of_the_timed_run() {
+        let log = "Loop time of 0.0123 on 1 procs for 10 steps with 100 atoms\n\nLoop time of 4.56 on 2 procs for 2000 steps with 10000 atoms\n";
+        assert_eq!(super::loop_time(log, 2000), Some(4.56));
+        assert_eq!(super::loop_time(log, 10), Some(0.0123));
+        assert_eq!(super::loop_time(log, 5), None);
+    }
 }

@@ -31,22 +31,28 @@ pub fn load_at_height<D: Dim>(dir: &Path, height: f64) -> Result<(Scene, Simulat
         return Err(BimixError::Input { what: dir.display().to_string(), detail: format!("holds a {}D scene", s.dim) });
     }
     let rows = read_particles(&dir.join("particles.csv"))?;
-    let conv = mass_convention(&s);
+    let sim = simulation_from_rows::<D>(&s, &rows, s.box_.width.value(), height)?;
+    Ok((s, sim))
+}
+
+/// The particles `rows` in a box `width` wide (square in 3D) with its top wall at `height`, with
+/// the scene's model and the servo holding its target stress.
+pub fn simulation_from_rows<D: Dim>(s: &Scene, rows: &[crate::io::ParticleRow], width: f64, height: f64) -> Result<Simulation<D>> {
+    let conv = mass_convention(s);
     let mut p = Particles::<D>::new();
-    for r in &rows {
+    for r in rows {
         let c = [r.x, r.y, r.z.unwrap_or(0.0)];
         if D::D == 3 && r.z.is_none() {
             return Err(BimixError::Input { what: "particles.csv".into(), detail: format!("row {} has no z", r.id) });
         }
         p.push(Kind::parse(&r.kind).expect("checked by read_particles"), r.radius, D::from_slice(&c), s.material.density.value(), conv);
     }
-    let width = s.box_.width.value();
     let walls = box_walls::<D>(width, height);
     let skin = s.integration.skin_fraction * s.mixture.d_small.value();
-    let mut sim = Simulation::new(p, walls, contact_model(&s), skin);
+    let mut sim = Simulation::new(p, walls, contact_model(s), skin);
     sim.gravity = D::unit(D::D - 1) * -s.integration.gravity.value();
     sim.local_damping = s.damping.local;
-    sim.guard = guard(&s);
+    sim.guard = guard(s);
     sim.set_timestep_fraction(s.integration.dt_fraction)?;
     sim.servo = Some(Servo {
         wall: TOP,
@@ -55,7 +61,7 @@ pub fn load_at_height<D: Dim>(dir: &Path, height: f64) -> Result<(Scene, Simulat
         gain: s.compress.servo_gain,
         v_max: s.compress.max_wall_speed.value(),
     });
-    Ok((s, sim))
+    Ok(sim)
 }
 
 /// What a peer driver reports beside its particles (run.json).

@@ -2,7 +2,12 @@
 //!
 //! A settled packing is made by the real protocol (default tolerances: at equilibrium under the
 //! servo); the clock then runs a fixed number of steps on it. `bimix bench --from DIR` times a
-//! `prepare` output instead, which skips the settling.
+//! `prepare` output instead, which skips the settling. `race` runs the same settled scenes in
+//! YADE and LIGGGHTS (`bimix bench --vs`); `scaling` measures cost per particle-step against N
+//! and alpha.
+
+pub mod race;
+pub mod scaling;
 
 use crate::dim::{Dim, Linear};
 use crate::engine::Simulation;
@@ -49,6 +54,8 @@ pub struct Rate {
     /// Wall time of one neighbour-list rebuild of the final state, ms.
     pub rebuild_ms: f64,
     pub candidate_pairs: usize,
+    /// Largest particle displacement over the timed steps, m (a settled packing barely moves).
+    pub max_displacement_m: f64,
 }
 
 /// Run `steps` steps of a copy of `sim` on `threads` threads; returns the rate and the final
@@ -61,9 +68,11 @@ where
     let mut s = sim.clone();
     pool.install(|| -> Result<_> {
         s.run(10)?; // warm caches and lists
+        let start = s.particles.pos.clone();
         let t = Instant::now();
         s.run(steps)?;
         let secs = t.elapsed().as_secs_f64();
+        let max_displacement_m = start.iter().zip(&s.particles.pos).map(|(a, b)| (*b - *a).norm()).fold(0.0, f64::max);
         let n = s.particles.len();
         let rebuilds = s.neighbours.rebuilds;
         // The neighbour search alone: 20 forced rebuilds of the final state.
@@ -83,6 +92,7 @@ where
                 rebuilds,
                 rebuild_ms,
                 candidate_pairs: s.neighbours.pairs.len(),
+                max_displacement_m,
             },
             flat,
         ))

@@ -1,0 +1,237 @@
+//! The race (`bimix bench --vs yade,liggghts`): the same settled scenes, the same number of steps,
+//! in bimix, YADE and LIGGGHTS, on 1 and 2 threads (YADE `-j`) or MPI ranks (LIGGGHTS).
+//!
+//! Each scene is prepared once by bimix's own protocol (cached under `OUT/scenes/NAME`, reused when
+//! its scene.toml is unchanged), exported with `export_prepared`, and run with every wall fixed where
+//! the preparation left it (no servo: in YADE it is a Python call per step, which would time Python,
+//! not the engine). Gravity, local damping, contact law, timestep and skin are the exported scene's.
+//! Only the stepping loop is timed, after 10 warm-up steps, in all three codes. Rows are written to
+//! `bench.json` after each run (atomically), so an interrupted race resumes where it stopped.
+
+use super::{bench_scene, rate};
+use crate::crosscheck::peers;
+use crate::dim::{Dim, D2, D3};
+use crate::error::{BimixError, Result};
+use crate::export::{export_prepared, Code};
+use crate::protocol::{load::load_prepared, Monitor};
+use crate::scene::Scene;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// One benchmark scene: a `bench_scene` of about `n` particles at P = 50 %.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RaceScene {
+    pub name: String,
+    pub dim: u32,
+    pub alpha: f64,
+    pub n: usize,
+}
+
+impl RaceScene {
+    pub fn new(dim: u32, alpha: f64, n: usize) -> Self {
+        RaceScene { name: format!("{dim}d_alpha{alpha}_n{n}"), dim, alpha, n }
+    }
+    pub fn scene(&self) -> Scene {
+        bench_scene(self.dim, self.alpha, self.n)
+    }
+}
+
+/// The three scenes: 2D ~10^4 disks, 3D ~10^4 spheres, 2D alpha 9.5.
+pub fn default_scenes() -> Vec<RaceScene> {
+    vec![RaceScene::new(2, 2.0, 10_000), RaceScene::new(3, 1.4, 10_000), RaceScene::new(2, 9.5, 10_000)]
+}
+
+/// A row of bench.json.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RaceRow {
+    pub scene: String,
+    /// "bimix", "yade" or "liggghts".
+    pub code: String,
+    /// Threads (bimix, YADE) or MPI ranks (LIGGGHTS).
+    pub threads: usize,
+    pub particles: usize,
+    pub steps: u64,
+    /// The timed steps only, s.
+    pub wall_seconds: f64,
+    pub particle_steps_per_second: f64,
+    /// bimix's rate on the same scene and thread count over this code's: how many times faster
+    /// bimix is (1 for bimix itself).
+    pub ratio_vs_bimix: f64,
+    /// Largest particle displacement over the timed steps, m: a settled packing barely moves, in
+    /// every code (a check that the peers ran the same scene).
+    pub max_displacement_m: f64,
+}
+
+pub struct RaceOptions {
+    pub scenes: Vec<RaceScene>,
+    pub peers: Vec<Code>,
+    pub threads: Vec<usize>,
+    pub steps: u64,
+    pub out: PathBuf,
+}
+
+fn code_name(c: Code) -> &'static str {
+    match c {
+        Code::Yade => "yade",
+        Code::Liggghts => "liggghts",
+    }
+}
+
+/// The settled scene's `prepare` folder, made (on 2 threads) unless a matching one is there.
+pub fn settled_scene(rs: &RaceScene, out: &Path, monitor: &dyn Monitor) -> Result<PathBuf> {
+    let dir = out.join("scenes").join(&rs.name);
+    let scene = rs.scene();
+    let cached = std::fs::read_to_string(dir.join("scene.toml")).ok();
+    if dir.join("summary.json").exists() && cached.as_deref() == Some(scene.to_toml().as_str()) {
+        return Ok(dir);
+    }
+    let p = crate::protocol::prepare::prepare(&scene, 2, monitor)?;
+    crate::io::write_prepared(&dir, &p)?;
+    Ok(dir)
+}
+
+/// bimix on the prepared folder, walls fixed, for each thread count; the thread counts must give
+/// bit-identical positions (else an error: the result would depend on the machine).
+fn run_bimix<D: Dim>(dir: &Path, name: &str, steps: u64, threads: &[usize]) -> Result<Vec<RaceRow>>
+where
+    crate::engine::Simulation<D>: Clone,
+{
+    let (_, mut sim) = load_prepared::<D>(dir)?;
+    sim.servo = None;
+    let mut rows = vec![];
+    let mut first: Option<(usize, Vec<f64>)> = None;
+    for &t in threads {
+        let (r, pos) = rate(&sim, steps, t)?;
+        match &first {
+            None => first = Some((t, pos)),
+            Some((t0, p0)) if *p0 != pos => {
+                return Err(BimixError::Input {
+                    what: format!("race scene {name}"),
+                    detail: format!("{t} threads gave other positions than {t0}: the run is not deterministic"),
+                })
+            }
+            _ => {}
+        }
+        rows.push(RaceRow {
+            scene: name.into(),
+            code: "bimix".into(),
+            threads: t,
+            particles: r.particles,
+            steps,
+            wall_seconds: r.wall_seconds,
+            particle_steps_per_second: r.particle_steps_per_second,
+            ratio_vs_bimix: 1.0,
+            max_displacement_m: r.max_displacement_m,
+        });
+    }
+    Ok(rows)
+}
+
+pub fn read_rows(path: &Path) -> Vec<RaceRow> {
+    std::fs::read_to_string(path).ok().and_then(|t| serde_json::from_str(&t).ok()).unwrap_or_default()
+}
+
+/// Run the race; returns all rows (kept ones from an earlier run included) with ratios filled in.
+pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
+    for &t in &o.threads {
+        if t == 0 {
+            return Err(BimixError::Input { what: "--threads".into(), detail: "0 threads".into() });
+        }
+    }
+    let json = o.out.join("bench.json");
+    let mut rows: Vec<RaceRow> = read_rows(&json).into_iter().filter(|r| r.steps == o.steps).collect();
+    let have = |rows: &[RaceRow], scene: &str, code: &str, t: usize| rows.iter().any(|r| r.scene == scene && r.code == code && r.threads == t);
+    let save = |rows: &mut Vec<RaceRow>| -> Result<()> {
+        fill_ratios(rows);
+        crate::io::write_atomic(&json, serde_json::to_string_pretty(rows).expect("json").as_bytes())
+    };
+    for rs in &o.scenes {
+        monitor.stage(&rs.name);
+        let dir = settled_scene(rs, &o.out, monitor)?;
+        if o.threads.iter().any(|&t| !have(&rows, &rs.name, "bimix", t)) {
+            rows.retain(|r| !(r.scene == rs.name && r.code == "bimix"));
+            let new = match rs.dim {
+                2 => run_bimix::<D2>(&dir, &rs.name, o.steps, &o.threads)?,
+                _ => run_bimix::<D3>(&dir, &rs.name, o.steps, &o.threads)?,
+            };
+            rows.extend(new);
+            save(&mut rows)?;
+        }
+        for &code in &o.peers {
+            let cname = code_name(code);
+            let export = o.out.join("runs").join(&rs.name).join(cname).join("export");
+            export_prepared(&dir, code, &export)?;
+            for &t in &o.threads {
+                if have(&rows, &rs.name, cname, t) {
+                    continue;
+                }
+                monitor.tick(0, &format!("{cname} on {t} thread(s)"));
+                let run_dir = o.out.join("runs").join(&rs.name).join(cname).join(format!("t{t}"));
+                let r = peers::race(code, &export, &run_dir, o.steps, t)?;
+                rows.push(RaceRow {
+                    scene: rs.name.clone(),
+                    code: cname.into(),
+                    threads: t,
+                    particles: r.particles,
+                    steps: o.steps,
+                    wall_seconds: r.wall_seconds,
+                    particle_steps_per_second: r.particles as f64 * o.steps as f64 / r.wall_seconds,
+                    ratio_vs_bimix: f64::NAN,
+                    max_displacement_m: r.max_displacement_m,
+                });
+                save(&mut rows)?;
+            }
+        }
+    }
+    save(&mut rows)?;
+    write_table(&rows, &o.out.join("bench.md"))?;
+    Ok(rows)
+}
+
+/// ratio_vs_bimix = bimix's rate / the row's rate, same scene and thread count.
+pub fn fill_ratios(rows: &mut [RaceRow]) {
+    let base: Vec<(String, usize, f64)> =
+        rows.iter().filter(|r| r.code == "bimix").map(|r| (r.scene.clone(), r.threads, r.particle_steps_per_second)).collect();
+    for r in rows.iter_mut() {
+        let b = base.iter().find(|b| b.0 == r.scene && b.1 == r.threads).map(|b| b.2);
+        r.ratio_vs_bimix = b.map_or(f64::NAN, |b| b / r.particle_steps_per_second);
+    }
+}
+
+/// bench.md: one line per scene and code, rates on each thread count, speed-ups and scaling.
+pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
+    use std::fmt::Write;
+    let mut s = String::new();
+    let _ = writeln!(s, "# The race: particle-steps per second on the same settled scenes\n");
+    let _ = writeln!(s, "Written by `bimix bench --vs yade,liggghts`; rows in bench.json. bimix / code = how many times faster bimix is on the same thread count; x2 = the code's own rate on 2 threads (ranks) over 1.\n");
+    let _ = writeln!(s, "| scene | code | particles | steps | 1 thread | 2 threads | bimix / code (1) | bimix / code (2) | x2 | max displacement (m) |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    let mut keys: Vec<(String, String)> = vec![];
+    for r in rows {
+        if !keys.contains(&(r.scene.clone(), r.code.clone())) {
+            keys.push((r.scene.clone(), r.code.clone()));
+        }
+    }
+    for (scene, code) in keys {
+        let get = |t: usize| rows.iter().find(|r| r.scene == scene && r.code == code && r.threads == t);
+        let (r1, r2) = (get(1), get(2));
+        let any = r1.or(r2).expect("key from rows");
+        let f = |r: Option<&RaceRow>, g: &dyn Fn(&RaceRow) -> String| r.map_or("-".to_string(), g);
+        let x2 = match (r1, r2) {
+            (Some(a), Some(b)) => format!("{:.2}", b.particle_steps_per_second / a.particle_steps_per_second),
+            _ => "-".into(),
+        };
+        let dmax = rows.iter().filter(|r| r.scene == scene && r.code == code).map(|r| r.max_displacement_m).fold(0.0, f64::max);
+        let _ = writeln!(
+            s,
+            "| {scene} | {code} | {} | {} | {} | {} | {} | {} | {x2} | {dmax:.1e} |",
+            any.particles,
+            any.steps,
+            f(r1, &|r| format!("{:.3e}", r.particle_steps_per_second)),
+            f(r2, &|r| format!("{:.3e}", r.particle_steps_per_second)),
+            f(r1, &|r| format!("{:.1}", r.ratio_vs_bimix)),
+            f(r2, &|r| format!("{:.1}", r.ratio_vs_bimix)),
+        );
+    }
+    crate::io::write_atomic(path, s.as_bytes())
+}

@@ -1,0 +1,159 @@
+//! How the cost of a step grows with N and with alpha (`bimix bench --scaling`).
+//!
+//! N: a settled packing of ~1,000 particles is tiled k^dim times (copies side by side and stacked,
+//! in a box k times wider and taller, walls fixed): the tiles are settled packings whose faces met
+//! flat walls, so the copies touch with overlaps of the order of a wall contact's and the packing
+//! stays dense and at rest. That gives 10^3 to 10^5 particles without settling 10^5 particles, with
+//! the contact density of a real packing. Alpha: settled 2D packings of ~4,000 particles at alpha
+//! 1, 2, 5 and 9.5 (P = 50 %). Each run has ~5e7 particle-steps, so small N is timed as well as large.
+
+use super::race::{settled_scene, RaceScene};
+use super::rate;
+use crate::dim::{Dim, D2, D3};
+use crate::error::Result;
+use crate::io::{read_particles, read_summary, ParticleRow};
+use crate::protocol::load::{load_scene, simulation_from_rows};
+use crate::protocol::Monitor;
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ScalingRow {
+    /// "n" (tiling a settled packing) or "alpha" (settled packings at each alpha).
+    pub study: String,
+    pub dim: u32,
+    pub alpha: f64,
+    /// Copies per axis (1 = the settled packing itself).
+    pub tiles: usize,
+    pub particles: usize,
+    pub steps: u64,
+    pub threads: usize,
+    pub wall_seconds: f64,
+    pub particle_steps_per_second: f64,
+    pub ns_per_particle_step: f64,
+    /// Neighbour-list candidate pairs per particle (what the force loop walks).
+    pub pairs_per_particle: f64,
+    pub max_displacement_m: f64,
+}
+
+/// The particles of a prepared folder repeated `k` times along every axis.
+pub fn tile(rows: &[ParticleRow], dim: u32, width: f64, height: f64, k: usize) -> Vec<ParticleRow> {
+    let mut out = Vec::with_capacity(rows.len() * k.pow(dim));
+    let (kz, ky) = if dim == 3 { (k, k) } else { (1, k) };
+    for a in 0..k {
+        for b in 0..ky {
+            for c in 0..kz {
+                for r in rows {
+                    let mut t = r.clone();
+                    t.id = out.len();
+                    t.x += a as f64 * width;
+                    if dim == 2 {
+                        t.y += b as f64 * height;
+                    } else {
+                        t.y += b as f64 * width;
+                        t.z = t.z.map(|z| z + c as f64 * height);
+                    }
+                    out.push(t);
+                }
+            }
+        }
+    }
+    out
+}
+
+fn steps_for(n: usize) -> u64 {
+    (5.0e7 / n as f64).clamp(300.0, 20_000.0) as u64
+}
+
+fn time_tiled<D: Dim>(dir: &Path, study: &str, k: usize, threads: usize) -> Result<ScalingRow>
+where
+    crate::engine::Simulation<D>: Clone,
+{
+    let s = load_scene(dir)?;
+    let h = read_summary(&dir.join("summary.json"))?.sample_height_mm * 1e-3;
+    let b = s.box_.width.value();
+    let rows = tile(&read_particles(&dir.join("particles.csv"))?, s.dim, b, h, k);
+    let mut sim = simulation_from_rows::<D>(&s, &rows, k as f64 * b, k as f64 * h)?;
+    sim.servo = None;
+    let steps = steps_for(rows.len());
+    let (r, _) = rate(&sim, steps, threads)?;
+    Ok(ScalingRow {
+        study: study.into(),
+        dim: s.dim,
+        alpha: s.mixture.alpha,
+        tiles: k,
+        particles: r.particles,
+        steps,
+        threads,
+        wall_seconds: r.wall_seconds,
+        particle_steps_per_second: r.particle_steps_per_second,
+        ns_per_particle_step: 1e9 / r.particle_steps_per_second,
+        pairs_per_particle: r.candidate_pairs as f64 / r.particles as f64,
+        max_displacement_m: r.max_displacement_m,
+    })
+}
+
+fn time_one(dir: &Path, study: &str, k: usize, threads: usize) -> Result<ScalingRow> {
+    match load_scene(dir)?.dim {
+        2 => time_tiled::<D2>(dir, study, k, threads),
+        _ => time_tiled::<D3>(dir, study, k, threads),
+    }
+}
+
+/// Both studies on `threads` threads; rows also go to OUT/scaling.csv, charts beside it.
+pub fn scaling(out: &Path, threads: usize, monitor: &dyn Monitor) -> Result<Vec<ScalingRow>> {
+    let mut rows = vec![];
+    for (dim, alpha, tiles) in [(2u32, 2.0, vec![1usize, 2, 3, 5, 7, 10]), (3, 1.4, vec![1, 2, 3, 4])] {
+        let rs = RaceScene::new(dim, alpha, 1000);
+        monitor.stage(&rs.name);
+        let dir = settled_scene(&rs, out, monitor)?;
+        for k in tiles {
+            monitor.tick(k as u64, &format!("{dim}D x{k}"));
+            rows.push(time_one(&dir, "n", k, threads)?);
+        }
+    }
+    for alpha in [1.0, 2.0, 5.0, 9.5] {
+        let rs = RaceScene::new(2, alpha, 4000);
+        monitor.stage(&rs.name);
+        let dir = settled_scene(&rs, out, monitor)?;
+        rows.push(time_one(&dir, "alpha", 1, threads)?);
+    }
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in &rows {
+        w.serialize(r).map_err(|e| crate::error::BimixError::Input { what: "scaling.csv".into(), detail: e.to_string() })?;
+    }
+    crate::io::write_atomic(&out.join("scaling.csv"), &w.into_inner().expect("in memory"))?;
+    charts(&rows, out)?;
+    Ok(rows)
+}
+
+fn charts(rows: &[ScalingRow], out: &Path) -> Result<()> {
+    use crate::plot::{Chart, Series};
+    let series = |study: &str, dim: u32, x: &dyn Fn(&ScalingRow) -> f64, name: String| Series {
+        name,
+        points: rows.iter().filter(|r| r.study == study && r.dim == dim).map(|r| (x(r), r.ns_per_particle_step, 0.0)).collect(),
+        line: true,
+        hollow: false,
+    };
+    let t = rows.first().map_or(1, |r| r.threads);
+    Chart {
+        title: format!("Cost per particle-step against N ({t} thread(s))"),
+        x_label: "particles N".into(),
+        y_label: "ns per particle-step".into(),
+        series: vec![
+            series("n", 2, &|r| r.particles as f64, "2D alpha 2, P 50 % (tiled)".into()),
+            series("n", 3, &|r| r.particles as f64, "3D alpha 1.4, P 50 % (tiled)".into()),
+        ],
+        log_x: true,
+        ..Default::default()
+    }
+    .save(&out.join("scaling_n"))?;
+    Chart {
+        title: format!("Cost per particle-step against alpha (2D, ~4,000 disks, {t} thread(s))"),
+        x_label: "size ratio alpha = DL/DS".into(),
+        y_label: "ns per particle-step".into(),
+        series: vec![series("alpha", 2, &|r| r.alpha, "2D, P 50 %".into())],
+        ..Default::default()
+    }
+    .save(&out.join("scaling_alpha"))
+}
