@@ -156,6 +156,12 @@ enum Cmd {
         #[command(flatten)]
         case: CaseArgs,
     },
+    /// The stability map: timestep, servo gain, stiffness and shear speed pushed past where they
+    /// work; what bimix does there (OUT/stability.csv, stability.md, charts).
+    Stability {
+        #[arg(long, default_value = "out/stability")]
+        out: PathBuf,
+    },
     /// Throughput (particle-steps per second) on settled packings, 1 and 2 threads. With
     /// `--vs yade,liggghts`: the race on the same settled scenes (OUT/bench.json, bench.md); with
     /// `--scaling`: cost per particle-step against N (10^3 to 10^5) and alpha (OUT/scaling.csv).
@@ -408,6 +414,16 @@ fn run(cli: Cli) -> Result<()> {
                 r
             };
             println!("{}", r.markdown);
+        }
+        Cmd::Stability { out } => {
+            let bar = Bar::new();
+            let res = crate::studies::stability::stability_map(&out, &bar);
+            bar.0.finish_and_clear();
+            let rows = res?;
+            for r in &rows {
+                println!("{:9} {:12} {:>6} {:10} {:10.3e}  {}", r.family, r.parameter, r.value, r.outcome, r.metric, r.message.lines().next().unwrap_or(""));
+            }
+            println!("-> {}/stability.csv, stability.md, stability_*.png", out.display());
         }
         Cmd::Bench { dim, alpha, n, steps, out, uniform_grid, from, vs, threads, single, scaling, dir: bench_dir } => {
             if scaling {

@@ -29,6 +29,7 @@ pub mod paper;
 pub mod plot;
 pub mod protocol;
 pub mod scene;
+pub mod studies;
 pub mod sweep;
 
 pub use error::{BimixError, Result};

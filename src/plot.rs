@@ -39,6 +39,8 @@ pub struct Chart {
     pub vlines: Vec<(f64, String)>,
     /// Log scale on x.
     pub log_x: bool,
+    /// Log scale on y (non-positive values are left out).
+    pub log_y: bool,
 }
 
 const COLORS: [RGBColor; 8] = [
@@ -73,6 +75,13 @@ impl Chart {
         let (x0, x1) = if x0.is_finite() { (x0, x1) } else { (0.0, 1.0) };
         let (y0, y1) = if y0.is_finite() { (y0, y1) } else { (0.0, 1.0) };
         let px = if self.log_x { 0.0 } else { 0.04 * (x1 - x0).max(1e-12) };
+        if self.log_y {
+            let pos: Vec<f64> = ys.iter().cloned().filter(|v| *v > 0.0).collect();
+            let lo = pos.iter().cloned().fold(f64::INFINITY, f64::min);
+            let hi = pos.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (1e-3, 1.0) };
+            return (x0 - px, x1 + px, lo / 1.5, (hi * 1.5).max(lo * 10.0));
+        }
         let py = 0.08 * (y1 - y0).max(1e-9);
         (x0 - px, x1 + px, y0 - py, y1 + py)
     }
@@ -112,14 +121,16 @@ impl Chart {
                 }
                 for (k, s) in self.series.iter().enumerate() {
                     let c = COLORS[k % COLORS.len()];
-                    let pts: Vec<(f64, f64)> = s.points.iter().map(|p| (p.0, p.1)).collect();
+                    let pts: Vec<(f64, f64)> =
+                        s.points.iter().filter(|p| !self.log_y || p.1 > 0.0).map(|p| (p.0, p.1)).collect();
                     if s.line {
                         chart.draw_series(LineSeries::new(pts.clone(), c.stroke_width(2))).map_err(|e| e.to_string())?;
                     }
                     for p in &s.points {
-                        if p.2 > 0.0 {
+                        if p.2 > 0.0 && (!self.log_y || p.1 > 0.0) {
+                            let lo = if self.log_y { (p.1 - p.2).max(p.1 * 1e-3) } else { p.1 - p.2 };
                             chart
-                                .draw_series(LineSeries::new(vec![(p.0, p.1 - p.2), (p.0, p.1 + p.2)], c.stroke_width(1)))
+                                .draw_series(LineSeries::new(vec![(p.0, lo), (p.0, p.1 + p.2)], c.stroke_width(1)))
                                 .map_err(|e| e.to_string())?;
                         }
                     }
@@ -139,10 +150,11 @@ impl Chart {
                     .map_err(|e| e.to_string())?;
             }};
         }
-        if self.log_x {
-            body!(b.build_cartesian_2d((x0.max(1e-12)..x1).log_scale(), y0..y1).map_err(|e| e.to_string())?);
-        } else {
-            body!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| e.to_string())?);
+        match (self.log_x, self.log_y) {
+            (true, true) => body!(b.build_cartesian_2d((x0.max(1e-12)..x1).log_scale(), (y0..y1).log_scale()).map_err(|e| e.to_string())?),
+            (true, false) => body!(b.build_cartesian_2d((x0.max(1e-12)..x1).log_scale(), y0..y1).map_err(|e| e.to_string())?),
+            (false, true) => body!(b.build_cartesian_2d(x0..x1, (y0..y1).log_scale()).map_err(|e| e.to_string())?),
+            (false, false) => body!(b.build_cartesian_2d(x0..x1, y0..y1).map_err(|e| e.to_string())?),
         }
         root.present().map_err(|e| e.to_string())?;
         Ok(())

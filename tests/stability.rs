@@ -73,3 +73,77 @@ fn too_soft_a_stiffness_for_the_stress_is_caught() {
         other => panic!("expected an overlap error, got {:?}", other.map(|p| p.summary)),
     }
 }
+
+#[test]
+fn servo_gain_of_two_or_more_is_refused_with_the_reason() {
+    let mut s = Scene::default_for(2, 1.0, 50.0);
+    s.compress.servo_gain = 2.0;
+    match s.validate() {
+        Err(BimixError::Invalid { field, why, .. }) => {
+            assert_eq!(field, "compress.servo_gain");
+            assert!(why.contains("1 - gain"), "{why}");
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+    s.compress.servo_gain = 1.9;
+    s.validate().expect("1.9 is allowed");
+}
+
+/// The stability map's servo family on a real settled packing (the 24 mm alpha 2 sample, 449
+/// disks): asked for twice the stress, a stable gain holds it to 1e-9; past the linear limit
+/// (error x (1 - gain) per step, |1 - gain| > 1) the watch stops the run instead of letting the
+/// wall ring at its speed limit.
+#[test]
+fn servo_oscillation_is_caught_and_stable_gains_hold_the_stress() {
+    use bimix::studies::stability::servo;
+    let dir = tempfile::tempdir().unwrap();
+    let packing = bimix::studies::small_packing(dir.path(), &Silent).unwrap();
+    for g in [0.5, 1.9] {
+        let r = servo(&packing, g).unwrap();
+        assert_eq!(r.outcome, "stable", "gain {g}: {}", r.message);
+        assert!(r.metric < 1e-9, "gain {g}: stress error {}", r.metric);
+    }
+    for g in [2.5, 5.0] {
+        let r = servo(&packing, g).unwrap();
+        assert_eq!(r.outcome, "caught", "gain {g}: {}", r.message);
+        assert!(r.message.contains("servo oscillates") && r.message.contains("compress.servo_gain"), "{}", r.message);
+    }
+}
+
+/// Timestep on a packing at rest (walls fixed, local damping): up to the scene limit it stays at
+/// rest to 1e-9 small diameters over the same simulated time; past 1.5 x the estimate the guard
+/// stops it. The map's row says which.
+#[test]
+fn a_settled_packing_stays_at_rest_below_the_limit_and_blows_up_caught_above() {
+    use bimix::studies::stability::{packing, rest_time};
+    let dir = tempfile::tempdir().unwrap();
+    let p = bimix::studies::small_packing(dir.path(), &Silent).unwrap();
+    let time = rest_time(&p).unwrap();
+    let (r0, x0) = packing(&p, 0.05, time, None).unwrap();
+    assert_eq!(r0.outcome, "stable");
+    for f in [0.3, 1.0] {
+        let (r, _) = packing(&p, f, time, Some(&x0)).unwrap();
+        assert_eq!(r.outcome, "stable", "{f}: {}", r.message);
+        assert!(r.metric < 1e-9, "{f}: drift {}", r.metric);
+        assert_eq!(r.refused_by_scene, false);
+    }
+    let (r, _) = packing(&p, 2.0, time, Some(&x0)).unwrap();
+    assert_eq!(r.outcome, "caught", "{}", r.message);
+    assert!(r.refused_by_scene);
+    assert!(r.message.contains("unstable run"), "{}", r.message);
+}
+
+/// Head-on elastic impact against the exact answer (restitution 1): a small timestep is accurate;
+/// far past the limit, a single impact gains energy many times over without anything diverging
+/// (no guard can see it): that is why scenes refuse dt_fraction > 1 before running.
+#[test]
+fn impact_accuracy_against_the_exact_restitution() {
+    use bimix::studies::stability::impact;
+    let fine = impact(0.05);
+    assert_eq!(fine.outcome, "stable", "{}", fine.message);
+    assert!(fine.metric < 2e-3, "{}", fine.message);
+    let coarse = impact(2.0);
+    assert_eq!(coarse.outcome, "inaccurate");
+    assert!(coarse.metric > 1.0, "{}", coarse.message);
+    assert!(coarse.refused_by_scene);
+}

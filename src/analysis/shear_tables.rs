@@ -261,6 +261,7 @@ pub fn run_shear_tables(table: u32, scale: Scale, only: Option<&[f64]>, out: &Pa
             hlines: vec![(ONSET_DEG, format!("onset {ONSET_DEG} deg"))],
             vlines: vec![],
             log_x: false,
+            log_y: false,
         }
         .save(&out.join(stem))?;
     }

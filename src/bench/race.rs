@@ -79,15 +79,7 @@ fn code_name(c: Code) -> &'static str {
 
 /// The settled scene's `prepare` folder, made (on 2 threads) unless a matching one is there.
 pub fn settled_scene(rs: &RaceScene, out: &Path, monitor: &dyn Monitor) -> Result<PathBuf> {
-    let dir = out.join("scenes").join(&rs.name);
-    let scene = rs.scene();
-    let cached = std::fs::read_to_string(dir.join("scene.toml")).ok();
-    if dir.join("summary.json").exists() && cached.as_deref() == Some(scene.to_toml().as_str()) {
-        return Ok(dir);
-    }
-    let p = crate::protocol::prepare::prepare(&scene, 2, monitor)?;
-    crate::io::write_prepared(&dir, &p)?;
-    Ok(dir)
+    crate::studies::prepared(&rs.scene(), &out.join("scenes").join(&rs.name), monitor)
 }
 
 /// bimix on the prepared folder, walls fixed, for each thread count; the thread counts must give

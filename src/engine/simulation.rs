@@ -17,8 +17,8 @@ use crate::engine::integrate::{advance, ordered_sum, MotionStats, Step};
 use crate::engine::neighbour::NeighbourList;
 use crate::engine::state::Particles;
 use crate::engine::timestep::critical_timestep;
-use crate::engine::walls::{Servo, Wall};
-use crate::error::Result;
+use crate::engine::walls::{Servo, ServoWatch, Wall};
+use crate::error::{BimixError, Result};
 use crate::model::{ContactLaw, ContactModel, ContactType, LinearCoulomb, NormalOnly};
 
 #[derive(Clone)]
@@ -32,6 +32,7 @@ pub struct Simulation<D: Dim> {
     pub dt: f64,
     pub step: u64,
     pub servo: Option<Servo>,
+    servo_watch: ServoWatch,
     pub guard: Guard,
     pub neighbours: NeighbourList<D>,
     pair_slots: Slots<D>,
@@ -64,6 +65,7 @@ impl<D: Dim> Simulation<D> {
             dt: 0.0,
             step: 0,
             servo: None,
+            servo_watch: ServoWatch::default(),
             guard: Guard::default(),
             neighbours,
             pair_slots: Slots::default(),
@@ -155,6 +157,22 @@ impl<D: Dim> Simulation<D> {
             let w = &mut self.walls[servo.wall];
             let v = servo.normal_speed(w, self.dt);
             w.velocity = w.normal() * v;
+            if let Some(n) = self.servo_watch.update(v, servo.v_max) {
+                return Err(BimixError::Unstable {
+                    step: self.step,
+                    particle: None,
+                    what: format!(
+                        "the servo oscillates: wall {} reversed at over a tenth of its top speed in {n} of the last {} \
+                         steps (servo gain {})",
+                        servo.wall,
+                        ServoWatch::WINDOW,
+                        servo.gain
+                    ),
+                    advice: "Lower compress.servo_gain (the stress error is multiplied by about 1 - gain each step; \
+                             0.5 is the tested default) or compress.max_wall_speed"
+                        .into(),
+                });
+            }
         }
         for w in &mut self.walls {
             w.origin += w.velocity * self.dt;

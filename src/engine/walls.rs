@@ -142,3 +142,29 @@ impl Servo {
         v.clamp(-self.v_max, self.v_max)
     }
 }
+
+/// Watches the servo's commanded speed for the signature of a gain past its stability limit: the
+/// wall reversing direction at nearly every step at a good fraction of its top speed. (Settling
+/// under a stable servo reverses too, but slowly or at tiny speeds near equilibrium.)
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ServoWatch {
+    last: f64,
+    /// One bit per recent step: set when the wall reversed at over a tenth of v_max.
+    reversals: u64,
+}
+
+impl ServoWatch {
+    /// Steps looked back over, and how many of them may be fast reversals before it is an oscillation.
+    pub const WINDOW: u32 = 64;
+    pub const LIMIT: u32 = 48;
+
+    /// Record the speed `v` commanded this step; returns the number of fast reversals in the
+    /// window when it exceeds LIMIT (an oscillation), else None.
+    pub fn update(&mut self, v: f64, v_max: f64) -> Option<u32> {
+        let fast = v * self.last < 0.0 && v.abs() > 0.1 * v_max;
+        self.reversals = (self.reversals << 1) | fast as u64;
+        self.last = v;
+        let n = self.reversals.count_ones();
+        (n > Self::LIMIT).then_some(n)
+    }
+}

@@ -158,6 +158,7 @@ fn shear_charts(dir: &Path, o: &crate::protocol::shear::ShearOutcome) -> Result<
         hlines: vec![(m.phi_max_deg.to_radians().tan(), format!("peak: phi_max = {:.1} deg", m.phi_max_deg))],
         vlines: vec![],
         log_x: false,
+        log_y: false,
     }
     .save(&dir.join("shear_ratio"))?;
     Chart {
@@ -168,6 +169,7 @@ fn shear_charts(dir: &Path, o: &crate::protocol::shear::ShearOutcome) -> Result<
         hlines: vec![],
         vlines: vec![(m.displacement_at_peak_m * 1e3, "peak".into())],
         log_x: false,
+        log_y: false,
     }
     .save(&dir.join("shear_dilatancy"))
 }

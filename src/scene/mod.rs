@@ -391,7 +391,14 @@ impl Scene {
         pos("deposit.unbalanced_tolerance", self.deposit.unbalanced_tolerance)?;
         frac("deposit.max_floating_fraction", self.deposit.max_floating_fraction, 0.0, 1.0)?;
         pos("compress.target_stress", self.compress.target_stress.value())?;
-        frac("compress.servo_gain", self.compress.servo_gain, 1e-6, 10.0)?;
+        // The servo multiplies the stress error by about (1 - gain) per step: 2 or more diverges.
+        if !(self.compress.servo_gain > 0.0 && self.compress.servo_gain < 2.0) {
+            return Err(bad(
+                "compress.servo_gain",
+                self.compress.servo_gain,
+                "must be in (0, 2): the servo multiplies the stress error by about 1 - gain each step, so 2 or more oscillates with growing amplitude",
+            ));
+        }
         pos("compress.max_wall_speed", self.compress.max_wall_speed.value())?;
         pos("compress.stress_tolerance", self.compress.stress_tolerance)?;
         pos("compress.unbalanced_tolerance", self.compress.unbalanced_tolerance)?;

@@ -121,6 +121,7 @@ pub fn charts(out: &Path, dim: u32, curves: &[(f64, Vec<CurvePoint>)]) -> Result
         hlines: vec![(lv_l, format!("ZL = {lv_l}")), (lv_s, format!("ZL = {lv_s}"))],
         vlines: vl.clone(),
         log_x: false,
+        log_y: false,
     };
     zl.save(&out.join("zl_vs_p"))?;
     let por = Chart {
@@ -139,6 +140,7 @@ pub fn charts(out: &Path, dim: u32, curves: &[(f64, Vec<CurvePoint>)]) -> Result
         hlines: vec![],
         vlines: vl,
         log_x: false,
+        log_y: false,
     };
     por.save(&out.join("porosity_vs_p"))?;
     let zp = Chart {
@@ -152,6 +154,7 @@ pub fn charts(out: &Path, dim: u32, curves: &[(f64, Vec<CurvePoint>)]) -> Result
         hlines: vec![(lv_l, format!("ZL = {lv_l}")), (lv_s, format!("ZL = {lv_s}"))],
         vlines: vec![],
         log_x: false,
+        log_y: false,
     };
     zp.save(&out.join("zl_vs_porosity"))
 }

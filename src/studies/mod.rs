@@ -1,0 +1,27 @@
+//! Studies of the method itself rather than of the mixtures: where it fails (`stability`) and what
+//! each modelling choice costs and buys (`tradeoff`).
+
+pub mod stability;
+pub mod tradeoff;
+
+/// A settled 2D alpha 2, P 50 % packing in a 24 mm box (449 disks, ~4 s): the packing the studies
+/// perturb. Cached in `dir` like the race's scenes.
+pub fn small_packing(dir: &std::path::Path, monitor: &dyn crate::protocol::Monitor) -> crate::error::Result<std::path::PathBuf> {
+    let s = crate::scene::Scene::for_case(
+        None,
+        &crate::scene::CaseOptions { dim: Some(2), alpha: Some(2.0), p_percent: Some(50.0), box_mm: Some(24.0), kn: None, seed: None },
+        "--",
+    )?;
+    prepared(&s, dir, monitor)
+}
+
+/// `s` prepared into `dir` (2 threads), unless `dir` already holds it.
+pub fn prepared(s: &crate::scene::Scene, dir: &std::path::Path, monitor: &dyn crate::protocol::Monitor) -> crate::error::Result<std::path::PathBuf> {
+    let cached = std::fs::read_to_string(dir.join("scene.toml")).ok();
+    if dir.join("summary.json").exists() && cached.as_deref() == Some(s.to_toml().as_str()) {
+        return Ok(dir.to_path_buf());
+    }
+    let p = crate::protocol::prepare::prepare(s, 2, monitor)?;
+    crate::io::write_prepared(dir, &p)?;
+    Ok(dir.to_path_buf())
+}
