@@ -156,6 +156,29 @@ enum Cmd {
         #[command(flatten)]
         case: CaseArgs,
     },
+    /// The speed-accuracy chart: one case under a grid of method choices (timestep, tolerances,
+    /// stiffness, damping, skin, box, mass, threads), each against a converged reference
+    /// (OUT/tradeoff.csv, tradeoff_zl/porosity[/phi].png). Defaults: 2D alpha 2, P 50 %, B 24 mm.
+    Tradeoff {
+        #[command(flatten)]
+        case: CaseArgs,
+        /// Start from this scene file instead of the defaults.
+        #[arg(long)]
+        scene: Option<PathBuf>,
+        #[arg(long, default_value_t = 3)]
+        seeds: u64,
+        /// Only these families (timestep, tolerance, stiffness, damping, skin, box, mass, threads).
+        #[arg(long, value_delimiter = ',')]
+        families: Vec<String>,
+        /// Also shear each sample with this Table 2 case and compare phi_max.
+        #[arg(long = "shear-case")]
+        shear_case: Option<u32>,
+        /// Put these peer codes (yade, liggghts) on the chart: the same case, their full protocol.
+        #[arg(long, value_delimiter = ',')]
+        peers: Vec<String>,
+        #[arg(long, default_value = "out/tradeoff")]
+        out: PathBuf,
+    },
     /// The stability map: timestep, servo gain, stiffness and shear speed pushed past where they
     /// work; what bimix does there (OUT/stability.csv, stability.md, charts).
     Stability {
@@ -414,6 +437,46 @@ fn run(cli: Cli) -> Result<()> {
                 r
             };
             println!("{}", r.markdown);
+        }
+        Cmd::Tradeoff { mut case, scene, seeds, families, shear_case, peers, out } => {
+            if scene.is_none() {
+                case.dim = case.dim.or(Some(2));
+                case.alpha = case.alpha.or(Some(2.0));
+                case.p = case.p.or(Some(50.0));
+                case.box_mm = case.box_mm.or(Some(24.0));
+            }
+            const FAMILIES: [&str; 8] = ["timestep", "tolerance", "stiffness", "damping", "skin", "box", "mass", "threads"];
+            for f in &families {
+                if !FAMILIES.contains(&f.as_str()) {
+                    return Err(BimixError::invalid("--families", f, &format!("one of {}", FAMILIES.join(", "))));
+                }
+            }
+            if let Some(c) = shear_case {
+                crate::protocol::shear::table2_case(c)?;
+            }
+            let base = case.scene(scene.as_ref())?;
+            let opts = crate::studies::tradeoff::TradeoffOptions { base, seeds, families, shear_case, peers: peer_codes(&peers, "--peers")?, out: out.clone() };
+            let bar = Bar::new();
+            let res = crate::studies::tradeoff::tradeoff(&opts, &bar);
+            bar.0.finish_and_clear();
+            let rows = res?;
+            println!("{:10} {:36} {:>9} {:>8} {:>9} {:>8} {:>9} {:>7}  pareto(ZL)", "family", "choice", "time (s)", "porosity", "err", "ZL", "err", "phi");
+            for r in &rows {
+                println!(
+                    "{:10} {:36} {:9.2} {:8.4} {:9.2e} {:8.3} {:9.2e} {:7.2}  {}{}",
+                    r.family,
+                    r.label,
+                    r.wall_seconds,
+                    r.porosity,
+                    r.err_porosity,
+                    r.zl,
+                    r.err_zl,
+                    r.phi_max_deg,
+                    if r.pareto_zl { "*" } else { "" },
+                    if r.failed.is_empty() { String::new() } else { format!(" FAILED: {}", r.failed) }
+                );
+            }
+            println!("-> {}/tradeoff.csv, tradeoff_zl.png, tradeoff_porosity.png", out.display());
         }
         Cmd::Stability { out } => {
             let bar = Bar::new();

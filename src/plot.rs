@@ -41,6 +41,8 @@ pub struct Chart {
     pub log_x: bool,
     /// Log scale on y (non-positive values are left out).
     pub log_y: bool,
+    /// Text beside points (x, y, text).
+    pub labels: Vec<(f64, f64, String)>,
 }
 
 const COLORS: [RGBColor; 8] = [
@@ -53,6 +55,20 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(227, 119, 194),
     RGBColor(23, 190, 207),
 ];
+
+/// A tick label: short, in scientific notation outside [1e-3, 1e5).
+fn tick(v: f64) -> String {
+    let a = v.abs();
+    if a == 0.0 {
+        "0".into()
+    } else if !(1e-3..1e5).contains(&a) {
+        format!("{v:.0e}")
+    } else {
+        let t = format!("{v:.4}");
+        let t = t.trim_end_matches('0').trim_end_matches('.');
+        t.to_string()
+    }
+}
 
 fn err<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> BimixError + '_ {
     move |e| BimixError::Input { what: format!("chart {}", path.display()), detail: e.to_string() }
@@ -74,16 +90,34 @@ impl Chart {
         let (y0, y1) = (ys.iter().cloned().fold(f64::INFINITY, f64::min), ys.iter().cloned().fold(f64::NEG_INFINITY, f64::max));
         let (x0, x1) = if x0.is_finite() { (x0, x1) } else { (0.0, 1.0) };
         let (y0, y1) = if y0.is_finite() { (y0, y1) } else { (0.0, 1.0) };
-        let px = if self.log_x { 0.0 } else { 0.04 * (x1 - x0).max(1e-12) };
+        // Log axes: pad by a factor and span at least a decade, so that ticks exist.
+        let log_span = |lo: f64, hi: f64| {
+            let (lo, hi) = (lo / 1.3, hi * 1.3);
+            if hi / lo >= 10.0 {
+                (lo, hi)
+            } else {
+                let g = (lo * hi).sqrt();
+                (g / 10f64.sqrt(), g * 10f64.sqrt())
+            }
+        };
+        let (x0, x1) = if self.log_x {
+            let pos: Vec<f64> = xs.iter().cloned().filter(|v| *v > 0.0).collect();
+            let lo = pos.iter().cloned().fold(f64::INFINITY, f64::min);
+            let hi = pos.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
+            if lo.is_finite() { log_span(lo, hi) } else { (1e-3, 1.0) }
+        } else {
+            let px = 0.04 * (x1 - x0).max(1e-12);
+            (x0 - px, x1 + px)
+        };
         if self.log_y {
             let pos: Vec<f64> = ys.iter().cloned().filter(|v| *v > 0.0).collect();
             let lo = pos.iter().cloned().fold(f64::INFINITY, f64::min);
             let hi = pos.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
-            let (lo, hi) = if lo.is_finite() { (lo, hi) } else { (1e-3, 1.0) };
-            return (x0 - px, x1 + px, lo / 1.5, (hi * 1.5).max(lo * 10.0));
+            let (lo, hi) = if lo.is_finite() { log_span(lo, hi) } else { (1e-3, 1.0) };
+            return (x0, x1, lo, hi);
         }
         let py = 0.08 * (y1 - y0).max(1e-9);
-        (x0 - px, x1 + px, y0 - py, y1 + py)
+        (x0, x1, y0 - py, y1 + py)
     }
 
     fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> std::result::Result<(), String>
@@ -99,6 +133,8 @@ impl Chart {
                 let mut chart = $chart;
                 chart
                     .configure_mesh()
+                    .x_label_formatter(&|v| tick(*v))
+                    .y_label_formatter(&|v| tick(*v))
                     .x_desc(self.x_label.as_str())
                     .y_desc(self.y_label.as_str())
                     .label_style(("sans-serif", 14))
@@ -140,6 +176,14 @@ impl Chart {
                         .map_err(|e| e.to_string())?
                         .label(s.name.clone())
                         .legend(move |(x, y)| Circle::new((x + 9, y), 4, style));
+                }
+                for (x, y, text) in &self.labels {
+                    if self.log_y && *y <= 0.0 {
+                        continue;
+                    }
+                    chart
+                        .draw_series(std::iter::once(Text::new(text.clone(), (*x, *y), ("sans-serif", 11).into_font().color(&RGBColor(60, 60, 60)))))
+                        .map_err(|e| e.to_string())?;
                 }
                 chart
                     .configure_series_labels()

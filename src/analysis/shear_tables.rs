@@ -262,6 +262,7 @@ pub fn run_shear_tables(table: u32, scale: Scale, only: Option<&[f64]>, out: &Pa
             vlines: vec![],
             log_x: false,
             log_y: false,
+            labels: vec![],
         }
         .save(&out.join(stem))?;
     }

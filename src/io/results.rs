@@ -159,6 +159,7 @@ fn shear_charts(dir: &Path, o: &crate::protocol::shear::ShearOutcome) -> Result<
         vlines: vec![],
         log_x: false,
         log_y: false,
+        labels: vec![],
     }
     .save(&dir.join("shear_ratio"))?;
     Chart {
@@ -170,6 +171,7 @@ fn shear_charts(dir: &Path, o: &crate::protocol::shear::ShearOutcome) -> Result<
         vlines: vec![(m.displacement_at_peak_m * 1e3, "peak".into())],
         log_x: false,
         log_y: false,
+        labels: vec![],
     }
     .save(&dir.join("shear_dilatancy"))
 }

@@ -328,6 +328,7 @@ fn write(rows: &[MapRow], out: &Path) -> Result<()> {
             vlines: if family == "impact" || family == "packing" { vec![(1.0, "scene limit".to_string())] } else { vec![] },
             log_x,
             log_y: true,
+            labels: vec![],
         }
         .save(&out.join(format!("stability_{family}")))?;
     }

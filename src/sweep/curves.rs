@@ -122,6 +122,7 @@ pub fn charts(out: &Path, dim: u32, curves: &[(f64, Vec<CurvePoint>)]) -> Result
         vlines: vl.clone(),
         log_x: false,
         log_y: false,
+        labels: vec![],
     };
     zl.save(&out.join("zl_vs_p"))?;
     let por = Chart {
@@ -141,6 +142,7 @@ pub fn charts(out: &Path, dim: u32, curves: &[(f64, Vec<CurvePoint>)]) -> Result
         vlines: vl,
         log_x: false,
         log_y: false,
+        labels: vec![],
     };
     por.save(&out.join("porosity_vs_p"))?;
     let zp = Chart {
@@ -155,6 +157,7 @@ pub fn charts(out: &Path, dim: u32, curves: &[(f64, Vec<CurvePoint>)]) -> Result
         vlines: vec![],
         log_x: false,
         log_y: false,
+        labels: vec![],
     };
     zp.save(&out.join("zl_vs_porosity"))
 }
