@@ -246,3 +246,42 @@ fn liggghts_reads_back_what_bimix_exported() {
         }
     }
 }
+
+/// The race's plumbing, live, on a small settled scene (2D alpha 2, ~1,000 disks, 300 steps, 1 and
+/// 2 threads/ranks): every code reports its rows, and all three move the same packing the same way
+/// in those steps (largest displacement within 5 % of bimix's: released from its servo, the
+/// packing creeps by ~2e-5 m under the fixed lid; a peer that built another scene, stiffness or
+/// timestep would not match it). Speed itself is measured by `bimix bench --vs`, not asserted.
+#[test]
+fn race_runs_the_same_scene_in_all_three_codes() {
+    if !peers_or_explain("race_runs_the_same_scene_in_all_three_codes") {
+        return;
+    }
+    use bimix::bench::race::{race, RaceOptions, RaceScene};
+    let out = tempfile::tempdir().unwrap();
+    let opts = RaceOptions {
+        scenes: vec![RaceScene::new(2, 2.0, 1000)],
+        peers: vec![Code::Yade, Code::Liggghts],
+        threads: vec![1, 2],
+        steps: 300,
+        out: out.path().to_path_buf(),
+    };
+    let rows = race(&opts, &bimix::protocol::Silent).unwrap();
+    assert_eq!(rows.len(), 6, "{rows:#?}");
+    let bimix_d = rows.iter().find(|r| r.code == "bimix" && r.threads == 1).unwrap().max_displacement_m;
+    assert!(bimix_d > 1e-7, "the packing should creep a little: {bimix_d}");
+    for r in &rows {
+        assert_eq!(r.particles, rows[0].particles, "{r:?}");
+        assert_eq!(r.steps, 300);
+        assert!(r.wall_seconds > 0.0 && r.ratio_vs_bimix.is_finite() && r.ratio_vs_bimix > 0.0, "{r:?}");
+        let rel = (r.max_displacement_m - bimix_d).abs() / bimix_d;
+        assert!(rel < 0.05, "{} on {} threads moved the packing by {:.3e} m, bimix by {bimix_d:.3e} m", r.code, r.threads, r.max_displacement_m);
+    }
+    // Written as it went: bench.json holds the same rows, bench.md a line per code.
+    let back = bimix::bench::race::read_rows(&out.path().join("bench.json"));
+    assert_eq!(back, rows);
+    let md = std::fs::read_to_string(out.path().join("bench.md")).unwrap();
+    for c in ["| bimix |", "| yade |", "| liggghts |"] {
+        assert!(md.contains(c), "{md}");
+    }
+}
