@@ -179,6 +179,17 @@ enum Cmd {
         #[arg(long, default_value = "out/tradeoff")]
         out: PathBuf,
     },
+    /// Regenerate every method study: the stability map (OUT/stability), the speed-accuracy chart
+    /// (OUT/tradeoff, default case, 3 seeds, shear case 2, peers on the chart), the race against
+    /// the peers (OUT/bench/bench.json) and the scaling study (OUT/bench/scaling_t1, _t2). Each
+    /// part resumes from what is already there; about 1.5 h on 2 cores from nothing.
+    Methods {
+        #[arg(long, default_value = "out/methods")]
+        out: PathBuf,
+        /// Peer codes for the chart and the race (empty: bimix only).
+        #[arg(long, value_delimiter = ',', default_value = "yade,liggghts")]
+        peers: Vec<String>,
+    },
     /// The stability map: timestep, servo gain, stiffness and shear speed pushed past where they
     /// work; what bimix does there (OUT/stability.csv, stability.md, charts).
     Stability {
@@ -478,6 +489,27 @@ fn run(cli: Cli) -> Result<()> {
             }
             println!("-> {}/tradeoff.csv, tradeoff_zl.png, tradeoff_porosity.png", out.display());
         }
+        Cmd::Methods { out, peers } => {
+            let peers = peer_codes(&peers, "--peers")?;
+            let bar = Bar::new();
+            let res = (|| -> Result<()> {
+                crate::studies::stability::stability_map(&out.join("stability"), &bar)?;
+                let base = CaseArgs { dim: Some(2), alpha: Some(2.0), p: Some(50.0), box_mm: Some(24.0), kn: None, seed: None }.scene(None)?;
+                let t = crate::studies::tradeoff::TradeoffOptions { base, seeds: 3, families: vec![], shear_case: Some(2), peers: peers.clone(), out: out.join("tradeoff") };
+                crate::studies::tradeoff::tradeoff(&t, &bar)?;
+                if !peers.is_empty() {
+                    let r = crate::bench::race::RaceOptions { scenes: crate::bench::race::default_scenes(), peers: peers.clone(), threads: vec![1, 2], steps: 2000, out: out.join("bench") };
+                    crate::bench::race::race(&r, &bar)?;
+                }
+                for t in [1, 2] {
+                    crate::bench::scaling::scaling(&out.join("bench").join(format!("scaling_t{t}")), &out.join("bench"), t, &bar)?;
+                }
+                Ok(())
+            })();
+            bar.0.finish_and_clear();
+            res?;
+            println!("-> {}: stability/, tradeoff/, bench/bench.md, bench/scaling_t1/, bench/scaling_t2/", out.display());
+        }
         Cmd::Stability { out } => {
             let bar = Bar::new();
             let res = crate::studies::stability::stability_map(&out, &bar);
@@ -493,7 +525,7 @@ fn run(cli: Cli) -> Result<()> {
                 let bar = Bar::new();
                 let mut rows = vec![];
                 for &t in &threads {
-                    rows.extend(crate::bench::scaling::scaling(&bench_dir.join(format!("scaling_t{t}")), t, &bar)?);
+                    rows.extend(crate::bench::scaling::scaling(&bench_dir.join(format!("scaling_t{t}")), &bench_dir, t, &bar)?);
                 }
                 bar.0.finish_and_clear();
                 println!("study  dim  alpha  tiles  particles  steps  threads  ns/particle-step  pairs/particle");

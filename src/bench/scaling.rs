@@ -100,13 +100,14 @@ fn time_one(dir: &Path, study: &str, k: usize, threads: usize) -> Result<Scaling
     }
 }
 
-/// Both studies on `threads` threads; rows also go to OUT/scaling.csv, charts beside it.
-pub fn scaling(out: &Path, threads: usize, monitor: &dyn Monitor) -> Result<Vec<ScalingRow>> {
+/// Both studies on `threads` threads; rows also go to OUT/scaling.csv, charts beside it. The
+/// settled packings are kept under SCENES/scenes (shared with the race).
+pub fn scaling(out: &Path, scenes: &Path, threads: usize, monitor: &dyn Monitor) -> Result<Vec<ScalingRow>> {
     let mut rows = vec![];
     for (dim, alpha, tiles) in [(2u32, 2.0, vec![1usize, 2, 3, 5, 7, 10]), (3, 1.4, vec![1, 2, 3, 4])] {
         let rs = RaceScene::new(dim, alpha, 1000);
         monitor.stage(&rs.name);
-        let dir = settled_scene(&rs, out, monitor)?;
+        let dir = settled_scene(&rs, scenes, monitor)?;
         for k in tiles {
             monitor.tick(k as u64, &format!("{dim}D x{k}"));
             rows.push(time_one(&dir, "n", k, threads)?);
@@ -115,7 +116,7 @@ pub fn scaling(out: &Path, threads: usize, monitor: &dyn Monitor) -> Result<Vec<
     for alpha in [1.0, 2.0, 5.0, 9.5] {
         let rs = RaceScene::new(2, alpha, 4000);
         monitor.stage(&rs.name);
-        let dir = settled_scene(&rs, out, monitor)?;
+        let dir = settled_scene(&rs, scenes, monitor)?;
         rows.push(time_one(&dir, "alpha", 1, threads)?);
     }
     let mut w = csv::Writer::from_writer(Vec::new());

@@ -82,15 +82,23 @@ pub fn variants(base: &Scene, families: &[String]) -> Vec<Variant> {
     v.push(variant("stiffness", "kn x1000 (kN/m)", |s| scale_stiffness(s, 1000.0)));
     v.push(variant("damping", "local 0.5", |s| s.damping.local = 0.5));
     v.push(variant("damping", "local 0.9", |s| s.damping.local = 0.9));
+    // With contact dashpots the wall force answers the wall's own speed (F = k d + c v), a loop
+    // the PFC servo rule does not know: gain x 2 beta / dt_fraction ~ 1 at the default gain, and
+    // the servo rings (the watch stops it). Both are on the chart: the default gain, and 0.2.
     v.push(variant("damping", "viscous 0.3 + local 0.1", |s| {
         s.damping.local = 0.1;
         s.damping.viscous_ratio = 0.3;
+    }));
+    v.push(variant("damping", "viscous 0.3 + local 0.1, servo gain 0.2", |s| {
+        s.damping.local = 0.1;
+        s.damping.viscous_ratio = 0.3;
+        s.compress.servo_gain = 0.2;
     }));
     for k in [0.05, 0.3, 0.6] {
         v.push(variant("skin", format!("skin {k} d"), move |s| s.integration.skin_fraction = k));
     }
     let b = base.box_.width.value() * 1e3;
-    for f in [0.67, 1.67] {
+    for f in [0.83, 1.67] {
         let mm = (b * f).round();
         v.push(variant("box", format!("B {mm} mm"), move |s| s.box_.width = Quantity::new(mm, "mm")));
     }
@@ -165,11 +173,34 @@ fn mean_sd(x: &[f64]) -> (f64, f64) {
     (m, sd)
 }
 
-/// Prepare (and shear) one seed of a scene into `dir`, reusing a finished run.
+/// Prepare (and shear) one seed of a scene into `dir`, reusing a finished run. A run the method
+/// stops (unstable, not converged) leaves `failed.json` (its scene and message), so a resumed
+/// study does not spend the time again.
 fn sample(s: &Scene, dir: &Path, threads: usize, shear_case: Option<u32>, monitor: &dyn Monitor) -> Result<Sample> {
+    let toml = s.to_toml();
+    let failed = dir.join("failed.json");
+    if let Ok(text) = std::fs::read_to_string(&failed) {
+        let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
+        if v["scene"].as_str() == Some(toml.as_str()) {
+            return Err(BimixError::NotConverged {
+                stage: "(recorded)".into(),
+                steps: 0,
+                detail: v["message"].as_str().unwrap_or("").into(),
+                advice: format!("delete {} to run it again", failed.display()),
+            });
+        }
+    }
     let cached = std::fs::read_to_string(dir.join("scene.toml")).ok();
-    if !(dir.join("summary.json").exists() && cached.as_deref() == Some(s.to_toml().as_str())) {
-        let p = crate::protocol::prepare::prepare(s, threads, monitor)?;
+    if !(dir.join("summary.json").exists() && cached.as_deref() == Some(toml.as_str())) {
+        let p = match crate::protocol::prepare::prepare(s, threads, monitor) {
+            Ok(p) => p,
+            Err(e @ (BimixError::Unstable { .. } | BimixError::NotConverged { .. })) => {
+                let v = serde_json::json!({ "scene": toml, "message": e.to_string() });
+                crate::io::write_atomic(&failed, serde_json::to_string_pretty(&v).expect("json").as_bytes())?;
+                return Err(e);
+            }
+            Err(e) => return Err(e),
+        };
         crate::io::write_prepared(dir, &p)?;
     }
     let m = read_summary(&dir.join("summary.json"))?;
@@ -245,7 +276,13 @@ pub fn tradeoff(o: &TradeoffOptions, monitor: &dyn Monitor) -> Result<Vec<Tradeo
     for v in variants(&o.base, &o.families) {
         let mut s = o.base.clone();
         (v.apply)(&mut s);
-        s.validate()?;
+        if let Err(e) = s.validate() {
+            // A choice the scene refuses is a row of the study (say why), not its end.
+            let mut r = row_of(v.family, &v.label, v.threads, &[Sample { wall: f64::NAN, steps: f64::NAN, porosity: f64::NAN, zl: f64::NAN, phi: f64::NAN }]);
+            r.failed = e.to_string();
+            rows.push(r);
+            continue;
+        }
         let slug: String = v.label.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' { c } else { '_' }).collect();
         let mut samples = vec![];
         let mut failed = String::new();
