@@ -141,12 +141,13 @@ impl Chart {
                     .draw()
                     .map_err(|e| e.to_string())?;
                 let grey = RGBColor(120, 120, 120);
+                let dark = RGBColor(70, 70, 70);
                 for (y, label) in &self.hlines {
                     chart
-                        .draw_series(LineSeries::new(vec![(x0, *y), (x1, *y)], grey.stroke_width(1)))
+                        .draw_series(LineSeries::new(vec![(x0, *y), (x1, *y)], dark.stroke_width(2)))
                         .map_err(|e| e.to_string())?
                         .label(label.clone())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], grey));
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], dark.stroke_width(2)));
                 }
                 for (x, label) in &self.vlines {
                     chart

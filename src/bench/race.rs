@@ -31,8 +31,15 @@ impl RaceScene {
     pub fn new(dim: u32, alpha: f64, n: usize) -> Self {
         RaceScene { name: format!("{dim}d_alpha{alpha}_n{n}"), dim, alpha, n }
     }
+    /// In 3D the contact-modulus rule (kn = 4 Ec R_min) is replaced by its value for two small
+    /// spheres as a per-particle constant (4e4 N/m, 2e4 per contact): the peers take one
+    /// stiffness per contact type, and the race must run the same model in all three codes.
     pub fn scene(&self) -> Scene {
-        bench_scene(self.dim, self.alpha, self.n)
+        let mut s = bench_scene(self.dim, self.alpha, self.n);
+        if self.dim == 3 {
+            s.override_with(&crate::scene::Overrides { kn: Some(4e4), ..Default::default() });
+        }
+        s
     }
 }
 

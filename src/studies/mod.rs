@@ -15,13 +15,14 @@ pub fn small_packing(dir: &std::path::Path, monitor: &dyn crate::protocol::Monit
     prepared(&s, dir, monitor)
 }
 
-/// `s` prepared into `dir` (2 threads), unless `dir` already holds it.
+/// `s` prepared into `dir` on the current rayon pool (all cores unless RAYON_NUM_THREADS says
+/// otherwise), unless `dir` already holds it.
 pub fn prepared(s: &crate::scene::Scene, dir: &std::path::Path, monitor: &dyn crate::protocol::Monitor) -> crate::error::Result<std::path::PathBuf> {
     let cached = std::fs::read_to_string(dir.join("scene.toml")).ok();
     if dir.join("summary.json").exists() && cached.as_deref() == Some(s.to_toml().as_str()) {
         return Ok(dir.to_path_buf());
     }
-    let p = crate::protocol::prepare::prepare(s, 2, monitor)?;
+    let p = crate::protocol::prepare::prepare_on_current_pool(s, monitor)?;
     crate::io::write_prepared(dir, &p)?;
     Ok(dir.to_path_buf())
 }

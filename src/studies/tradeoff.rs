@@ -79,6 +79,7 @@ pub fn variants(base: &Scene, families: &[String]) -> Vec<Variant> {
         s.compress.stress_tolerance *= 0.1;
     }));
     v.push(variant("stiffness", "kn x10", |s| scale_stiffness(s, 10.0)));
+    v.push(variant("stiffness", "kn x100", |s| scale_stiffness(s, 100.0)));
     v.push(variant("stiffness", "kn x1000 (kN/m)", |s| scale_stiffness(s, 1000.0)));
     v.push(variant("damping", "local 0.5", |s| s.damping.local = 0.5));
     v.push(variant("damping", "local 0.9", |s| s.damping.local = 0.9));
