@@ -165,7 +165,8 @@ impl Chart {
                     }
                     for p in &s.points {
                         if p.2 > 0.0 && (!self.log_y || p.1 > 0.0) {
-                            let lo = if self.log_y { (p.1 - p.2).max(p.1 * 1e-3) } else { p.1 - p.2 };
+                            // On a log axis a bar wider than its value is cut at a third of it.
+                            let lo = if self.log_y { (p.1 - p.2).max(p.1 / 3.0) } else { p.1 - p.2 };
                             chart
                                 .draw_series(LineSeries::new(vec![(p.0, lo), (p.0, p.1 + p.2)], c.stroke_width(1)))
                                 .map_err(|e| e.to_string())?;

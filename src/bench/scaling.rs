@@ -4,7 +4,7 @@
 //! in a box k times wider and taller, walls fixed): the tiles are settled packings whose faces met
 //! flat walls, so the copies touch with overlaps of the order of a wall contact's and the packing
 //! stays dense and at rest. That gives 10^3 to 10^5 particles without settling 10^5 particles, with
-//! the contact density of a real packing. Alpha: settled 2D packings of ~4,000 particles at alpha
+//! the contact density of a real packing. Alpha: settled 2D packings of ~2,000 particles at alpha
 //! 1, 2, 5 and 9.5 (P = 50 %). Each run has ~5e7 particle-steps, so small N is timed as well as large.
 
 use super::race::{settled_scene, RaceScene};
@@ -104,7 +104,7 @@ fn time_one(dir: &Path, study: &str, k: usize, threads: usize) -> Result<Scaling
 /// settled packings are kept under SCENES/scenes (shared with the race).
 pub fn scaling(out: &Path, scenes: &Path, threads: usize, monitor: &dyn Monitor) -> Result<Vec<ScalingRow>> {
     let mut rows = vec![];
-    for (dim, alpha, tiles) in [(2u32, 2.0, vec![1usize, 2, 3, 5, 7, 10]), (3, 1.4, vec![1, 2, 3, 4])] {
+    for (dim, alpha, tiles) in [(2u32, 2.0, vec![1usize, 2, 4, 7, 10]), (3, 1.4, vec![1, 2, 3, 4])] {
         let rs = RaceScene::new(dim, alpha, 1000);
         monitor.stage(&rs.name);
         let dir = settled_scene(&rs, scenes, monitor)?;
@@ -114,7 +114,7 @@ pub fn scaling(out: &Path, scenes: &Path, threads: usize, monitor: &dyn Monitor)
         }
     }
     for alpha in [1.0, 2.0, 5.0, 9.5] {
-        let rs = RaceScene::new(2, alpha, 4000);
+        let rs = RaceScene::new(2, alpha, 2000);
         monitor.stage(&rs.name);
         let dir = settled_scene(&rs, scenes, monitor)?;
         rows.push(time_one(&dir, "alpha", 1, threads)?);
@@ -150,7 +150,7 @@ fn charts(rows: &[ScalingRow], out: &Path) -> Result<()> {
     }
     .save(&out.join("scaling_n"))?;
     Chart {
-        title: format!("Cost per particle-step against alpha (2D, ~4,000 disks, {t} thread(s))"),
+        title: format!("Cost per particle-step against alpha (2D, ~2,000 disks, {t} thread(s))"),
         x_label: "size ratio alpha = DL/DS".into(),
         y_label: "ns per particle-step".into(),
         series: vec![series("alpha", 2, &|r| r.alpha, "2D, P 50 %".into())],

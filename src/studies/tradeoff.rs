@@ -335,7 +335,9 @@ pub fn errors(rows: &mut [TradeoffRow]) {
     }
     let front = |rows: &[TradeoffRow], err: &dyn Fn(&TradeoffRow) -> f64, k: usize| {
         let (t, e) = (rows[k].wall_seconds, err(&rows[k]));
-        t.is_finite() && e.is_finite() && !rows.iter().enumerate().any(|(j, o)| j != k && o.wall_seconds <= t && err(o) <= e && (o.wall_seconds < t || err(o) < e))
+        let ok = |r: &TradeoffRow| r.failed.is_empty() && r.wall_seconds.is_finite() && err(r).is_finite();
+        ok(&rows[k])
+            && !rows.iter().enumerate().any(|(j, o)| j != k && ok(o) && o.wall_seconds <= t && err(o) <= e && (o.wall_seconds < t || err(o) < e))
     };
     for k in 1..rows.len() {
         let fz = front(&rows[1..], &|r: &TradeoffRow| r.err_zl, k - 1);
@@ -405,4 +407,47 @@ fn write(rows: &[TradeoffRow], o: &TradeoffOptions) -> Result<()> {
         .save(&o.out.join(format!("tradeoff_{name}")))?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn r(label: &str, t: f64, zl: f64, failed: bool) -> TradeoffRow {
+        let mut x = row_of("f", label, 1, &[Sample { wall: t, steps: 1.0, porosity: 0.1, zl, phi: f64::NAN }]);
+        if failed {
+            x.failed = "stopped".into();
+        }
+        x
+    }
+
+    #[test]
+    fn pareto_front_keeps_only_undominated_finished_choices() {
+        // Reference ZL 1.0; errors: a 0.5 @ 1 s, b 0.1 @ 2 s, c 0.2 @ 3 s (dominated by b),
+        // d 0.0 @ 0.5 s but failed (never on the front, whatever its numbers).
+        let mut rows = vec![r("ref", 10.0, 1.0, false), r("a", 1.0, 1.5, false), r("b", 2.0, 0.9, false), r("c", 3.0, 1.2, false), r("d", 0.5, 1.0, true)];
+        errors(&mut rows);
+        let front: Vec<&str> = rows[1..].iter().filter(|x| x.pareto_zl).map(|x| x.label.as_str()).collect();
+        assert_eq!(front, ["a", "b"]);
+        assert!((rows[2].err_zl - 0.1).abs() < 1e-12);
+    }
+
+    #[test]
+    fn every_variant_is_one_valid_change_of_the_default() {
+        let base = Scene::for_case(None, &crate::scene::CaseOptions { dim: Some(2), alpha: Some(2.0), p_percent: Some(50.0), box_mm: Some(24.0), kn: None, seed: None }, "--").unwrap();
+        let vs = variants(&base, &[]);
+        assert!(vs.len() >= 20);
+        let mut seen = std::collections::HashSet::new();
+        for v in &vs {
+            assert!(seen.insert(v.label.clone()), "duplicate label {}", v.label);
+            let mut s = base.clone();
+            (v.apply)(&mut s);
+            if v.family != "default" && v.family != "threads" {
+                assert_ne!(s.to_toml(), base.to_toml(), "{} changes nothing", v.label);
+            }
+            s.validate().unwrap_or_else(|e| panic!("{}: {e}", v.label));
+        }
+        let only: Vec<_> = variants(&base, &["skin".into()]).into_iter().map(|v| v.family).collect();
+        assert_eq!(only, ["default", "skin", "skin", "skin"]);
+    }
 }
