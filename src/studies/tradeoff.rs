@@ -174,23 +174,18 @@ fn mean_sd(x: &[f64]) -> (f64, f64) {
     (m, sd)
 }
 
+/// The message of a failure recorded in `dir` for this same scene.
+fn recorded_failure(dir: &Path, s: &Scene) -> Option<String> {
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("failed.json")).ok()?).ok()?;
+    (v["scene"].as_str() == Some(s.to_toml().as_str())).then(|| format!("{} (recorded)", v["message"].as_str().unwrap_or("")))
+}
+
 /// Prepare (and shear) one seed of a scene into `dir`, reusing a finished run. A run the method
 /// stops (unstable, not converged) leaves `failed.json` (its scene and message), so a resumed
 /// study does not spend the time again.
 fn sample(s: &Scene, dir: &Path, threads: usize, shear_case: Option<u32>, monitor: &dyn Monitor) -> Result<Sample> {
     let toml = s.to_toml();
     let failed = dir.join("failed.json");
-    if let Ok(text) = std::fs::read_to_string(&failed) {
-        let v: serde_json::Value = serde_json::from_str(&text).unwrap_or_default();
-        if v["scene"].as_str() == Some(toml.as_str()) {
-            return Err(BimixError::NotConverged {
-                stage: "(recorded)".into(),
-                steps: 0,
-                detail: v["message"].as_str().unwrap_or("").into(),
-                advice: format!("delete {} to run it again", failed.display()),
-            });
-        }
-    }
     let cached = std::fs::read_to_string(dir.join("scene.toml")).ok();
     if !(dir.join("summary.json").exists() && cached.as_deref() == Some(toml.as_str())) {
         let p = match crate::protocol::prepare::prepare(s, threads, monitor) {
@@ -210,7 +205,15 @@ fn sample(s: &Scene, dir: &Path, threads: usize, shear_case: Option<u32>, monito
         let sdir = dir.join(format!("shear_case{case}"));
         let path = sdir.join("summary.json");
         if !path.exists() {
-            let o = crate::protocol::shear::shear_prepared(dir, case, None, threads, monitor)?;
+            let o = match crate::protocol::shear::shear_prepared(dir, case, None, threads, monitor) {
+                Ok(o) => o,
+                Err(e @ (BimixError::Unstable { .. } | BimixError::NotConverged { .. })) => {
+                    let v = serde_json::json!({ "scene": toml, "message": format!("shear: {e}") });
+                    crate::io::write_atomic(&failed, serde_json::to_string_pretty(&v).expect("json").as_bytes())?;
+                    return Err(e);
+                }
+                Err(e) => return Err(e),
+            };
             crate::io::write_shear(&sdir, &o)?;
         }
         let sh = crate::io::read_shear_summary(&path)?;
@@ -289,7 +292,12 @@ pub fn tradeoff(o: &TradeoffOptions, monitor: &dyn Monitor) -> Result<Vec<Tradeo
         let mut failed = String::new();
         for k in 0..o.seeds {
             monitor.stage(&format!("{} {k}", v.label));
-            match sample(&seed_scene(&s, k), &runs.join(&slug).join(format!("seed{k}")), v.threads, o.shear_case, monitor) {
+            let (sk, dir) = (seed_scene(&s, k), runs.join(&slug).join(format!("seed{k}")));
+            if let Some(m) = recorded_failure(&dir, &sk) {
+                failed = m;
+                break;
+            }
+            match sample(&sk, &dir, v.threads, o.shear_case, monitor) {
                 Ok(x) => samples.push(x),
                 // A choice that makes the method fail is a result of the study, not its end.
                 Err(e @ (BimixError::Unstable { .. } | BimixError::NotConverged { .. })) => {
