@@ -5,7 +5,7 @@
 //! flat walls, so the copies touch with overlaps of the order of a wall contact's and the packing
 //! stays dense and at rest. That gives 10^3 to 10^5 particles without settling 10^5 particles, with
 //! the contact density of a real packing. Alpha: settled 2D packings of ~2,000 particles at alpha
-//! 1, 2, 5 and 9.5 (P = 50 %). Each run has ~5e7 particle-steps, so small N is timed as well as large.
+//! 1, 2 and 5, and 10,000 at 9.5 (P = 50 %). Each run has ~5e7 particle-steps, so small N is timed as well as large.
 
 use super::race::{settled_scene, RaceScene};
 use super::rate;
@@ -113,8 +113,11 @@ pub fn scaling(out: &Path, scenes: &Path, threads: usize, monitor: &dyn Monitor)
             rows.push(time_one(&dir, "n", k, threads)?);
         }
     }
-    for alpha in [1.0, 2.0, 5.0, 9.5] {
-        let rs = RaceScene::new(2, alpha, 2000);
+    // ~2,000 disks, except alpha 9.5: a box that holds 2,000 has no room for the measurement
+    // circle (4 DL clearance), so the race's 10,000-disk scene stands in (the N study shows the
+    // cost per particle-step flat between them).
+    for (alpha, n) in [(1.0, 2000), (2.0, 2000), (5.0, 2000), (9.5, 10_000)] {
+        let rs = RaceScene::new(2, alpha, n);
         monitor.stage(&rs.name);
         let dir = settled_scene(&rs, scenes, monitor)?;
         rows.push(time_one(&dir, "alpha", 1, threads)?);
@@ -150,7 +153,7 @@ fn charts(rows: &[ScalingRow], out: &Path) -> Result<()> {
     }
     .save(&out.join("scaling_n"))?;
     Chart {
-        title: format!("Cost per particle-step against alpha (2D, ~2,000 disks, {t} thread(s))"),
+        title: format!("Cost per particle-step against alpha (2D, 2,000 disks; 10,000 at alpha 9.5; {t} thread(s))"),
         x_label: "size ratio alpha = DL/DS".into(),
         y_label: "ns per particle-step".into(),
         series: vec![series("alpha", 2, &|r| r.alpha, "2D, P 50 %".into())],

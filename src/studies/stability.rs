@@ -305,7 +305,7 @@ fn write(rows: &[MapRow], out: &Path) -> Result<()> {
     ] {
         // The packing family's reference run is the zero of its metric: not a point.
         let fam: Vec<&MapRow> = rows.iter().filter(|r| r.family == family && r.message != "reference run").collect();
-        let top = fam.iter().map(|r| r.metric).filter(|m| m.is_finite() && *m > 0.0).fold(1e-9, f64::max) * 3.0;
+        let top = fam.iter().map(|r| r.metric).filter(|m| m.is_finite() && *m > 0.0).fold(tol.unwrap_or(1e-9), f64::max) * 3.0;
         let series = ["stable", "inaccurate", "warned", "caught"]
             .iter()
             .map(|o| Series {
