@@ -147,10 +147,9 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
     for rs in &o.scenes {
         monitor.stage(&rs.name);
         // Rows are kept by scene name: a scene settled anew (its definition changed) voids them.
-        let had = o.out.join("scenes").join(&rs.name).join("scene.toml");
-        let before = std::fs::read_to_string(&had).ok();
+        let was_settled = crate::studies::holds(&o.out.join("scenes").join(&rs.name), &rs.scene().to_toml());
         let dir = settled_scene(rs, &o.out, monitor)?;
-        if before.as_deref() != Some(rs.scene().to_toml().as_str()) {
+        if !was_settled {
             rows.retain(|r| r.scene != rs.name);
         }
         if o.threads.iter().any(|&t| !have(&rows, &rs.name, "bimix", t)) {

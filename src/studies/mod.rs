@@ -15,11 +15,16 @@ pub fn small_packing(dir: &std::path::Path, monitor: &dyn crate::protocol::Monit
     prepared(&s, dir, monitor)
 }
 
+/// Whether `dir` holds a finished `prepare` of the scene whose TOML is `toml` (the cache key of
+/// every study: a changed scene is run again).
+pub fn holds(dir: &std::path::Path, toml: &str) -> bool {
+    dir.join("summary.json").exists() && std::fs::read_to_string(dir.join("scene.toml")).ok().as_deref() == Some(toml)
+}
+
 /// `s` prepared into `dir` on the current rayon pool (all cores unless RAYON_NUM_THREADS says
 /// otherwise), unless `dir` already holds it.
 pub fn prepared(s: &crate::scene::Scene, dir: &std::path::Path, monitor: &dyn crate::protocol::Monitor) -> crate::error::Result<std::path::PathBuf> {
-    let cached = std::fs::read_to_string(dir.join("scene.toml")).ok();
-    if dir.join("summary.json").exists() && cached.as_deref() == Some(s.to_toml().as_str()) {
+    if holds(dir, &s.to_toml()) {
         return Ok(dir.to_path_buf());
     }
     let p = crate::protocol::prepare::prepare_on_current_pool(s, monitor)?;

@@ -167,13 +167,6 @@ struct Sample {
     phi: f64,
 }
 
-fn mean_sd(x: &[f64]) -> (f64, f64) {
-    let n = x.len() as f64;
-    let m = x.iter().sum::<f64>() / n;
-    let sd = if x.len() > 1 { (x.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() } else { 0.0 };
-    (m, sd)
-}
-
 /// The message of a failure recorded in `dir` for this same scene.
 fn recorded_failure(dir: &Path, s: &Scene) -> Option<String> {
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("failed.json")).ok()?).ok()?;
@@ -186,8 +179,7 @@ fn recorded_failure(dir: &Path, s: &Scene) -> Option<String> {
 fn sample(s: &Scene, dir: &Path, threads: usize, shear_case: Option<u32>, monitor: &dyn Monitor) -> Result<Sample> {
     let toml = s.to_toml();
     let failed = dir.join("failed.json");
-    let cached = std::fs::read_to_string(dir.join("scene.toml")).ok();
-    if !(dir.join("summary.json").exists() && cached.as_deref() == Some(toml.as_str())) {
+    if !super::holds(dir, &toml) {
         let p = match crate::protocol::prepare::prepare(s, threads, monitor) {
             Ok(p) => p,
             Err(e @ (BimixError::Unstable { .. } | BimixError::NotConverged { .. })) => {
@@ -224,7 +216,7 @@ fn sample(s: &Scene, dir: &Path, threads: usize, shear_case: Option<u32>, monito
 }
 
 fn row_of(family: &str, label: &str, threads: usize, samples: &[Sample]) -> TradeoffRow {
-    let col = |f: &dyn Fn(&Sample) -> f64| mean_sd(&samples.iter().map(f).collect::<Vec<_>>());
+    let col = |f: &dyn Fn(&Sample) -> f64| crate::analysis::thresholds::mean_std(&samples.iter().map(f).collect::<Vec<_>>());
     let (wall, _) = col(&|x| x.wall);
     let (steps, _) = col(&|x| x.steps);
     let (porosity, porosity_sd) = col(&|x| x.porosity);
