@@ -38,6 +38,10 @@ enum Cmd {
         /// A TOML scene with every parameter; flags override it.
         #[arg(long)]
         scene: Option<PathBuf>,
+        /// Also write OUT/trace.csv: what every stage criterion saw at each check (unbalanced
+        /// ratio, floating fraction, top speed, kinetic energy, pile top, wall stress).
+        #[arg(long)]
+        trace: bool,
     },
     /// Direct shear test of a prepared assembly (a `prepare` output) with Table 2's friction case.
     Shear {
@@ -190,6 +194,27 @@ enum Cmd {
         #[arg(long, value_delimiter = ',', default_value = "yade,liggghts")]
         peers: Vec<String>,
     },
+    /// The equivalence study: each case over the same seeds with a baseline protocol and each
+    /// candidate; the 90 % CI of the mean difference in porosity, ZL and Z against the margins
+    /// (0.005, 0.1, 0.1), and the steps and time each candidate saves (OUT/equivalence.md, .csv,
+    /// runs.csv, charts). A protocol: `legacy` (before the fewer-steps work) or `default`,
+    /// optionally followed by `:field=value;field=value` (scene fields, as `bimix scene` shows).
+    Equivalence {
+        /// Case labels or prefixes: 2d_a2_p50_b40, 2d_a9.5_p70_b64, 3d_a1.4_p50_b13 (default: all).
+        #[arg(long, value_delimiter = ',')]
+        cases: Vec<String>,
+        #[arg(long, default_value = "legacy")]
+        baseline: String,
+        /// Repeatable.
+        #[arg(long, default_values_t = vec!["default".to_string()])]
+        candidate: Vec<String>,
+        #[arg(long, default_value_t = 8)]
+        seeds: u64,
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        #[arg(long, default_value = "out/equivalence")]
+        out: PathBuf,
+    },
     /// The stability map: timestep, servo gain, stiffness and shear speed pushed past where they
     /// work; what bimix does there (OUT/stability.csv, stability.md, charts).
     Stability {
@@ -334,7 +359,7 @@ fn run(cli: Cli) -> Result<()> {
                 let case = CaseArgs { dim: Some(dim), alpha: Some(alpha), p: Some(50.0), box_mm: b, kn: None, seed: None };
                 let dir = out.join(format!("{dim}d_alpha{alpha}_p50"));
                 eprintln!("demo: bimix prepare --dim {dim} --alpha {alpha} --p 50{}", b.map(|b| format!(" --box-mm {b}")).unwrap_or_default());
-                prepare_case(&case.scene(None)?, 0, &dir)?;
+                prepare_case(&case.scene(None)?, 0, &dir, true)?;
             }
         }
         Cmd::Export { to, from, case, scene, out } => {
@@ -396,8 +421,8 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Scene { case } => {
             print!("{}", case.scene(None)?.to_toml());
         }
-        Cmd::Prepare { case, threads, out, scene } => {
-            prepare_case(&case.scene(scene.as_ref())?, threads, &out)?;
+        Cmd::Prepare { case, threads, out, scene, trace } => {
+            prepare_case(&case.scene(scene.as_ref())?, threads, &out, trace)?;
         }
         Cmd::Sweep { dim, alpha, p_list, box_mm, kn, seed, seeds, out, scene, plan, case_index, jobs, threads } => {
             let case = CaseArgs { dim, alpha, p: p_list.first().copied(), box_mm, kn, seed };
@@ -510,6 +535,19 @@ fn run(cli: Cli) -> Result<()> {
             res?;
             println!("-> {}: stability/, tradeoff/, bench/bench.md, bench/scaling_t1/, bench/scaling_t2/", out.display());
         }
+        Cmd::Equivalence { cases, baseline, candidate, seeds, jobs, out } => {
+            use crate::studies::equivalence as eq;
+            let o = eq::Options {
+                cases: eq::select_cases(&cases)?,
+                baseline: eq::Protocol::parse(&baseline)?,
+                candidates: candidate.iter().map(|c| eq::Protocol::parse(c)).collect::<Result<_>>()?,
+                seeds,
+                jobs,
+                out: out.clone(),
+            };
+            eq::run(&o)?;
+            print!("{}", std::fs::read_to_string(out.join("equivalence.md")).map_err(|e| BimixError::io(out.join("equivalence.md"), e))?);
+        }
         Cmd::Stability { out } => {
             let bar = Bar::new();
             let res = crate::studies::stability::stability_map(&out, &bar);
@@ -574,11 +612,17 @@ fn run(cli: Cli) -> Result<()> {
     Ok(())
 }
 
-fn prepare_case(s: &Scene, threads: usize, out: &std::path::Path) -> Result<()> {
+fn prepare_case(s: &Scene, threads: usize, out: &std::path::Path, trace: bool) -> Result<()> {
     let bar = Bar::new();
-    let res = prepare(s, threads, &bar);
+    let recorder = crate::protocol::Trace::new(&bar);
+    let monitor: &dyn Monitor = if trace { &recorder } else { &bar };
+    let res = prepare(s, threads, monitor);
     bar.0.finish_and_clear();
     let p = res?;
+    if trace {
+        // Before summary.json, whose presence marks a finished case.
+        crate::io::write_trace(&out.join("trace.csv"), &recorder.take())?;
+    }
     crate::io::write_prepared(out, &p)?;
     let m = &p.summary;
     println!(

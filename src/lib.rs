@@ -11,7 +11,7 @@
 //! - [`io`]: atomic writes and the result schema shared with the YADE / LIGGGHTS drivers;
 //! - [`sweep`]: resumable sweeps over P and seeds, curves and charts;
 //! - [`analysis`]: thresholds, fits, the paper's tables side by side; [`paper`]: its equations;
-//! - [`plot`]: PNG/SVG charts.
+//! - [`plot`]: PNG/SVG charts; [`stats`]: seed spreads, Student quantiles, equivalence tests.
 
 pub mod analysis;
 pub mod bench;
@@ -29,6 +29,7 @@ pub mod paper;
 pub mod plot;
 pub mod protocol;
 pub mod scene;
+pub mod stats;
 pub mod studies;
 pub mod sweep;
 

@@ -77,16 +77,7 @@ pub fn fit_power_law(alpha: &[f64], p: &[f64], a: Option<f64>) -> Option<(f64, f
     Some((a, b, c, (e / n).sqrt()))
 }
 
-/// Mean and sample standard deviation (0 for one value).
-pub fn mean_std(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    if v.is_empty() {
-        return (f64::NAN, f64::NAN);
-    }
-    let m = v.iter().sum::<f64>() / n;
-    let s = if v.len() > 1 { (v.iter().map(|x| (x - m).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() } else { 0.0 };
-    (m, s)
-}
+pub use crate::stats::mean_std;
 
 #[cfg(test)]
 mod tests {

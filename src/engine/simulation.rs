@@ -39,6 +39,9 @@ pub struct Simulation<D: Dim> {
     wall_slots: Slots<D>,
     unbalanced: Vec<f64>,
     last_motion: MotionStats,
+    /// Largest overlap / smaller radius seen at any step since it was last reset (walls
+    /// included): how far from rigid a stage went, e.g. at the impacts of the deposition.
+    pub overlap_high_water: f64,
 }
 
 /// One contact, as measured (overlap > 0).
@@ -72,6 +75,7 @@ impl<D: Dim> Simulation<D> {
             wall_slots: Slots::default(),
             unbalanced: vec![],
             last_motion: MotionStats::default(),
+            overlap_high_water: 0.0,
         }
     }
 
@@ -179,6 +183,7 @@ impl<D: Dim> Simulation<D> {
         }
         self.step += 1;
         self.last_motion = motion;
+        self.overlap_high_water = self.overlap_high_water.max(peak.ratio).max(wpeak.ratio);
         // 6. guard
         self.guard.check_step(self.step, peak, wpeak, motion)
     }

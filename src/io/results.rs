@@ -46,6 +46,11 @@ fn csv_bytes<T: Serialize>(rows: impl IntoIterator<Item = T>) -> Result<Vec<u8>>
     w.into_inner().map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })
 }
 
+/// A stage history (`bimix prepare --trace`): one row per convergence check, every stage.
+pub fn write_trace(path: &Path, rows: &[crate::protocol::Probe]) -> Result<()> {
+    write_atomic(path, &csv_bytes(rows)?)
+}
+
 pub fn particle_rows(a: &Assembly) -> Vec<ParticleRow> {
     (0..a.pos.len())
         .map(|i| ParticleRow {

@@ -18,8 +18,7 @@ pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monito
     let width = s.box_.width.value();
     let v = D::D - 1;
     // Bring the lid down to just above the pile before the servo takes over (no contact is made).
-    let p = &sim.particles;
-    let top = (0..p.len()).map(|i| p.pos[i].comp(v) + p.radius[i]).fold(0.0, f64::max);
+    let top = super::prepare::pile_top(sim);
     let gap = 0.05 * s.mixture.d_small.value();
     *sim.walls[TOP].origin.comp_mut(v) = top + gap;
     let area = top_area(width, D::D);

@@ -13,7 +13,10 @@ use crate::scene::Scene;
 pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor) -> Result<u64> {
     let tol = s.deposit.unbalanced_tolerance;
     let float_tol = s.deposit.max_floating_fraction;
-    run_until(
+    let g = sim.gravity;
+    sim.gravity = g * s.deposit.gravity_factor;
+    sim.overlap_high_water = 0.0;
+    let steps = run_until(
         sim,
         "deposit",
         s.deposit.max_steps,
@@ -28,5 +31,18 @@ pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor
             )
         },
         "Raise deposit.max_steps or deposit.unbalanced_tolerance",
-    )
+    );
+    sim.gravity = g;
+    steps
+}
+
+/// Steps the top of the generated cloud (height `cloud_height`) takes to fall to the bottom at
+/// the damped acceleration (1 - local damping) x deposition gravity: the reference against which
+/// the deposition's cost is read (a stage can end no earlier than its last grain has landed).
+pub fn free_fall_steps(cloud_height: f64, s: &Scene, dt: f64) -> u64 {
+    let a = (1.0 - s.damping.local) * s.integration.gravity.value() * s.deposit.gravity_factor;
+    if !(a > 0.0 && dt > 0.0) {
+        return 0;
+    }
+    ((2.0 * cloud_height / a).sqrt() / dt).ceil() as u64
 }

@@ -13,7 +13,7 @@ pub mod shear;
 use crate::dim::Dim;
 use crate::engine::Simulation;
 use crate::error::{BimixError, Result};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// A rayon pool of `threads` workers (0 = one per core); `field` names the option in errors.
 pub fn thread_pool(threads: usize, field: &str) -> Result<rayon::ThreadPool> {
@@ -47,6 +47,12 @@ pub fn run_jobs<T: Sync, R: Send>(tasks: &[T], jobs: usize, template: &str, f: i
 pub trait Monitor: Sync {
     fn stage(&self, _name: &str) {}
     fn tick(&self, _step: u64, _message: &str) {}
+    /// Whether [`Monitor::probe`] is wanted (a probe costs a pass over the particles).
+    fn wants_probes(&self) -> bool {
+        false
+    }
+    /// What a stage's criteria saw at one check (`bimix prepare --trace` records these).
+    fn probe(&self, _probe: &Probe) {}
     /// Polled at every convergence check: true stops the stage with `BimixError::Interrupted`.
     fn cancelled(&self) -> bool {
         false
@@ -56,6 +62,83 @@ pub trait Monitor: Sync {
 pub struct Silent;
 impl Monitor for Silent {}
 
+/// One row of a stage's convergence history, taken at every check: the quantities the stage
+/// criteria look at, whether or not the stage uses them, so that one trace shows what each
+/// criterion costs (steps from the moment it would have been met to the stage's end).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Probe {
+    pub stage: String,
+    /// Steps since the stage began.
+    pub step: u64,
+    /// Simulated time since the stage began.
+    pub time_s: f64,
+    pub unbalanced_ratio: f64,
+    /// Fraction of mobile particles touching nothing.
+    pub floating_fraction: f64,
+    pub max_speed_m_s: f64,
+    pub kinetic_energy_j: f64,
+    /// Height of the highest particle top.
+    pub pile_top_m: f64,
+    /// Normal stress on the servo wall (0 without a servo) and that wall's position.
+    pub wall_stress_pa: f64,
+    pub wall_position_m: f64,
+}
+
+impl Probe {
+    pub fn of<D: Dim>(sim: &Simulation<D>, stage: &str, step: u64) -> Probe {
+        let p = &sim.particles;
+        let (wall_stress_pa, wall_position_m) = match sim.servo {
+            Some(s) => (sim.walls[s.wall].normal_stress(s.area), sim.walls[s.wall].position()),
+            None => (0.0, 0.0),
+        };
+        Probe {
+            stage: stage.into(),
+            step,
+            time_s: step as f64 * sim.dt,
+            unbalanced_ratio: sim.unbalanced_ratio(),
+            floating_fraction: sim.floating_fraction(),
+            max_speed_m_s: sim.max_speed(),
+            kinetic_energy_j: p.kinetic_energy(),
+            pile_top_m: prepare::pile_top(sim),
+            wall_stress_pa,
+            wall_position_m,
+        }
+    }
+}
+
+/// A monitor that keeps every probe (and passes everything on to `inner`).
+pub struct Trace<'a> {
+    pub inner: &'a dyn Monitor,
+    pub rows: std::sync::Mutex<Vec<Probe>>,
+}
+
+impl<'a> Trace<'a> {
+    pub fn new(inner: &'a dyn Monitor) -> Self {
+        Trace { inner, rows: std::sync::Mutex::new(vec![]) }
+    }
+    pub fn take(&self) -> Vec<Probe> {
+        std::mem::take(&mut self.rows.lock().expect("trace lock"))
+    }
+}
+
+impl Monitor for Trace<'_> {
+    fn stage(&self, name: &str) {
+        self.inner.stage(name)
+    }
+    fn tick(&self, step: u64, message: &str) {
+        self.inner.tick(step, message)
+    }
+    fn wants_probes(&self) -> bool {
+        true
+    }
+    fn probe(&self, p: &Probe) {
+        self.rows.lock().expect("trace lock").push(p.clone());
+        self.inner.probe(p)
+    }
+    fn cancelled(&self) -> bool {
+        self.inner.cancelled()
+    }
+}
 #[derive(Clone, Debug, Serialize, PartialEq)]
 pub struct StageReport {
     pub name: String,
@@ -85,6 +168,9 @@ pub fn run_until<D: Dim>(
         sim.step(true)?;
         let (ok, msg) = done(sim);
         monitor.tick(sim.step - start, &msg);
+        if monitor.wants_probes() {
+            monitor.probe(&Probe::of(sim, name, sim.step - start));
+        }
         if monitor.cancelled() {
             return Err(BimixError::Interrupted { stage: name.into(), step: sim.step });
         }

@@ -2,7 +2,7 @@
 
 use super::build::{build, TOP};
 use super::compress::{compress, top_area};
-use super::deposit::deposit;
+use super::deposit::{deposit, free_fall_steps};
 use super::Monitor;
 use crate::dim::{Dim, Linear, D2, D3};
 use crate::engine::{ContactRecord, Simulation};
@@ -53,6 +53,16 @@ pub struct Summary {
     pub steps: u64,
     pub steps_deposit: u64,
     pub steps_compress: u64,
+    /// Top of the generated cloud, and the steps it takes to fall to the bottom at the damped
+    /// deposition gravity: the floor under `steps_deposit` (0 in older files).
+    #[serde(default)]
+    pub cloud_height_mm: f64,
+    #[serde(default)]
+    pub steps_free_fall: u64,
+    /// Largest overlap / smaller radius at any step of the deposition (impacts): how rigid the
+    /// grains stayed while falling (0 in older files).
+    #[serde(default)]
+    pub deposit_max_overlap_fraction: f64,
     pub dt_s: f64,
     pub dt_critical_s: f64,
     pub unbalanced_ratio: f64,
@@ -124,7 +134,9 @@ pub fn prepare_on_current_pool(scene: &Scene, monitor: &dyn Monitor) -> Result<P
 fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Result<Prepared> {
     let t0 = Instant::now();
     let mut sim = build::<D>(s)?;
+    let cloud_height = pile_top(&sim);
     let steps_deposit = deposit(&mut sim, s, monitor)?;
+    let deposit_overlap = sim.overlap_high_water;
     let steps_compress = compress(&mut sim, s, monitor)?;
     // The force slots hold the last pass, made before the last position update: recompute them
     // at the final positions so reported forces, normals and wall stress belong to one state.
@@ -132,8 +144,18 @@ fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Resul
     debug_assert!(!sim.tangential());
     sim.evaluate_forces();
     let wall_seconds = t0.elapsed().as_secs_f64();
-    let (summary, assembly) = measure(&sim, s, threads, steps_deposit, steps_compress, wall_seconds)?;
+    let (mut summary, assembly) = measure(&sim, s, threads, steps_deposit, steps_compress, wall_seconds)?;
+    summary.cloud_height_mm = cloud_height * 1e3;
+    summary.steps_free_fall = free_fall_steps(cloud_height, s, sim.dt);
+    summary.deposit_max_overlap_fraction = deposit_overlap;
     Ok(Prepared { scene: s.clone(), summary, assembly })
+}
+
+/// Height of the highest particle top.
+pub fn pile_top<D: Dim>(sim: &Simulation<D>) -> f64 {
+    let p = &sim.particles;
+    let v = D::D - 1;
+    (0..p.len()).map(|i| p.pos[i].comp(v) + p.radius[i]).fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// Measure porosity, coordination and stress of a compressed sample in the scene's box.
@@ -218,6 +240,9 @@ pub fn measure<D: Dim>(
         steps,
         steps_deposit,
         steps_compress,
+        cloud_height_mm: 0.0,
+        steps_free_fall: 0,
+        deposit_max_overlap_fraction: 0.0,
         dt_s: sim.dt,
         dt_critical_s: sim.critical_timestep(),
         unbalanced_ratio: sim.unbalanced_ratio(),

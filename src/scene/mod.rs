@@ -3,6 +3,7 @@
 //! `bimix scene` prints the defaults for a case; `bimix prepare --scene FILE` reads one back and
 //! command-line flags override it. Validation names the field and the value it refuses.
 
+pub mod patch;
 pub mod units;
 
 use crate::error::{BimixError, Result};
@@ -143,6 +144,17 @@ pub struct DepositSpec {
     #[serde(default)]
     pub max_floating_fraction: f64,
     pub max_steps: u64,
+    /// Gravity during deposition as a multiple of integration.gravity (1 = as is). The fall of
+    /// near-rigid grains under local damping is the same motion on a time scale 1/sqrt(factor),
+    /// so the stage takes 1/sqrt(factor) of the steps while the grains stay rigid (impact and
+    /// weight overlaps, which grow with the factor, small against a diameter). Gravity is back
+    /// to integration.gravity for the compression. (1 in scene files written before it existed.)
+    #[serde(default = "one")]
+    pub gravity_factor: f64,
+}
+
+fn one() -> f64 {
+    1.0
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -262,7 +274,7 @@ impl Scene {
             },
             // 5e-2, not 1e-2: the compression stage re-equilibrates to 1e-3 anyway, and the tighter value
             // cost 6.6x the steps in 3D with no change beyond seed spread (README, "Defaults").
-            deposit: DepositSpec { unbalanced_tolerance: 5e-2, max_floating_fraction: 0.0, max_steps: 2_000_000 },
+            deposit: DepositSpec { unbalanced_tolerance: 5e-2, max_floating_fraction: 0.0, max_steps: 2_000_000, gravity_factor: 1.0 },
             compress: CompressSpec {
                 target_stress: Quantity::new(100.0, "kPa"),
                 servo_gain: 0.5,
@@ -390,6 +402,7 @@ impl Scene {
         }
         pos("deposit.unbalanced_tolerance", self.deposit.unbalanced_tolerance)?;
         frac("deposit.max_floating_fraction", self.deposit.max_floating_fraction, 0.0, 1.0)?;
+        frac("deposit.gravity_factor", self.deposit.gravity_factor, 1e-3, 1e4)?;
         pos("compress.target_stress", self.compress.target_stress.value())?;
         // The servo multiplies the stress error by about (1 - gain) per step: 2 or more diverges.
         if !(self.compress.servo_gain > 0.0 && self.compress.servo_gain < 2.0) {
@@ -500,6 +513,8 @@ const FIELD_DOCS: &[(&str, &str)] = &[
     ("integration.check_interval", "steps between convergence checks"),
     ("deposit.unbalanced_tolerance", "deposition ends when the mean unbalanced force ratio is below this"),
     ("deposit.max_floating_fraction", "... and at most this fraction of particles touches nothing (still falling)"),
+    ("deposit.max_steps", "step budget of the deposition; past it the stage stops with what it reached"),
+    ("deposit.gravity_factor", "gravity during deposition / integration.gravity: the same rigid-grain fall in 1/sqrt(factor) of the steps"),
     ("compress.target_stress", "stress the top-wall servo holds (paper: 100 kPa)"),
     ("compress.servo_gain", "fraction of the stress error the servo closes per step"),
     ("compress.max_wall_speed", "servo speed limit"),

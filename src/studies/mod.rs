@@ -1,6 +1,8 @@
 //! Studies of the method itself rather than of the mixtures: where it fails (`stability`) and what
-//! each modelling choice costs and buys (`tradeoff`).
+//! each modelling choice costs and buys (`tradeoff`), and whether a cheaper protocol reaches the
+//! same prepared state (`equivalence`).
 
+pub mod equivalence;
 pub mod stability;
 pub mod tradeoff;
 
