@@ -91,7 +91,7 @@ where
                 particle_steps_per_second: n as f64 * steps as f64 / secs,
                 rebuilds,
                 rebuild_ms,
-                candidate_pairs: s.neighbours.pairs.len(),
+                candidate_pairs: s.neighbours.n_pairs(),
                 max_displacement_m,
             },
             flat,

@@ -1,5 +1,5 @@
-//! Law of motion: gather contact forces per particle (fixed CSR order), add gravity, apply PFC's
-//! local non-viscous damping, and advance with central differences (leapfrog, PFC's scheme):
+//! Law of motion: given a particle's total force (gravity and contacts, from the pass), apply PFC's
+//! local non-viscous damping and advance with central differences (leapfrog, PFC's scheme):
 //! v(t + dt/2) = v(t - dt/2) + F_d(t) / m dt,  x(t + dt) = x(t) + v(t + dt/2) dt.
 //!
 //! The damping sign is taken on the velocity at time t, estimated as v(t - dt/2) + F/m dt/2 (as
@@ -7,9 +7,7 @@
 //! and bimix and YADE follow the same trajectory from the same cloud (tests/crosscheck.rs).
 
 use crate::dim::{Dim, Linear};
-use crate::engine::forces::Slots;
-use crate::engine::neighbour::{NeighbourList, AS_J};
-use crate::engine::state::Particles;
+use crate::engine::pass::PassSettings;
 use rayon::prelude::*;
 
 /// What the integration pass saw, reduced deterministically (max is order-independent).
@@ -24,7 +22,12 @@ pub struct MotionStats {
 }
 
 impl MotionStats {
-    fn merge(a: Self, b: Self) -> Self {
+    /// Displacement and speed are accumulated squared; this takes the roots.
+    pub fn finish(self) -> Self {
+        MotionStats { max_disp: self.max_disp.sqrt(), max_speed: self.max_speed.sqrt(), ..self }
+    }
+
+    pub fn merge(a: Self, b: Self) -> Self {
         let (max_speed, fastest) = if b.max_speed > a.max_speed || (b.max_speed == a.max_speed && b.fastest < a.fastest) {
             (b.max_speed, b.fastest)
         } else {
@@ -55,115 +58,44 @@ pub fn local_damping<V: Linear>(f: V, v: V, alpha: f64) -> V {
     })
 }
 
-pub struct Step<'a, D: Dim> {
-    pub nl: &'a NeighbourList<D>,
-    pub pair_slots: &'a Slots<D>,
-    pub wall_slots: &'a Slots<D>,
-    pub gravity: D::Vec,
-    pub alpha: f64,
-    pub dt: f64,
-    /// Integrate rotations (only when the law produces torques).
-    pub rotations: bool,
-}
-
-/// One leapfrog step for every particle. When `unbalanced` is given, it receives |F| (undamped
-/// resultant incl. gravity) per particle for the equilibrium criterion.
-pub fn advance<D: Dim>(p: &mut Particles<D>, s: &Step<'_, D>, unbalanced: Option<&mut Vec<f64>>) -> MotionStats {
-    let n = p.len();
-    let mut ub_store = Vec::new();
-    let ub: &mut Vec<f64> = match unbalanced {
-        Some(v) => {
-            v.resize(n, 0.0);
-            v
-        }
-        None => &mut ub_store,
-    };
-    let want_ub = !ub.is_empty();
-    let (nl, pairs, wslots) = (s.nl, s.pair_slots, s.wall_slots);
-    let Particles { pos, vel, spin, mass, inv_mass, inv_inertia, .. } = p;
-    let (mass, inv_mass, inv_inertia) = (&*mass, &*inv_mass, &*inv_inertia);
-    // Gather of contact forces: `e >> 31` is 1 when the particle is the pair's j (it receives -F);
-    // a sign multiply instead of a branch, since i- and j-entries alternate unpredictably.
-    #[inline(always)]
-    fn gather<D: Dim, const ROT: bool>(nl: &NeighbourList<D>, pairs: &Slots<D>, wslots: &Slots<D>, i: usize, f: &mut D::Vec, t: &mut D::Spin) {
-        for &e in &nl.adj[nl.adj_start[i] as usize..nl.adj_start[i + 1] as usize] {
-            let k = (e & !AS_J) as usize;
-            let sign = 1.0 - 2.0 * (e >> 31) as f64;
-            *f += pairs.f[k] * sign;
-            if ROT {
-                let (ti, tj) = pairs.t[k];
-                *t += if e & AS_J == 0 { ti } else { tj };
-            }
-        }
-        for k in nl.wall_start[i] as usize..nl.wall_start[i + 1] as usize {
-            *f += wslots.f[k];
-            if ROT {
-                *t += wslots.t[k].0;
-            }
-        }
+/// One particle's leapfrog step under its total force `f` (and torque `t`), with local damping;
+/// records its displacement since the last neighbour rebuild (`ref_pos`), speed and finiteness.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub fn advance_one<D: Dim>(
+    x: &mut D::Vec,
+    v: &mut D::Vec,
+    w: &mut D::Spin,
+    f: D::Vec,
+    t: D::Spin,
+    inv_mass: f64,
+    inv_inertia: f64,
+    set: &PassSettings<D>,
+    rotations: bool,
+    ref_pos: D::Vec,
+    i: usize,
+    st: &mut MotionStats,
+) {
+    let (dt, alpha) = (set.dt, set.alpha);
+    if inv_mass > 0.0 {
+        let v_now = *v + f * (0.5 * inv_mass * dt);
+        *v += local_damping(f, v_now, alpha) * (inv_mass * dt);
+        *x += *v * dt;
     }
-    let body = |i: usize, x: &mut D::Vec, v: &mut D::Vec, w: &mut D::Spin, u: Option<&mut f64>, st: &mut MotionStats| {
-        let mut f = s.gravity * mass[i];
-        let mut t = D::Spin::ZERO;
-        if s.rotations {
-            gather::<D, true>(nl, pairs, wslots, i, &mut f, &mut t);
-        } else {
-            gather::<D, false>(nl, pairs, wslots, i, &mut f, &mut t);
-        }
-        if let Some(u) = u {
-            *u = if inv_mass[i] > 0.0 { f.norm() } else { 0.0 };
-        }
-        let im = inv_mass[i];
-        if im > 0.0 {
-            let v_now = *v + f * (0.5 * im * s.dt);
-            *v += local_damping(f, v_now, s.alpha) * (im * s.dt);
-            *x += *v * s.dt;
-        }
-        if s.rotations && inv_inertia[i] > 0.0 {
-            let w_now = *w + t * (0.5 * inv_inertia[i] * s.dt);
-            *w += local_damping(t, w_now, s.alpha) * (inv_inertia[i] * s.dt);
-        }
-        let disp = (*x - nl.ref_pos[i]).norm_sq();
-        let speed = v.norm_sq();
-        if !(x.all_finite() && v.all_finite()) && st.non_finite.is_none() {
-            st.non_finite = Some(i);
-        }
-        st.max_disp = st.max_disp.max(disp);
-        if speed > st.max_speed {
-            st.max_speed = speed;
-            st.fastest = i;
-        }
-    };
-    const CH: usize = 512;
-    let stats = if want_ub {
-        pos.par_chunks_mut(CH)
-            .zip(vel.par_chunks_mut(CH))
-            .zip(spin.par_chunks_mut(CH))
-            .zip(ub.par_chunks_mut(CH))
-            .enumerate()
-            .map(|(c, (((xs, vs), ws), us))| {
-                let mut st = MotionStats::default();
-                for m in 0..xs.len() {
-                    body(c * CH + m, &mut xs[m], &mut vs[m], &mut ws[m], Some(&mut us[m]), &mut st);
-                }
-                st
-            })
-            .reduce(MotionStats::default, MotionStats::merge)
-    } else {
-        pos.par_chunks_mut(CH)
-            .zip(vel.par_chunks_mut(CH))
-            .zip(spin.par_chunks_mut(CH))
-            .enumerate()
-            .map(|(c, ((xs, vs), ws))| {
-                let mut st = MotionStats::default();
-                for m in 0..xs.len() {
-                    body(c * CH + m, &mut xs[m], &mut vs[m], &mut ws[m], None, &mut st);
-                }
-                st
-            })
-            .reduce(MotionStats::default, MotionStats::merge)
-    };
-    MotionStats { max_disp: stats.max_disp.sqrt(), max_speed: stats.max_speed.sqrt(), ..stats }
+    if rotations && inv_inertia > 0.0 {
+        let w_now = *w + t * (0.5 * inv_inertia * dt);
+        *w += local_damping(t, w_now, alpha) * (inv_inertia * dt);
+    }
+    let disp = (*x - ref_pos).norm_sq();
+    let speed = v.norm_sq();
+    if !(x.all_finite() && v.all_finite()) && st.non_finite.is_none() {
+        st.non_finite = Some(i);
+    }
+    st.max_disp = st.max_disp.max(disp);
+    if speed > st.max_speed {
+        st.max_speed = speed;
+        st.fastest = i;
+    }
 }
 
 /// Sum in fixed-size chunks added in order: the same bits for any thread count.

@@ -6,15 +6,17 @@
 //! is binned in its own level, tests its own level with a 3^d stencil (j > i) and every finer level
 //! over the box its reach covers, so each pair is found once, by its larger member.
 //!
-//! Determinism: pairs are sorted by (i, j); the per-particle adjacency (CSR) lists pair indices in
-//! that order, so force gathering sums in a fixed order whatever the thread count.
+//! The lists are directed and full (LAMMPS' `newton off`): row i of the CSR holds every candidate
+//! neighbour j of i, sorted by j, so that one pass over the particles computes each particle's
+//! whole force from its own row and writes nothing but that particle's state: no force slots
+//! to gather, no write shared between threads. Each contact is evaluated from both sides, with
+//! the same arithmetic on negated geometry, which IEEE rounding makes exactly antisymmetric:
+//! j's force and spring are bit for bit the negatives of i's. A row is summed in increasing j
+//! whatever the thread count, so results are the same bits for any number of threads.
 
 use crate::dim::{Dim, Linear};
 use crate::engine::walls::Wall;
 use rayon::prelude::*;
-
-/// Marks an adjacency entry where the particle is the `j` of the pair (receives -F).
-pub const AS_J: u32 = 1 << 31;
 
 #[derive(Clone, Debug)]
 struct Level {
@@ -40,13 +42,13 @@ impl Level {
 
 #[derive(Clone, Debug)]
 pub struct NeighbourList<D: Dim> {
-    /// Candidate pairs (i < j) within r_i + r_j + skin at the last rebuild, sorted.
-    pub pairs: Vec<(u32, u32)>,
-    /// Tangential spring per pair (force on i); empty when the law keeps no history.
+    /// CSR rows: nbr[start[i]..start[i+1]] are the candidates j of i (within r_i + r_j + skin at
+    /// the last rebuild), increasing; every pair appears in both rows.
+    pub start: Vec<u32>,
+    pub nbr: Vec<u32>,
+    /// Tangential spring per directed entry (the force on the row's particle); empty when the
+    /// law keeps no history. Entry (j, i) holds the exact negative of entry (i, j).
     pub shear: Vec<D::Vec>,
-    /// CSR adjacency: entries adj[adj_start[i]..adj_start[i+1]] are pair indices (| AS_J).
-    pub adj_start: Vec<u32>,
-    pub adj: Vec<u32>,
     /// Particle-wall candidates (particle, wall), sorted by particle then wall.
     pub wall_pairs: Vec<(u32, u32)>,
     pub wall_shear: Vec<D::Vec>,
@@ -90,10 +92,9 @@ impl<D: Dim> NeighbourList<D> {
             l.cell = 2.0 * l.r_max + skin;
         }
         NeighbourList {
-            pairs: vec![],
+            start: vec![0; radius.len() + 1],
+            nbr: vec![],
             shear: vec![],
-            adj_start: vec![0; radius.len() + 1],
-            adj: vec![],
             wall_pairs: vec![],
             wall_shear: vec![],
             wall_start: vec![0; radius.len() + 1],
@@ -109,6 +110,27 @@ impl<D: Dim> NeighbourList<D> {
 
     pub fn n_levels(&self) -> usize {
         self.levels.len()
+    }
+
+    /// Candidate pairs (each once).
+    pub fn n_pairs(&self) -> usize {
+        self.nbr.len() / 2
+    }
+
+    /// The row of particle i: its candidates and the range of their entries.
+    #[inline]
+    pub fn row(&self, i: usize) -> std::ops::Range<usize> {
+        self.start[i] as usize..self.start[i + 1] as usize
+    }
+
+    /// Every candidate pair once, as (i, j, entry of j in i's row) with i < j, in (i, j) order.
+    pub fn pairs(&self) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
+        (0..self.start.len() - 1).flat_map(move |i| {
+            self.row(i).filter_map(move |e| {
+                let j = self.nbr[e] as usize;
+                (j > i).then_some((i, j, e))
+            })
+        })
     }
 
     /// Whether some particle or wall has moved far enough that a contact could be missed.
@@ -141,30 +163,45 @@ impl<D: Dim> NeighbourList<D> {
             .collect();
         pairs.par_sort_unstable();
 
-        // Carry tangential springs over by a merge join of the two sorted lists.
-        let shear = if keep_history {
-            carry(&self.pairs, &self.shear, &pairs, self.keep_history)
+        // Rows in pair order: pairs (a, b) sorted by a then b fill row a with increasing b, and
+        // row b with every a < b before any c > b, so every row comes out sorted.
+        let mut start = vec![0u32; n + 1];
+        for &(a, b) in &pairs {
+            start[a as usize + 1] += 1;
+            start[b as usize + 1] += 1;
+        }
+        for i in 0..n {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut nbr = vec![0u32; 2 * pairs.len()];
+        for &(a, b) in &pairs {
+            nbr[fill[a as usize] as usize] = b;
+            fill[a as usize] += 1;
+            nbr[fill[b as usize] as usize] = a;
+            fill[b as usize] += 1;
+        }
+        // Carry tangential springs over, row by row (a merge join of two sorted rows).
+        let shear = if keep_history && self.keep_history && self.shear.len() == self.nbr.len() && self.start.len() == n + 1 {
+            let mut out = vec![D::Vec::ZERO; nbr.len()];
+            for i in 0..n {
+                let (old, new) = (self.row(i), start[i] as usize..start[i + 1] as usize);
+                let mut k = old.start;
+                for e in new {
+                    while k < old.end && self.nbr[k] < nbr[e] {
+                        k += 1;
+                    }
+                    if k < old.end && self.nbr[k] == nbr[e] {
+                        out[e] = self.shear[k];
+                    }
+                }
+            }
+            out
+        } else if keep_history {
+            vec![D::Vec::ZERO; nbr.len()]
         } else {
             Vec::new()
         };
-
-        // Adjacency in pair order.
-        let mut count = vec![0u32; n + 1];
-        for &(a, b) in &pairs {
-            count[a as usize + 1] += 1;
-            count[b as usize + 1] += 1;
-        }
-        for i in 0..n {
-            count[i + 1] += count[i];
-        }
-        let mut fill = count.clone();
-        let mut adj = vec![0u32; 2 * pairs.len()];
-        for (k, &(a, b)) in pairs.iter().enumerate() {
-            adj[fill[a as usize] as usize] = k as u32;
-            fill[a as usize] += 1;
-            adj[fill[b as usize] as usize] = k as u32 | AS_J;
-            fill[b as usize] += 1;
-        }
 
         // Wall candidates: every particle within reach of a wall it can touch.
         let mut wall_pairs = Vec::new();
@@ -183,10 +220,9 @@ impl<D: Dim> NeighbourList<D> {
             Vec::new()
         };
 
-        self.pairs = pairs;
+        self.start = start;
+        self.nbr = nbr;
         self.shear = shear;
-        self.adj_start = count;
-        self.adj = adj;
         self.wall_pairs = wall_pairs;
         self.wall_shear = wall_shear;
         self.wall_start = wall_start;
@@ -205,7 +241,7 @@ impl<D: Dim> NeighbourList<D> {
     /// Make sure history arrays exist (switching from a frictionless to a frictional law).
     pub fn ensure_history(&mut self) {
         if !self.keep_history {
-            self.shear = vec![D::Vec::ZERO; self.pairs.len()];
+            self.shear = vec![D::Vec::ZERO; self.nbr.len()];
             self.wall_shear = vec![D::Vec::ZERO; self.wall_pairs.len()];
             self.keep_history = true;
         }
@@ -369,9 +405,17 @@ mod tests {
             let skin = 0.1;
             let mut nl = NeighbourList::<D2>::new(&r, skin);
             nl.rebuild(&pos, &r, &[], false);
-            assert_eq!(nl.pairs, brute(&pos, &r, skin), "alpha {alpha}");
-            // Every pair appears twice in the adjacency, once as i and once as j.
-            assert_eq!(nl.adj.len(), 2 * nl.pairs.len());
+            let pairs: Vec<(u32, u32)> = nl.pairs().map(|(i, j, _)| (i as u32, j as u32)).collect();
+            assert_eq!(pairs, brute(&pos, &r, skin), "alpha {alpha}");
+            // Every pair appears in both rows, and every row is sorted.
+            assert_eq!(nl.nbr.len(), 2 * pairs.len());
+            for i in 0..pos.len() {
+                let row = &nl.nbr[nl.row(i)];
+                assert!(row.windows(2).all(|w| w[0] < w[1]), "row {i} sorted");
+                for &j in row {
+                    assert!(nl.nbr[nl.row(j as usize)].contains(&(i as u32)), "{i}-{j} in both rows");
+                }
+            }
         }
     }
 
@@ -381,11 +425,13 @@ mod tests {
         let r = vec![0.5; 3];
         let mut nl = NeighbourList::<D2>::new(&r, 0.1);
         nl.rebuild(&pos, &r, &[], true);
-        assert_eq!(nl.pairs, vec![(0, 1)]);
+        assert_eq!(nl.pairs().collect::<Vec<_>>(), vec![(0, 1, 0)]);
+        // Entry 0 is 1 in row 0, entry 1 is 0 in row 1: the same spring from both sides.
         nl.shear[0] = DVec2::new(0.0, 3.0);
+        nl.shear[1] = DVec2::new(0.0, -3.0);
         let pos2 = vec![DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0), DVec2::new(1.0, 1.0)];
         nl.rebuild(&pos2, &r, &[], true);
-        assert_eq!(nl.pairs, vec![(0, 1), (1, 2)]);
-        assert_eq!(nl.shear, vec![DVec2::new(0.0, 3.0), DVec2::ZERO]);
+        assert_eq!(nl.nbr, vec![1, 0, 2, 1]);
+        assert_eq!(nl.shear, vec![DVec2::new(0.0, 3.0), DVec2::new(0.0, -3.0), DVec2::ZERO, DVec2::ZERO]);
     }
 }
