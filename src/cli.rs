@@ -215,6 +215,16 @@ enum Cmd {
         #[arg(long, default_value = "out/equivalence")]
         out: PathBuf,
     },
+    /// Where the steps go: the demo's two cases under each protocol with every stage traced;
+    /// the step each stage criterion first held against the stage's end (OUT/steps.md, .csv,
+    /// traces and charts).
+    Steps {
+        /// Protocols as for `equivalence` (default: legacy and default).
+        #[arg(long, default_values_t = vec!["legacy".to_string(), "default".to_string()])]
+        protocol: Vec<String>,
+        #[arg(long, default_value = "out/steps")]
+        out: PathBuf,
+    },
     /// The stability map: timestep, servo gain, stiffness and shear speed pushed past where they
     /// work; what bimix does there (OUT/stability.csv, stability.md, charts).
     Stability {
@@ -547,6 +557,11 @@ fn run(cli: Cli) -> Result<()> {
             };
             eq::run(&o)?;
             print!("{}", std::fs::read_to_string(out.join("equivalence.md")).map_err(|e| BimixError::io(out.join("equivalence.md"), e))?);
+        }
+        Cmd::Steps { protocol, out } => {
+            let ps = protocol.iter().map(|c| crate::studies::equivalence::Protocol::parse(c)).collect::<Result<Vec<_>>>()?;
+            crate::studies::steps::run(&out, &ps)?;
+            print!("{}", std::fs::read_to_string(out.join("steps.md")).map_err(|e| BimixError::io(out.join("steps.md"), e))?);
         }
         Cmd::Stability { out } => {
             let bar = Bar::new();

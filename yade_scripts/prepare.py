@@ -39,13 +39,15 @@ sc = bimix_scene.load(EXPORT, OUT)
 spec, rows, N, dim, vert = sc.spec, sc.rows, sc.N, sc.dim, sc.vert
 mS, mL, mW, kn, ks = sc.mS, sc.mL, sc.mW, sc.kn, sc.ks
 wall_ids, top, mass, gvec = sc.wall_ids, sc.top, sc.mass, sc.gvec
+newton = [e for e in O.engines if isinstance(e, NewtonIntegrator)][0]
 
 
 def unbalanced_ratio():
     """bimix's criterion: mean |resultant incl. gravity| over particles / mean |contact force|."""
     ub = 0.0
+    g = newton.gravity  # the stage's gravity (scaled during the deposition)
     for k in range(N):
-        ub += (O.forces.f(k) + mass[k] * gvec).norm()
+        ub += (O.forces.f(k) + mass[k] * g).norm()
     cf, nc = 0.0, 0
     for it in O.interactions:
         if not it.isReal:
@@ -127,9 +129,13 @@ O.engines = O.engines + [PyRunner(command='check()', iterPeriod=interval, initRu
 
 # Stage 1: deposition (skipped for a prepared assembly, `bimix export --from DIR`: released, a
 # compressed packing would spring apart; it goes straight to the servo with the lid where it was).
+# The deposition runs under deposit_gravity_factor x gravity (the same rigid-grain fall on a
+# shorter time scale, bimix's deposit.gravity_factor); gravity is restored for the compression.
 prepared = spec.get('prepared', False)
 if not prepared:
+    newton.gravity = sc.gvec * spec.get('deposit_gravity_factor', 1.0)
     O.run(); O.wait()
+    newton.gravity = sc.gvec
     if state['failed']:
         sys.stderr.write(state['failed'] + "\n"); sys.exit(3)
 steps_dep = O.iter

@@ -38,8 +38,19 @@ pub struct ContactForce<D: Dim> {
     /// Unit normal from the owner towards the other body (a wall: into the wall).
     pub n: D::Vec,
     pub overlap: f64,
-    /// Overlap / the smaller radius (the particle's radius for a wall).
-    pub ratio: f64,
+    /// The smaller radius (the particle's for a wall): overlaps are judged against it.
+    pub r_min: f64,
+}
+
+impl<D: Dim> ContactForce<D> {
+    /// Whether this contact's overlap / r_min exceeds `ratio` (no division on the hot path).
+    #[inline(always)]
+    pub fn beats(&self, ratio: f64) -> bool {
+        self.overlap > ratio * self.r_min
+    }
+    pub fn ratio(&self) -> f64 {
+        self.overlap / self.r_min
+    }
 }
 
 #[inline]
@@ -95,7 +106,7 @@ pub fn pair_contact<D: Dim, L: ContactLaw<D>>(
     let c = PairInput { n, overlap, kn, ks, mu, dv, m_eff, beta: model.viscous_ratio };
     let o = law.force(&c, shear, dt);
     let torque = if L::TANGENTIAL { D::torque(n, o.fs) * ai } else { D::Spin::ZERO };
-    Some(ContactForce { force: o.force_on_i(n), torque, n, overlap, ratio: overlap / r_min })
+    Some(ContactForce { force: o.force_on_i(n), torque, n, overlap, r_min })
 }
 
 /// The contact of particle `i` with `wall`; `shear` as for [`pair_contact`].
@@ -131,5 +142,5 @@ pub fn wall_contact<D: Dim, L: ContactLaw<D>>(
     let c = PairInput { n, overlap, kn, ks, mu, dv, m_eff, beta: model.viscous_ratio };
     let o = law.force(&c, shear, dt);
     let torque = if L::TANGENTIAL { D::torque(n, o.fs) * a } else { D::Spin::ZERO };
-    Some(ContactForce { force: o.force_on_i(n), torque, n, overlap, ratio: overlap / r })
+    Some(ContactForce { force: o.force_on_i(n), torque, n, overlap, r_min: r })
 }

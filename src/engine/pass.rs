@@ -175,8 +175,8 @@ pub fn run<D: Dim, L: ContactLaw<D>>(
                 let spring = if L::TANGENTIAL { &mut ch.shear[e - e0] } else { &mut no_spring };
                 let (fi, ti) = match pair_contact(law, p, model, need_v, i, j, spring, set.dt) {
                     Some(c) => {
-                        if c.ratio > pair_peak.ratio {
-                            pair_peak = OverlapPeak::max(pair_peak, OverlapPeak { ratio: c.ratio, i: i.min(j), j: i.max(j) });
+                        if c.beats(pair_peak.ratio) {
+                            pair_peak = OverlapPeak::max(pair_peak, OverlapPeak { ratio: c.ratio(), i: i.min(j), j: i.max(j) });
                         }
                         touching |= c.force != D::Vec::ZERO;
                         (c.force, c.torque)
@@ -196,8 +196,8 @@ pub fn run<D: Dim, L: ContactLaw<D>>(
                 let spring = if L::TANGENTIAL { &mut ch.wall_shear[k - k0] } else { &mut no_spring };
                 let (fw, tw) = match wall_contact(law, p, &walls[w], model, need_v, i, spring, set.dt) {
                     Some(c) => {
-                        if c.ratio > wall_peak.ratio {
-                            wall_peak = OverlapPeak { ratio: c.ratio, i, j: w };
+                        if c.beats(wall_peak.ratio) {
+                            wall_peak = OverlapPeak::max(wall_peak, OverlapPeak { ratio: c.ratio(), i, j: w });
                         }
                         touching |= c.force != D::Vec::ZERO;
                         (c.force, c.torque)

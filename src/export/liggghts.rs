@@ -92,6 +92,7 @@ pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path) -> Result<()> {
         ("dim", spec.dim as f64),
         ("dt", spec.dt),
         ("gravity", spec.gravity),
+        ("dep_gravity", spec.gravity * spec.deposit_gravity_factor),
         ("damping", spec.local_damping),
         ("kn_pp", spec.pair_kn),
         ("ks_pp", spec.pair_ks),

@@ -34,6 +34,10 @@ pub struct WallSpec {
     pub position: f64,
 }
 
+fn one() -> f64 {
+    1.0
+}
+
 /// Everything a peer driver needs, in SI.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ExportSpec {
@@ -75,6 +79,9 @@ pub struct ExportSpec {
     pub deposit_unbalanced_tolerance: f64,
     pub deposit_max_floating_fraction: f64,
     pub deposit_max_steps: u64,
+    /// Gravity during deposition / `gravity` (scene deposit.gravity_factor; 1 in older exports).
+    #[serde(default = "one")]
+    pub deposit_gravity_factor: f64,
     pub compress_stress_tolerance: f64,
     pub compress_unbalanced_tolerance: f64,
     pub compress_max_steps: u64,
@@ -146,6 +153,7 @@ impl ExportSpec {
             deposit_unbalanced_tolerance: s.deposit.unbalanced_tolerance,
             deposit_max_floating_fraction: s.deposit.max_floating_fraction,
             deposit_max_steps: s.deposit.max_steps,
+            deposit_gravity_factor: s.deposit.gravity_factor,
             compress_stress_tolerance: s.compress.stress_tolerance,
             compress_unbalanced_tolerance: s.compress.unbalanced_tolerance,
             compress_max_steps: s.compress.max_steps,

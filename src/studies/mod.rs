@@ -4,6 +4,7 @@
 
 pub mod equivalence;
 pub mod stability;
+pub mod steps;
 pub mod tradeoff;
 
 /// A settled 2D alpha 2, P 50 % packing in a 24 mm box (449 disks, ~4 s): the packing the studies
