@@ -1,6 +1,7 @@
 //! The engine: state, neighbour search, contact evaluation, the fused force-and-motion pass,
 //! integration, walls, guard.
 
+pub mod batch;
 pub mod forces;
 pub mod guard;
 pub mod integrate;

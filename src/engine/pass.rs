@@ -9,6 +9,7 @@
 //! gives the same bits on 1, 2 or 16 threads.
 
 use crate::dim::{Dim, Linear};
+use crate::engine::batch::{normal_batch, LANES};
 use crate::engine::forces::{pair_contact, wall_contact, OverlapPeak};
 use crate::engine::integrate::{advance_one, MotionStats};
 use crate::engine::neighbour::NeighbourList;
@@ -47,6 +48,9 @@ pub struct PassSettings<D: Dim> {
     pub advance: bool,
     /// Record pair force magnitudes (for the unbalanced force ratio).
     pub record: bool,
+    /// Let the frictionless, dashpot-free law run in lanes (`engine::batch`); false forces the
+    /// scalar path (the two give the same bits: tests compare them).
+    pub lanes: bool,
 }
 
 pub struct PassResult {
@@ -157,6 +161,7 @@ pub fn run<D: Dim, L: ContactLaw<D>>(
     }
 
     let (mass, inv_mass, inv_inertia) = (&p.mass, &p.inv_mass, &p.inv_inertia);
+    let lanes = set.lanes && !L::TANGENTIAL && model.viscous_ratio == 0.0;
     let process = |ch: Chunk<'_, D>| -> PassResult {
         let mut motion = MotionStats::default();
         let (mut pair_peak, mut wall_peak) = (OverlapPeak::default(), OverlapPeak::default());
@@ -170,25 +175,53 @@ pub fn run<D: Dim, L: ContactLaw<D>>(
             let mut touching = false;
             // Non-touching candidates add exact zeros, as the force slots of the two-pass engine
             // did: the sum (and so every bit of the trajectory) is the same as before the fusion.
-            for e in start[i] as usize..start[i + 1] as usize {
-                let j = nbr[e] as usize;
-                let spring = if L::TANGENTIAL { &mut ch.shear[e - e0] } else { &mut no_spring };
-                let (fi, ti) = match pair_contact(law, p, model, need_v, i, j, spring, set.dt) {
-                    Some(c) => {
-                        if c.beats(pair_peak.ratio) {
-                            pair_peak = OverlapPeak::max(pair_peak, OverlapPeak { ratio: c.ratio(), i: i.min(j), j: i.max(j) });
+            if lanes {
+                let (xi, ri) = (p.pos[i], p.radius[i]);
+                let row = start[i] as usize..start[i + 1] as usize;
+                let mut e = row.start;
+                while e < row.end {
+                    let len = (row.end - e).min(LANES);
+                    let b = normal_batch::<D>(xi, ri, &model.stiffness, &nbr[e..e + len], &p.pos, &p.radius);
+                    for l in 0..len {
+                        let j = nbr[e + l] as usize;
+                        let mut fi = D::Vec::ZERO;
+                        for k in 0..D::D {
+                            *fi.comp_mut(k) = b.f[k][l];
                         }
-                        touching |= c.force != D::Vec::ZERO;
-                        (c.force, c.torque)
+                        if b.touching[l] {
+                            if b.overlap[l] > pair_peak.ratio * b.r_min[l] {
+                                pair_peak = OverlapPeak::max(pair_peak, OverlapPeak { ratio: b.overlap[l] / b.r_min[l], i: i.min(j), j: i.max(j) });
+                            }
+                            touching |= fi != D::Vec::ZERO;
+                        }
+                        if set.record && j > i {
+                            ch.mags[e + l - e0] = fi.norm();
+                        }
+                        f += fi;
                     }
-                    None => (D::Vec::ZERO, D::Spin::ZERO),
-                };
-                if set.record && j > i {
-                    ch.mags[e - e0] = fi.norm();
+                    e += len;
                 }
-                f += fi;
-                if rotations {
-                    t += ti;
+            } else {
+                for e in start[i] as usize..start[i + 1] as usize {
+                    let j = nbr[e] as usize;
+                    let spring = if L::TANGENTIAL { &mut ch.shear[e - e0] } else { &mut no_spring };
+                    let (fi, ti) = match pair_contact(law, p, model, need_v, i, j, spring, set.dt) {
+                        Some(c) => {
+                            if c.beats(pair_peak.ratio) {
+                                pair_peak = OverlapPeak::max(pair_peak, OverlapPeak { ratio: c.ratio(), i: i.min(j), j: i.max(j) });
+                            }
+                            touching |= c.force != D::Vec::ZERO;
+                            (c.force, c.torque)
+                        }
+                        None => (D::Vec::ZERO, D::Spin::ZERO),
+                    };
+                    if set.record && j > i {
+                        ch.mags[e - e0] = fi.norm();
+                    }
+                    f += fi;
+                    if rotations {
+                        t += ti;
+                    }
                 }
             }
             for k in wall_start[i] as usize..wall_start[i + 1] as usize {

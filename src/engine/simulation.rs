@@ -43,6 +43,8 @@ pub struct Simulation<D: Dim> {
     /// Largest overlap / smaller radius seen at any step since it was last reset (walls
     /// included): how far from rigid a stage went, e.g. at the impacts of the deposition.
     pub overlap_high_water: f64,
+    /// Evaluate frictionless contacts in lanes (`engine::batch`; same bits as the scalar path).
+    pub lanes: bool,
 }
 
 /// One contact, as measured (overlap > 0).
@@ -77,6 +79,7 @@ impl<D: Dim> Simulation<D> {
             unbalanced: vec![],
             last_motion: MotionStats::default(),
             overlap_high_water: 0.0,
+            lanes: true,
         }
     }
 
@@ -134,7 +137,7 @@ impl<D: Dim> Simulation<D> {
         if !measure {
             self.unbalanced.clear();
         }
-        let set = PassSettings { gravity: self.gravity, alpha: self.local_damping, dt: self.dt, advance: true, record: measure };
+        let set = PassSettings { gravity: self.gravity, alpha: self.local_damping, dt: self.dt, advance: true, record: measure, lanes: self.lanes };
         let ub = if measure { Some(&mut self.unbalanced) } else { None };
         let r = pass::run(law, &self.particles, &mut self.neighbours, &self.walls, &self.model, &set, &mut self.next, &mut self.outputs, ub);
         let p = &mut self.particles;
@@ -203,7 +206,7 @@ impl<D: Dim> Simulation<D> {
         let tangential = self.tangential();
         self.neighbours.rebuild(&self.particles.pos, &self.particles.radius, &self.walls, tangential);
         self.last_motion.max_disp = 0.0;
-        let set = PassSettings { gravity: self.gravity, alpha: self.local_damping, dt: self.dt, advance: false, record: true };
+        let set = PassSettings { gravity: self.gravity, alpha: self.local_damping, dt: self.dt, advance: false, record: true, lanes: self.lanes };
         let (p, nl, walls, model) = (&self.particles, &mut self.neighbours, &self.walls, &self.model);
         if tangential {
             pass::run(&LinearCoulomb, p, nl, walls, model, &set, &mut self.next, &mut self.outputs, None);

@@ -24,7 +24,8 @@ pub fn critical_timestep<D: Dim>(p: &Particles<D>, rule: &StiffnessRule, with_wa
             let (wn, ws) = rule.wall(p.radius[i]);
             k = k.max(wn).max(ws);
         }
-        dt = dt.min((p.mass[i] / k).sqrt());
+        // The inertial mass: density scaling enlarges it, and the timestep with it.
+        dt = dt.min((p.mass[i] * p.inertia_scale / k).sqrt());
     }
     dt
 }

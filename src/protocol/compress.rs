@@ -31,7 +31,13 @@ pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monito
         v_max: s.compress.max_wall_speed.value(),
     });
     let (st, ut) = (s.compress.stress_tolerance, s.compress.unbalanced_tolerance);
-    run_until(
+    // Density scaling: heavier inertia, longer stable timestep; both undone after the stage.
+    let scaled = s.compress.density_scale != 1.0;
+    let (dt, saved) = (sim.dt, scaled.then(|| sim.particles.scale_inertia(s.compress.density_scale)));
+    if scaled {
+        sim.set_timestep_fraction(s.integration.dt_fraction)?;
+    }
+    let steps = run_until(
         sim,
         "compress",
         s.compress.max_steps,
@@ -47,5 +53,10 @@ pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monito
             )
         },
         "Raise compress.max_steps, or loosen compress.stress_tolerance / unbalanced_tolerance",
-    )
+    );
+    if let Some(saved) = saved {
+        sim.particles.restore_inertia(saved);
+        sim.dt = dt;
+    }
+    steps
 }

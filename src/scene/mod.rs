@@ -169,6 +169,10 @@ pub struct CompressSpec {
     /// ... and the mean unbalanced force ratio below this.
     pub unbalanced_tolerance: f64,
     pub max_steps: u64,
+    /// PFC's density scaling for this quasi-static stage: inertial masses x this (weights
+    /// unchanged), timestep x sqrt(this); 1 = off. (1 in scene files written before it existed.)
+    #[serde(default = "one")]
+    pub density_scale: f64,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -282,6 +286,7 @@ impl Scene {
                 stress_tolerance: 0.01,
                 unbalanced_tolerance: 1e-3,
                 max_steps: 2_000_000,
+                density_scale: 1.0,
             },
             measure: MeasureSpec {
                 clearance_large_diameters: if three { 2.0 } else { 4.0 },
@@ -415,6 +420,7 @@ impl Scene {
         pos("compress.max_wall_speed", self.compress.max_wall_speed.value())?;
         pos("compress.stress_tolerance", self.compress.stress_tolerance)?;
         pos("compress.unbalanced_tolerance", self.compress.unbalanced_tolerance)?;
+        frac("compress.density_scale", self.compress.density_scale, 1.0, 1e8)?;
         frac("measure.clearance_large_diameters", self.measure.clearance_large_diameters, 0.0, 100.0)?;
         // Refuse before the run a circle that cannot fit (the sample is about as high as wide; the
         // exact check with the final height follows the compression).
@@ -520,6 +526,8 @@ const FIELD_DOCS: &[(&str, &str)] = &[
     ("compress.max_wall_speed", "servo speed limit"),
     ("compress.stress_tolerance", "equilibrium: |sigma - target| / target below this"),
     ("compress.unbalanced_tolerance", "equilibrium: mean unbalanced force ratio below this"),
+    ("compress.max_steps", "step budget of the compression; past it the stage stops with what it reached"),
+    ("compress.density_scale", "PFC density scaling in this quasi-static stage: inertial masses x this, timestep x sqrt(this)"),
     ("measure.clearance_large_diameters", "measurement circle/sphere kept this many DL from every wall (paper: 4)"),
     ("measure.rattler_min_contacts", "particles with fewer contacts are rattlers (0 = d + 1)"),
     ("guard.max_dt_fraction", "refuse dt above this multiple of the critical estimate"),
