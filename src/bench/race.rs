@@ -12,7 +12,7 @@ use super::{bench_scene, rate};
 use crate::crosscheck::peers;
 use crate::dim::{Dim, D2, D3};
 use crate::error::{BimixError, Result};
-use crate::export::{export_prepared, Code};
+use crate::export::{export_prepared_for_race, Code};
 use crate::protocol::{load::load_prepared, Monitor};
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
@@ -164,7 +164,7 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
         for &code in &o.peers {
             let cname = code_name(code);
             let export = o.out.join("runs").join(&rs.name).join(cname).join("export");
-            export_prepared(&dir, code, &export)?;
+            export_prepared_for_race(&dir, code, &export)?;
             for &t in &o.threads {
                 if have(&rows, &rs.name, cname, t) {
                     continue;

@@ -61,7 +61,7 @@ pub fn large_type(a: &Assembly) -> u32 {
     }
 }
 
-pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path) -> Result<()> {
+pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path, race: bool) -> Result<()> {
     let lt = large_type(a);
     let b = spec.box_width;
     let top = spec.walls[spec.top_wall].position;
@@ -72,7 +72,9 @@ pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path) -> Result<()> {
     // Headroom above the top wall: LIGGGHTS drops atoms that leave a fixed boundary, and a
     // prepared (compressed) assembly springs up when released before the lid returns: its top
     // particles leave at ~1 m/s and climb a few cm before the (damped) gravity brings them back.
-    let ceiling = top + (2.0 * top).max(0.05);
+    // A race keeps the lid fixed where it is: the box then ends just above it, so that LIGGGHTS'
+    // processor grid splits the particles, not empty space.
+    let ceiling = if race { top * 1.02 + 2.0 * spec.skin } else { top + (2.0 * top).max(0.05) };
     if spec.dim == 2 {
         let _ = writeln!(s, "0 {b:e} xlo xhi\n0 {ceiling:e} ylo yhi\n{zlo:e} {zhi:e} zlo zhi\n");
     } else {
@@ -128,5 +130,7 @@ pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path) -> Result<()> {
     ] {
         let _ = writeln!(v, "variable {k} equal {val:e}");
     }
+    let frictionless = [spec.friction_ll, spec.friction_ls, spec.friction_ss, spec.friction_wall].iter().all(|&m| m == 0.0);
+    let _ = writeln!(v, "variable tangential string {}", if frictionless { "no_history" } else { "history" });
     write_atomic(&out.join("vars.in"), v.as_bytes())
 }

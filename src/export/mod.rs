@@ -176,25 +176,35 @@ pub fn export_scene(s: &Scene, code: Code, out: &Path) -> Result<ExportSpec> {
 /// height. The drivers then run the same stages from there (deposition ends at once, compression
 /// re-equilibrates), which is how the peers measure bimix's own packing.
 pub fn export_prepared(dir: &Path, code: Code, out: &Path) -> Result<ExportSpec> {
+    export_prepared_as(dir, code, out, false)
+}
+
+/// `export_prepared` for the race (`bimix bench --vs`): the lid stays fixed where it is, so the
+/// LIGGGHTS box ends just above it instead of leaving headroom for a released packing.
+pub fn export_prepared_for_race(dir: &Path, code: Code, out: &Path) -> Result<ExportSpec> {
+    export_prepared_as(dir, code, out, true)
+}
+
+fn export_prepared_as(dir: &Path, code: Code, out: &Path, race: bool) -> Result<ExportSpec> {
     let s = crate::protocol::load::load_scene(dir)?;
     match s.dim {
         2 => {
             let (s, sim) = crate::protocol::load::load_prepared::<D2>(dir)?;
-            write_export(&s, &sim, code, out, true)
+            write_export(&s, &sim, code, out, true, race)
         }
         _ => {
             let (s, sim) = crate::protocol::load::load_prepared::<D3>(dir)?;
-            write_export(&s, &sim, code, out, true)
+            write_export(&s, &sim, code, out, true, race)
         }
     }
 }
 
 fn export_in<D: Dim>(s: &Scene, code: Code, out: &Path) -> Result<ExportSpec> {
     let sim = build::<D>(s)?;
-    write_export(s, &sim, code, out, false)
+    write_export(s, &sim, code, out, false, false)
 }
 
-fn write_export<D: Dim>(s: &Scene, sim: &Simulation<D>, code: Code, out: &Path, prepared: bool) -> Result<ExportSpec> {
+fn write_export<D: Dim>(s: &Scene, sim: &Simulation<D>, code: Code, out: &Path, prepared: bool, race: bool) -> Result<ExportSpec> {
     let mut spec = ExportSpec::of(s, sim, code)?;
     spec.prepared = prepared;
     let a = Assembly::of(sim, vec![]);
@@ -205,7 +215,7 @@ fn write_export<D: Dim>(s: &Scene, sim: &Simulation<D>, code: Code, out: &Path, 
     write_atomic(&out.join("particles.csv"), &w.into_inner().expect("in memory"))?;
     write_atomic(&out.join("scene.toml"), s.to_toml().as_bytes())?;
     if code == Code::Liggghts {
-        liggghts::write_inputs(&spec, &a, out)?;
+        liggghts::write_inputs(&spec, &a, out, race)?;
     }
     write_atomic(&out.join("export.json"), serde_json::to_string_pretty(&spec).expect("serialises").as_bytes())?;
     Ok(spec)
