@@ -52,36 +52,3 @@ fn translating_the_scene_translates_the_result() {
     assert!(worst < 1e-10, "largest deviation {worst} m");
     assert_eq!(a.contacts().len(), b.contacts().len());
 }
-
-/// The frictionless law in lanes (`engine::batch`) and the scalar contact path give the same
-/// bits, in 2D and in 3D with the contact-modulus rule, through deposition and compression
-/// (dense contacts, walls, the servo), with a wide size ratio so that rows span several batches.
-#[test]
-fn lanes_and_scalar_contacts_give_identical_trajectories() {
-    use bimix::dim::{Dim, D3};
-    use bimix::protocol::{compress::compress, deposit::deposit};
-    fn check<D: Dim>(s: &Scene) {
-        let mut a = build::<D>(s).unwrap();
-        let mut b = a.clone();
-        b.lanes = false;
-        deposit(&mut a, s, &Silent).unwrap();
-        deposit(&mut b, s, &Silent).unwrap();
-        compress(&mut a, s, &Silent).unwrap();
-        compress(&mut b, s, &Silent).unwrap();
-        assert_eq!(a.step, b.step, "{}: the stages ended at different steps", D::NAME);
-        assert_eq!(a.particles.pos, b.particles.pos, "{}: positions differ", D::NAME);
-        assert_eq!(a.particles.vel, b.particles.vel);
-        assert_eq!(a.contacts(), b.contacts());
-        assert_eq!(a.unbalanced_ratio().to_bits(), b.unbalanced_ratio().to_bits());
-    }
-    let mut s2 = Scene::default_for(2, 5.0, 60.0);
-    s2.box_.width = Quantity::new(30.0, "mm");
-    s2.measure.clearance_large_diameters = 1.0;
-    s2.deposit.gravity_factor = 16.0;
-    check::<D2>(&s2);
-    let mut s3 = Scene::default_for(3, 2.0, 50.0);
-    s3.box_.width = Quantity::new(8.0, "mm");
-    s3.measure.clearance_large_diameters = 1.0;
-    s3.deposit.gravity_factor = 16.0;
-    check::<D3>(&s3);
-}

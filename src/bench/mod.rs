@@ -49,13 +49,15 @@ pub struct Rate {
     pub steps: u64,
     pub wall_seconds: f64,
     pub particle_steps_per_second: f64,
-    /// Neighbour-list rebuilds during the run (warm-up included).
+    /// Neighbour-list rebuilds during the timed steps.
     pub rebuilds: u64,
     /// Wall time of one neighbour-list rebuild of the final state, ms.
     pub rebuild_ms: f64,
     pub candidate_pairs: usize,
     /// Largest particle displacement over the timed steps, m (a settled packing barely moves).
     pub max_displacement_m: f64,
+    /// Heap bytes of the simulation (state, lists, buffers) per particle after the run.
+    pub bytes_per_particle: f64,
 }
 
 /// Run `steps` steps of a copy of `sim` on `threads` threads; returns the rate and the final
@@ -69,12 +71,13 @@ where
     pool.install(|| -> Result<_> {
         s.run(10)?; // warm caches and lists
         let start = s.particles.pos.clone();
+        let rebuilds_before = s.neighbours.rebuilds;
         let t = Instant::now();
         s.run(steps)?;
         let secs = t.elapsed().as_secs_f64();
         let max_displacement_m = start.iter().zip(&s.particles.pos).map(|(a, b)| (*b - *a).norm()).fold(0.0, f64::max);
         let n = s.particles.len();
-        let rebuilds = s.neighbours.rebuilds;
+        let rebuilds = s.neighbours.rebuilds - rebuilds_before;
         // The neighbour search alone: 20 forced rebuilds of the final state.
         let tr = Instant::now();
         for _ in 0..20 {
@@ -91,8 +94,9 @@ where
                 particle_steps_per_second: n as f64 * steps as f64 / secs,
                 rebuilds,
                 rebuild_ms,
-                candidate_pairs: s.neighbours.n_pairs(),
+                candidate_pairs: s.neighbours.pairs.len(),
                 max_displacement_m,
+                bytes_per_particle: s.heap_bytes() as f64 / n as f64,
             },
             flat,
         ))

@@ -34,6 +34,12 @@ pub struct ScalingRow {
     /// Neighbour-list candidate pairs per particle (what the force loop walks).
     pub pairs_per_particle: f64,
     pub max_displacement_m: f64,
+    /// Neighbour-list rebuilds per 1,000 timed steps (the fastest particle sets the rate).
+    #[serde(default)]
+    pub rebuilds_per_kstep: f64,
+    /// Heap bytes per particle (state, neighbour lists, pass buffers).
+    #[serde(default)]
+    pub bytes_per_particle: f64,
 }
 
 /// The particles of a prepared folder repeated `k` times along every axis.
@@ -62,7 +68,7 @@ pub fn tile(rows: &[ParticleRow], dim: u32, width: f64, height: f64, k: usize) -
 }
 
 fn steps_for(n: usize) -> u64 {
-    (5.0e7 / n as f64).clamp(300.0, 20_000.0) as u64
+    (5.0e7 / n as f64).clamp(200.0, 20_000.0) as u64
 }
 
 fn time_tiled<D: Dim>(dir: &Path, study: &str, k: usize, threads: usize) -> Result<ScalingRow>
@@ -90,6 +96,8 @@ where
         ns_per_particle_step: 1e9 / r.particle_steps_per_second,
         pairs_per_particle: r.candidate_pairs as f64 / r.particles as f64,
         max_displacement_m: r.max_displacement_m,
+        rebuilds_per_kstep: 1e3 * r.rebuilds as f64 / steps as f64,
+        bytes_per_particle: r.bytes_per_particle,
     })
 }
 
@@ -104,7 +112,8 @@ fn time_one(dir: &Path, study: &str, k: usize, threads: usize) -> Result<Scaling
 /// settled packings are kept under SCENES/scenes (shared with the race).
 pub fn scaling(out: &Path, scenes: &Path, threads: usize, monitor: &dyn Monitor) -> Result<Vec<ScalingRow>> {
     let mut rows = vec![];
-    for (dim, alpha, tiles) in [(2u32, 2.0, vec![1usize, 2, 4, 7, 10]), (3, 1.4, vec![1, 2, 3, 4])] {
+    // 2D up to 32 x 32 tiles (~10^6 disks: past the paper's 7 x 10^4), 3D up to 5^3 (10^5).
+    for (dim, alpha, tiles) in [(2u32, 2.0, vec![1usize, 2, 4, 7, 10, 32]), (3, 1.4, vec![1, 2, 3, 4, 5])] {
         let rs = RaceScene::new(dim, alpha, 1000);
         monitor.stage(&rs.name);
         let dir = settled_scene(&rs, scenes, monitor)?;

@@ -1,15 +1,20 @@
-//! One contact at a time: the geometry of a particle-particle or particle-wall contact seen from
-//! one body, handed to the stage's contact law. The pass (`engine::pass`) calls these for every
-//! row entry; `Simulation::contacts` calls them to report the current contacts.
-//!
-//! A pair is always evaluated from the side of the body that owns the row (`own`), with the
-//! normal from it to `other`; the other body's evaluation of the same pair is the same
-//! arithmetic on negated vectors, so the two forces (and springs) are exact negatives.
+//! Contact force passes: one force slot per candidate pair (and per particle-wall candidate),
+//! computed in parallel; the integrator gathers them per particle in a fixed order.
 
 use crate::dim::{Dim, Linear};
+use crate::engine::neighbour::NeighbourList;
 use crate::engine::state::Particles;
 use crate::engine::walls::Wall;
-use crate::model::{ContactLaw, ContactModel, ContactType, PairInput};
+use crate::model::{ContactLaw, ContactModel, ContactType, PairInput, StiffnessRule};
+use rayon::prelude::*;
+
+/// Force slots, one per candidate: the force on i, and (only for laws with torques) the torques
+/// on i and on j. Kept as separate arrays so a frictionless step moves half the bytes.
+#[derive(Clone, Debug, Default)]
+pub struct Slots<D: Dim> {
+    pub f: Vec<D::Vec>,
+    pub t: Vec<(D::Spin, D::Spin)>,
+}
 
 /// The largest overlap seen, relative to the smaller radius, with where it happened.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -21,7 +26,7 @@ pub struct OverlapPeak {
 
 impl OverlapPeak {
     /// Deterministic max: larger ratio wins, ties go to the smaller pair.
-    pub fn max(a: Self, b: Self) -> Self {
+    fn max(a: Self, b: Self) -> Self {
         if b.ratio > a.ratio || (b.ratio == a.ratio && (b.i, b.j) < (a.i, a.j)) {
             b
         } else {
@@ -30,27 +35,144 @@ impl OverlapPeak {
     }
 }
 
-/// What a touching contact gives the body that owns it.
-#[derive(Clone, Copy, Debug)]
-pub struct ContactForce<D: Dim> {
-    pub force: D::Vec,
-    pub torque: D::Spin,
-    /// Unit normal from the owner towards the other body (a wall: into the wall).
-    pub n: D::Vec,
-    pub overlap: f64,
-    /// The smaller radius (the particle's for a wall): overlaps are judged against it.
-    pub r_min: f64,
+const CHUNK: usize = 1024;
+
+/// Particle-particle forces for all candidate pairs.
+pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
+    law: &L,
+    p: &Particles<D>,
+    nl: &mut NeighbourList<D>,
+    model: &ContactModel,
+    dt: f64,
+    out: &mut Slots<D>,
+) -> OverlapPeak {
+    let np = nl.pairs.len();
+    out.f.resize(np, D::Vec::ZERO);
+    if L::TANGENTIAL {
+        out.t.resize(np, (D::Spin::ZERO, D::Spin::ZERO));
+    }
+    let need_v = law.needs_velocity(model.viscous_ratio);
+    if !L::TANGENTIAL && !need_v && model.viscous_ratio == 0.0 {
+        return frictionless_pair_forces(p, nl, &model.stiffness, out);
+    }
+    let pairs = &nl.pairs;
+    let compute = |k: usize, shear: &mut D::Vec, f: &mut D::Vec, t: &mut (D::Spin, D::Spin), peak: &mut OverlapPeak| {
+        let (i, j) = (pairs[k].0 as usize, pairs[k].1 as usize);
+        let (ri, rj) = (p.radius[i], p.radius[j]);
+        let dx = p.pos[j] - p.pos[i];
+        let d2 = dx.norm_sq();
+        let reach = ri + rj;
+        if d2 >= reach * reach {
+            *f = D::Vec::ZERO;
+            if L::TANGENTIAL {
+                *t = (D::Spin::ZERO, D::Spin::ZERO);
+                *shear = D::Vec::ZERO; // contact lost: the spring is released
+            }
+            return;
+        }
+        let d = d2.sqrt();
+        let n = dx * (1.0 / d);
+        let overlap = reach - d;
+        let r_min = ri.min(rj);
+        if overlap > peak.ratio * r_min {
+            *peak = OverlapPeak { ratio: overlap / r_min, i, j };
+        }
+        let (kn, ks) = model.stiffness.pair(ri, rj);
+        let mu = if L::TANGENTIAL { model.friction.get(ContactType::of(p.kind[i], p.kind[j])) } else { 0.0 };
+        let (ai, aj) = (ri - 0.5 * overlap, rj - 0.5 * overlap);
+        let dv = if need_v {
+            let vi = p.vel[i] + if L::TANGENTIAL { D::spin_cross(p.spin[i], n * ai) } else { D::Vec::ZERO };
+            let vj = p.vel[j] - if L::TANGENTIAL { D::spin_cross(p.spin[j], n * aj) } else { D::Vec::ZERO };
+            vj - vi
+        } else {
+            D::Vec::ZERO
+        };
+        // The reduced mass costs a division: only the dashpot needs it.
+        let m_eff = if model.viscous_ratio > 0.0 { effective_mass(p.inv_mass[i], p.inv_mass[j]) } else { 0.0 };
+        let c = PairInput { n, overlap, kn, ks, mu, dv, m_eff, beta: model.viscous_ratio };
+        let o = law.force(&c, shear, dt);
+        *f = o.force_on_i(n);
+        if L::TANGENTIAL {
+            let tq = D::torque(n, o.fs);
+            *t = (tq * ai, tq * aj);
+        }
+    };
+    if L::TANGENTIAL {
+        nl.shear.resize(np, D::Vec::ZERO);
+        out.f
+            .par_chunks_mut(CHUNK)
+            .zip(out.t.par_chunks_mut(CHUNK))
+            .zip(nl.shear.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(c, ((fs, ts), shears))| {
+                let mut peak = OverlapPeak::default();
+                for m in 0..fs.len() {
+                    compute(c * CHUNK + m, &mut shears[m], &mut fs[m], &mut ts[m], &mut peak);
+                }
+                peak
+            })
+            .reduce(OverlapPeak::default, OverlapPeak::max)
+    } else {
+        out.f
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(c, fs)| {
+                let mut peak = OverlapPeak::default();
+                let (mut sh, mut t) = (D::Vec::ZERO, (D::Spin::ZERO, D::Spin::ZERO));
+                for (m, f) in fs.iter_mut().enumerate() {
+                    compute(c * CHUNK + m, &mut sh, f, &mut t, &mut peak);
+                }
+                peak
+            })
+            .reduce(OverlapPeak::default, OverlapPeak::max)
+    }
 }
 
-impl<D: Dim> ContactForce<D> {
-    /// Whether this contact's overlap / r_min exceeds `ratio` (no division on the hot path).
-    #[inline(always)]
-    pub fn beats(&self, ratio: f64) -> bool {
-        self.overlap > ratio * self.r_min
-    }
-    pub fn ratio(&self) -> f64 {
-        self.overlap / self.r_min
-    }
+/// The frictionless stages' pair loop (normal spring, no dashpot: deposition and compression,
+/// nearly every step of a preparation): [`crate::model::NormalOnly`]'s arithmetic written out, with
+/// the stiffness rule decided once per pass instead of per pair and without bounds checks, so the
+/// loop is short enough to keep in flight. Same operations in the same order as the generic path:
+/// the same bits (tests/invariance.rs compares them).
+fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, nl: &NeighbourList<D>, rule: &StiffnessRule, out: &mut Slots<D>) -> OverlapPeak {
+    assert_eq!(nl.n_particles, p.len(), "neighbour lists built for another particle count");
+    let (pos, radius) = (&p.pos[..], &p.radius[..]);
+    let (per_particle, ec4) = match *rule {
+        StiffnessRule::Particle { kn, .. } => (Some(0.5 * kn), 0.0),
+        StiffnessRule::ContactModulus { ec, .. } => (None, 4.0 * ec),
+    };
+    out.f
+        .par_chunks_mut(CHUNK)
+        .zip(nl.pairs.par_chunks(CHUNK))
+        .map(|(fs, ps)| {
+            let mut peak = OverlapPeak::default();
+            for (f, &(i, j)) in fs.iter_mut().zip(ps) {
+                let (i, j) = (i as usize, j as usize);
+                // SAFETY: pair indices are below n_particles (rebuild), which is p.len() (asserted).
+                let (xi, xj, ri, rj) = unsafe { (*pos.get_unchecked(i), *pos.get_unchecked(j), *radius.get_unchecked(i), *radius.get_unchecked(j)) };
+                let dx = xj - xi;
+                let d2 = dx.norm_sq();
+                let reach = ri + rj;
+                if d2 >= reach * reach {
+                    *f = D::Vec::ZERO;
+                    continue;
+                }
+                let d = d2.sqrt();
+                let n = dx * (1.0 / d);
+                let overlap = reach - d;
+                let r_min = ri.min(rj);
+                if overlap > peak.ratio * r_min {
+                    peak = OverlapPeak { ratio: overlap / r_min, i, j };
+                }
+                let kn = match per_particle {
+                    Some(k) => k,
+                    None => ec4 * r_min,
+                };
+                // NormalOnly: fn = max(kn overlap, 0); the force on i is 0 - n fn.
+                *f = D::Vec::ZERO - n * (kn * overlap).max(0.0);
+            }
+            peak
+        })
+        .reduce(OverlapPeak::default, OverlapPeak::max)
 }
 
 #[inline]
@@ -63,84 +185,106 @@ fn effective_mass(inv_a: f64, inv_b: f64) -> f64 {
     }
 }
 
-/// The contact of `own` with `other` (positions `pos`, the state's radii, kinds, masses and
-/// half-step velocities); `shear` is this side's tangential spring, updated by the law, and
-/// released when the pair no longer touches. None when the pair does not touch.
-#[inline(always)]
-pub fn pair_contact<D: Dim, L: ContactLaw<D>>(
+/// Particle-wall forces for all wall candidates; then each wall's total force and contact
+/// stiffness, summed in candidate order (deterministic). `j` in the peak is the wall index.
+pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
     law: &L,
     p: &Particles<D>,
+    nl: &mut NeighbourList<D>,
+    walls: &mut [Wall<D>],
     model: &ContactModel,
-    need_v: bool,
-    own: usize,
-    other: usize,
-    shear: &mut D::Vec,
     dt: f64,
-) -> Option<ContactForce<D>> {
-    let (ri, rj) = (p.radius[own], p.radius[other]);
-    let dx = p.pos[other] - p.pos[own];
-    let d2 = dx.norm_sq();
-    let reach = ri + rj;
-    if d2 >= reach * reach {
-        if L::TANGENTIAL {
-            *shear = D::Vec::ZERO; // contact lost: the spring is released
-        }
-        return None;
+    out: &mut Slots<D>,
+) -> OverlapPeak {
+    let nw = nl.wall_pairs.len();
+    out.f.resize(nw, D::Vec::ZERO);
+    if L::TANGENTIAL {
+        out.t.resize(nw, (D::Spin::ZERO, D::Spin::ZERO));
     }
-    let d = d2.sqrt();
-    let n = dx * (1.0 / d);
-    let overlap = reach - d;
-    let r_min = ri.min(rj);
-    let (kn, ks) = model.stiffness.pair(ri, rj);
-    let mu = if L::TANGENTIAL { model.friction.get(ContactType::of(p.kind[own], p.kind[other])) } else { 0.0 };
-    let (ai, aj) = (ri - 0.5 * overlap, rj - 0.5 * overlap);
-    let dv = if need_v {
-        let vi = p.vel[own] + if L::TANGENTIAL { D::spin_cross(p.spin[own], n * ai) } else { D::Vec::ZERO };
-        let vj = p.vel[other] - if L::TANGENTIAL { D::spin_cross(p.spin[other], n * aj) } else { D::Vec::ZERO };
-        vj - vi
-    } else {
-        D::Vec::ZERO
-    };
-    // The reduced mass costs a division: only the dashpot needs it.
-    let m_eff = if model.viscous_ratio > 0.0 { effective_mass(p.inv_mass[own], p.inv_mass[other]) } else { 0.0 };
-    let c = PairInput { n, overlap, kn, ks, mu, dv, m_eff, beta: model.viscous_ratio };
-    let o = law.force(&c, shear, dt);
-    let torque = if L::TANGENTIAL { D::torque(n, o.fs) * ai } else { D::Spin::ZERO };
-    Some(ContactForce { force: o.force_on_i(n), torque, n, overlap, r_min })
-}
-
-/// The contact of particle `i` with `wall`; `shear` as for [`pair_contact`].
-#[inline(always)]
-pub fn wall_contact<D: Dim, L: ContactLaw<D>>(
-    law: &L,
-    p: &Particles<D>,
-    wall: &Wall<D>,
-    model: &ContactModel,
-    need_v: bool,
-    i: usize,
-    shear: &mut D::Vec,
-    dt: f64,
-) -> Option<ContactForce<D>> {
-    let r = p.radius[i];
-    let Some((normal, overlap, lever)) = wall.touch(p.pos[i], r) else {
-        if L::TANGENTIAL {
-            *shear = D::Vec::ZERO;
-        }
-        return None;
-    };
-    let n = -normal; // from the particle into the wall
-    let (kn, ks) = model.stiffness.wall(r);
-    let a = lever; // lever arm to the contact point on the wall
-    let dv = if need_v {
-        let vi = p.vel[i] + if L::TANGENTIAL { D::spin_cross(p.spin[i], n * a) } else { D::Vec::ZERO };
-        wall.velocity - vi
-    } else {
-        D::Vec::ZERO
-    };
-    let m_eff = if p.inv_mass[i] > 0.0 { 1.0 / p.inv_mass[i] } else { 0.0 };
+    if L::TANGENTIAL {
+        nl.wall_shear.resize(nw, D::Vec::ZERO);
+    }
+    let need_v = law.needs_velocity(model.viscous_ratio);
     let mu = model.friction.get(ContactType::PW);
-    let c = PairInput { n, overlap, kn, ks, mu, dv, m_eff, beta: model.viscous_ratio };
-    let o = law.force(&c, shear, dt);
-    let torque = if L::TANGENTIAL { D::torque(n, o.fs) * a } else { D::Spin::ZERO };
-    Some(ContactForce { force: o.force_on_i(n), torque, n, overlap, r_min: r })
+    let wp = &nl.wall_pairs;
+    let walls_ro: &[Wall<D>] = walls;
+    let mut empty: Vec<D::Vec> = Vec::new();
+    let shear: &mut Vec<D::Vec> = if L::TANGENTIAL { &mut nl.wall_shear } else { &mut empty };
+    let compute = |k: usize, shear: Option<&mut D::Vec>, f: &mut D::Vec, t: Option<&mut (D::Spin, D::Spin)>, peak: &mut OverlapPeak| {
+        let (i, w) = (wp[k].0 as usize, wp[k].1 as usize);
+        let wall = &walls_ro[w];
+        let r = p.radius[i];
+        let Some((normal, overlap, lever)) = wall.touch(p.pos[i], r) else {
+            *f = D::Vec::ZERO;
+            if let Some(t) = t {
+                *t = (D::Spin::ZERO, D::Spin::ZERO);
+            }
+            if let Some(s) = shear {
+                *s = D::Vec::ZERO;
+            }
+            return;
+        };
+        if overlap / r > peak.ratio {
+            *peak = OverlapPeak { ratio: overlap / r, i, j: w };
+        }
+        let n = -normal; // from the particle into the wall
+        let (kn, ks) = model.stiffness.wall(r);
+        let a = lever; // lever arm to the contact point on the wall
+        let dv = if need_v {
+            let vi = p.vel[i] + if L::TANGENTIAL { D::spin_cross(p.spin[i], n * a) } else { D::Vec::ZERO };
+            wall.velocity - vi
+        } else {
+            D::Vec::ZERO
+        };
+        let m_eff = if p.inv_mass[i] > 0.0 { 1.0 / p.inv_mass[i] } else { 0.0 };
+        let c = PairInput { n, overlap, kn, ks, mu, dv, m_eff, beta: model.viscous_ratio };
+        let mut dummy = D::Vec::ZERO;
+        let o = law.force(&c, shear.unwrap_or(&mut dummy), dt);
+        *f = o.force_on_i(n);
+        if let Some(t) = t {
+            *t = (D::torque(n, o.fs) * a, D::Spin::ZERO);
+        }
+    };
+    let peak = if L::TANGENTIAL {
+        out.f
+            .par_chunks_mut(CHUNK)
+            .zip(out.t.par_chunks_mut(CHUNK))
+            .zip(shear.par_chunks_mut(CHUNK))
+            .enumerate()
+            .map(|(c, ((fs, ts), sh))| {
+                let mut peak = OverlapPeak::default();
+                for m in 0..fs.len() {
+                    compute(c * CHUNK + m, Some(&mut sh[m]), &mut fs[m], Some(&mut ts[m]), &mut peak);
+                }
+                peak
+            })
+            .reduce(OverlapPeak::default, OverlapPeak::max)
+    } else {
+        out.f
+            .par_chunks_mut(CHUNK)
+            .enumerate()
+            .map(|(c, fs)| {
+                let mut peak = OverlapPeak::default();
+                for (m, f) in fs.iter_mut().enumerate() {
+                    compute(c * CHUNK + m, None, f, None, &mut peak);
+                }
+                peak
+            })
+            .reduce(OverlapPeak::default, OverlapPeak::max)
+    };
+    for w in walls.iter_mut() {
+        w.force = D::Vec::ZERO;
+        w.stiffness_sum = 0.0;
+        w.contacts = 0;
+    }
+    for (k, &(i, w)) in nl.wall_pairs.iter().enumerate() {
+        let f = out.f[k];
+        if f != D::Vec::ZERO {
+            let wall = &mut walls[w as usize];
+            wall.force -= f;
+            wall.stiffness_sum += model.stiffness.wall(p.radius[i as usize]).0;
+            wall.contacts += 1;
+        }
+    }
+    peak
 }

@@ -1,5 +1,5 @@
-//! Law of motion: given a particle's total force (gravity and contacts, from the pass), apply PFC's
-//! local non-viscous damping and advance with central differences (leapfrog, PFC's scheme):
+//! Law of motion: gather contact forces per particle (fixed CSR order), add gravity, apply PFC's
+//! local non-viscous damping, and advance with central differences (leapfrog, PFC's scheme):
 //! v(t + dt/2) = v(t - dt/2) + F_d(t) / m dt,  x(t + dt) = x(t) + v(t + dt/2) dt.
 //!
 //! The damping sign is taken on the velocity at time t, estimated as v(t - dt/2) + F/m dt/2 (as
@@ -7,7 +7,9 @@
 //! and bimix and YADE follow the same trajectory from the same cloud (tests/crosscheck.rs).
 
 use crate::dim::{Dim, Linear};
-use crate::engine::pass::PassSettings;
+use crate::engine::forces::Slots;
+use crate::engine::neighbour::NeighbourList;
+use crate::engine::state::Particles;
 use rayon::prelude::*;
 
 /// What the integration pass saw, reduced deterministically (max is order-independent).
@@ -22,12 +24,7 @@ pub struct MotionStats {
 }
 
 impl MotionStats {
-    /// Displacement and speed are accumulated squared; this takes the roots.
-    pub fn finish(self) -> Self {
-        MotionStats { max_disp: self.max_disp.sqrt(), max_speed: self.max_speed.sqrt(), ..self }
-    }
-
-    pub fn merge(a: Self, b: Self) -> Self {
+    fn merge(a: Self, b: Self) -> Self {
         let (max_speed, fastest) = if b.max_speed > a.max_speed || (b.max_speed == a.max_speed && b.fastest < a.fastest) {
             (b.max_speed, b.fastest)
         } else {
@@ -58,44 +55,129 @@ pub fn local_damping<V: Linear>(f: V, v: V, alpha: f64) -> V {
     })
 }
 
-/// One particle's leapfrog step under its total force `f` (and torque `t`), with local damping;
-/// records its displacement since the last neighbour rebuild (`ref_pos`), speed and finiteness.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub fn advance_one<D: Dim>(
-    x: &mut D::Vec,
-    v: &mut D::Vec,
-    w: &mut D::Spin,
-    f: D::Vec,
-    t: D::Spin,
-    inv_mass: f64,
-    inv_inertia: f64,
-    set: &PassSettings<D>,
-    rotations: bool,
-    ref_pos: D::Vec,
-    i: usize,
-    st: &mut MotionStats,
-) {
-    let (dt, alpha) = (set.dt, set.alpha);
-    if inv_mass > 0.0 {
-        let v_now = *v + f * (0.5 * inv_mass * dt);
-        *v += local_damping(f, v_now, alpha) * (inv_mass * dt);
-        *x += *v * dt;
+pub struct Step<'a, D: Dim> {
+    pub nl: &'a NeighbourList<D>,
+    pub pair_slots: &'a Slots<D>,
+    pub wall_slots: &'a Slots<D>,
+    pub gravity: D::Vec,
+    pub alpha: f64,
+    pub dt: f64,
+    /// Integrate rotations (only when the law produces torques).
+    pub rotations: bool,
+}
+
+/// One leapfrog step for every particle. When `unbalanced` is given, it receives |F| (undamped
+/// resultant incl. gravity) per particle for the equilibrium criterion.
+pub fn advance<D: Dim>(p: &mut Particles<D>, s: &Step<'_, D>, unbalanced: Option<&mut Vec<f64>>) -> MotionStats {
+    let n = p.len();
+    assert_eq!(s.nl.n_particles, n, "neighbour lists built for another particle count");
+    assert!(s.pair_slots.f.len() == s.nl.pairs.len() && s.wall_slots.f.len() == s.nl.wall_pairs.len());
+    if s.rotations {
+        assert!(s.pair_slots.t.len() == s.nl.pairs.len() && s.wall_slots.t.len() == s.nl.wall_pairs.len());
     }
-    if rotations && inv_inertia > 0.0 {
-        let w_now = *w + t * (0.5 * inv_inertia * dt);
-        *w += local_damping(t, w_now, alpha) * (inv_inertia * dt);
+    match (unbalanced, s.rotations) {
+        (Some(ub), false) => {
+            ub.resize(n, 0.0);
+            advance_in::<D, false, true>(p, s, ub)
+        }
+        (Some(ub), true) => {
+            ub.resize(n, 0.0);
+            advance_in::<D, true, true>(p, s, ub)
+        }
+        (None, false) => advance_in::<D, false, false>(p, s, &mut []),
+        (None, true) => advance_in::<D, true, false>(p, s, &mut []),
     }
-    let disp = (*x - ref_pos).norm_sq();
-    let speed = v.norm_sq();
-    if !(x.all_finite() && v.all_finite()) && st.non_finite.is_none() {
-        st.non_finite = Some(i);
-    }
-    st.max_disp = st.max_disp.max(disp);
-    if speed > st.max_speed {
-        st.max_speed = speed;
-        st.fastest = i;
-    }
+}
+
+/// The pass for one combination of rotations (ROT) and unbalanced-force output (UB), so that
+/// neither test is made per particle.
+fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: &Step<'_, D>, ub: &mut [f64]) -> MotionStats {
+    let (nl, pairs, wslots) = (s.nl, s.pair_slots, s.wall_slots);
+    let Particles { pos, vel, spin, mass, inv_mass, inv_inertia, .. } = p;
+    let (mass, inv_mass, inv_inertia) = (&*mass, &*inv_mass, &*inv_inertia);
+    let (gravity, alpha, dt) = (s.gravity, s.alpha, s.dt);
+    let (pf, pt, wf, wt) = (&pairs.f[..], &pairs.t[..], &wslots.f[..], &wslots.t[..]);
+    let chunk = |c: usize, xs: &mut [D::Vec], vs: &mut [D::Vec], ws: &mut [D::Spin], us: &mut [f64]| {
+        let mut st = MotionStats::default();
+        for m in 0..xs.len() {
+            let i = c * CH + m;
+            // Gather in pair order: pairs (a, i), a < i, where i receives -F, then i's own pairs.
+            let mut f = gravity * mass[i];
+            let mut t = D::Spin::ZERO;
+            let second = &nl.as_second[nl.as_second_start[i] as usize..nl.as_second_start[i + 1] as usize];
+            for &k in second {
+                // SAFETY: as_second holds indices of `pairs`, and the slots have its length
+                // (asserted in `advance`).
+                let k = k as usize;
+                f -= unsafe { *pf.get_unchecked(k) };
+                if ROT {
+                    t += unsafe { pt.get_unchecked(k) }.1;
+                }
+            }
+            let own = nl.pair_start[i] as usize..nl.pair_start[i + 1] as usize;
+            for &fk in &pf[own.clone()] {
+                f += fk;
+            }
+            if ROT {
+                for tk in &pt[own] {
+                    t += tk.0;
+                }
+            }
+            let walls = nl.wall_start[i] as usize..nl.wall_start[i + 1] as usize;
+            for &fk in &wf[walls.clone()] {
+                f += fk;
+            }
+            if ROT {
+                for tk in &wt[walls] {
+                    t += tk.0;
+                }
+            }
+            let im = inv_mass[i];
+            if UB {
+                us[m] = if im > 0.0 { f.norm() } else { 0.0 };
+            }
+            let (x, v) = (&mut xs[m], &mut vs[m]);
+            if im > 0.0 {
+                let v_now = *v + f * (0.5 * im * dt);
+                *v += local_damping(f, v_now, alpha) * (im * dt);
+                *x += *v * dt;
+            }
+            if ROT && inv_inertia[i] > 0.0 {
+                let w = &mut ws[m];
+                let w_now = *w + t * (0.5 * inv_inertia[i] * dt);
+                *w += local_damping(t, w_now, alpha) * (inv_inertia[i] * dt);
+            }
+            let disp = (*x - nl.ref_pos[i]).norm_sq();
+            let speed = v.norm_sq();
+            if !(x.all_finite() && v.all_finite()) && st.non_finite.is_none() {
+                st.non_finite = Some(i);
+            }
+            st.max_disp = st.max_disp.max(disp);
+            if speed > st.max_speed {
+                st.max_speed = speed;
+                st.fastest = i;
+            }
+        }
+        st
+    };
+    const CH: usize = 512;
+    let stats = if UB {
+        pos.par_chunks_mut(CH)
+            .zip(vel.par_chunks_mut(CH))
+            .zip(spin.par_chunks_mut(CH))
+            .zip(ub.par_chunks_mut(CH))
+            .enumerate()
+            .map(|(c, (((xs, vs), ws), us))| chunk(c, xs, vs, ws, us))
+            .reduce(MotionStats::default, MotionStats::merge)
+    } else {
+        pos.par_chunks_mut(CH)
+            .zip(vel.par_chunks_mut(CH))
+            .zip(spin.par_chunks_mut(CH))
+            .enumerate()
+            .map(|(c, ((xs, vs), ws))| chunk(c, xs, vs, ws, &mut []))
+            .reduce(MotionStats::default, MotionStats::merge)
+    };
+    MotionStats { max_disp: stats.max_disp.sqrt(), max_speed: stats.max_speed.sqrt(), ..stats }
 }
 
 /// Sum in fixed-size chunks added in order: the same bits for any thread count.

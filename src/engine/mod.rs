@@ -1,12 +1,9 @@
-//! The engine: state, neighbour search, contact evaluation, the fused force-and-motion pass,
-//! integration, walls, guard.
+//! The engine: state, neighbour search, contact force passes, integration, walls, guard.
 
-pub mod batch;
 pub mod forces;
 pub mod guard;
 pub mod integrate;
 pub mod neighbour;
-pub mod pass;
 pub mod simulation;
 pub mod state;
 pub mod timestep;

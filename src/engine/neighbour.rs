@@ -6,13 +6,10 @@
 //! is binned in its own level, tests its own level with a 3^d stencil (j > i) and every finer level
 //! over the box its reach covers, so each pair is found once, by its larger member.
 //!
-//! The lists are directed and full (LAMMPS' `newton off`): row i of the CSR holds every candidate
-//! neighbour j of i, sorted by j, so that one pass over the particles computes each particle's
-//! whole force from its own row and writes nothing but that particle's state: no force slots
-//! to gather, no write shared between threads. Each contact is evaluated from both sides, with
-//! the same arithmetic on negated geometry, which IEEE rounding makes exactly antisymmetric:
-//! j's force and spring are bit for bit the negatives of i's. A row is summed in increasing j
-//! whatever the thread count, so results are the same bits for any number of threads.
+//! Determinism: pairs are sorted by (i, j). Particle i's forces are gathered in pair order: first
+//! the pairs (a, i) with a < i, where i is the second member (listed in `as_second`), then its own
+//! pairs (i, b), which are the contiguous run `pair_start[i]..pair_start[i + 1]` of the sorted list;
+//! the sum is the same whatever the thread count.
 
 use crate::dim::{Dim, Linear};
 use crate::engine::walls::Wall;
@@ -42,13 +39,18 @@ impl Level {
 
 #[derive(Clone, Debug)]
 pub struct NeighbourList<D: Dim> {
-    /// CSR rows: nbr[start[i]..start[i+1]] are the candidates j of i (within r_i + r_j + skin at
-    /// the last rebuild), increasing; every pair appears in both rows.
-    pub start: Vec<u32>,
-    pub nbr: Vec<u32>,
-    /// Tangential spring per directed entry (the force on the row's particle); empty when the
-    /// law keeps no history. Entry (j, i) holds the exact negative of entry (i, j).
+    /// Candidate pairs (i < j) within r_i + r_j + skin at the last rebuild, sorted.
+    pub pairs: Vec<(u32, u32)>,
+    /// Tangential spring per pair (force on i); empty when the law keeps no history.
     pub shear: Vec<D::Vec>,
+    /// Pairs with i as first member: pairs[pair_start[i]..pair_start[i + 1]] (sorted by j).
+    pub pair_start: Vec<u32>,
+    /// Pairs with i as second member: as_second[as_second_start[i]..as_second_start[i + 1]] are their
+    /// indices in `pairs` (increasing).
+    pub as_second_start: Vec<u32>,
+    pub as_second: Vec<u32>,
+    /// Particle count at the last rebuild: the pair indices are valid for exactly this many.
+    pub n_particles: usize,
     /// Particle-wall candidates (particle, wall), sorted by particle then wall.
     pub wall_pairs: Vec<(u32, u32)>,
     pub wall_shear: Vec<D::Vec>,
@@ -92,9 +94,12 @@ impl<D: Dim> NeighbourList<D> {
             l.cell = 2.0 * l.r_max + skin;
         }
         NeighbourList {
-            start: vec![0; radius.len() + 1],
-            nbr: vec![],
+            pairs: vec![],
             shear: vec![],
+            pair_start: vec![0; radius.len() + 1],
+            as_second_start: vec![0; radius.len() + 1],
+            as_second: vec![],
+            n_particles: 0,
             wall_pairs: vec![],
             wall_shear: vec![],
             wall_start: vec![0; radius.len() + 1],
@@ -112,25 +117,18 @@ impl<D: Dim> NeighbourList<D> {
         self.levels.len()
     }
 
-    /// Candidate pairs (each once).
-    pub fn n_pairs(&self) -> usize {
-        self.nbr.len() / 2
-    }
-
-    /// The row of particle i: its candidates and the range of their entries.
-    #[inline]
-    pub fn row(&self, i: usize) -> std::ops::Range<usize> {
-        self.start[i] as usize..self.start[i + 1] as usize
-    }
-
-    /// Every candidate pair once, as (i, j, entry of j in i's row) with i < j, in (i, j) order.
-    pub fn pairs(&self) -> impl Iterator<Item = (usize, usize, usize)> + '_ {
-        (0..self.start.len() - 1).flat_map(move |i| {
-            self.row(i).filter_map(move |e| {
-                let j = self.nbr[e] as usize;
-                (j > i).then_some((i, j, e))
-            })
-        })
+    /// Heap bytes held (capacities), for the memory report of `bimix bench --scaling`.
+    pub fn heap_bytes(&self) -> usize {
+        let v = std::mem::size_of::<D::Vec>();
+        self.pairs.capacity() * 8
+            + self.shear.capacity() * v
+            + (self.pair_start.capacity() + self.as_second_start.capacity() + self.as_second.capacity()) * 4
+            + self.wall_pairs.capacity() * 8
+            + self.wall_shear.capacity() * v
+            + self.wall_start.capacity() * 4
+            + (self.ref_pos.capacity() + self.ref_wall.capacity()) * v
+            + self.level_of.capacity()
+            + self.levels.iter().map(|l| (l.start.capacity() + l.items.capacity()) * 4).sum::<usize>()
     }
 
     /// Whether some particle or wall has moved far enough that a contact could be missed.
@@ -163,45 +161,30 @@ impl<D: Dim> NeighbourList<D> {
             .collect();
         pairs.par_sort_unstable();
 
-        // Rows in pair order: pairs (a, b) sorted by a then b fill row a with increasing b, and
-        // row b with every a < b before any c > b, so every row comes out sorted.
-        let mut start = vec![0u32; n + 1];
-        for &(a, b) in &pairs {
-            start[a as usize + 1] += 1;
-            start[b as usize + 1] += 1;
-        }
-        for i in 0..n {
-            start[i + 1] += start[i];
-        }
-        let mut fill = start.clone();
-        let mut nbr = vec![0u32; 2 * pairs.len()];
-        for &(a, b) in &pairs {
-            nbr[fill[a as usize] as usize] = b;
-            fill[a as usize] += 1;
-            nbr[fill[b as usize] as usize] = a;
-            fill[b as usize] += 1;
-        }
-        // Carry tangential springs over, row by row (a merge join of two sorted rows).
-        let shear = if keep_history && self.keep_history && self.shear.len() == self.nbr.len() && self.start.len() == n + 1 {
-            let mut out = vec![D::Vec::ZERO; nbr.len()];
-            for i in 0..n {
-                let (old, new) = (self.row(i), start[i] as usize..start[i + 1] as usize);
-                let mut k = old.start;
-                for e in new {
-                    while k < old.end && self.nbr[k] < nbr[e] {
-                        k += 1;
-                    }
-                    if k < old.end && self.nbr[k] == nbr[e] {
-                        out[e] = self.shear[k];
-                    }
-                }
-            }
-            out
-        } else if keep_history {
-            vec![D::Vec::ZERO; nbr.len()]
+        // Carry tangential springs over by a merge join of the two sorted lists.
+        let shear = if keep_history {
+            carry(&self.pairs, &self.shear, &pairs, self.keep_history)
         } else {
             Vec::new()
         };
+
+        // Own pairs are runs of the sorted list; pairs as second member, in pair order.
+        let mut pair_start = vec![0u32; n + 1];
+        let mut as_second_start = vec![0u32; n + 1];
+        for &(a, b) in &pairs {
+            pair_start[a as usize + 1] += 1;
+            as_second_start[b as usize + 1] += 1;
+        }
+        for i in 0..n {
+            pair_start[i + 1] += pair_start[i];
+            as_second_start[i + 1] += as_second_start[i];
+        }
+        let mut fill = as_second_start.clone();
+        let mut as_second = vec![0u32; pairs.len()];
+        for (k, &(_, b)) in pairs.iter().enumerate() {
+            as_second[fill[b as usize] as usize] = k as u32;
+            fill[b as usize] += 1;
+        }
 
         // Wall candidates: every particle within reach of a wall it can touch.
         let mut wall_pairs = Vec::new();
@@ -220,9 +203,12 @@ impl<D: Dim> NeighbourList<D> {
             Vec::new()
         };
 
-        self.start = start;
-        self.nbr = nbr;
+        self.pairs = pairs;
         self.shear = shear;
+        self.pair_start = pair_start;
+        self.as_second_start = as_second_start;
+        self.as_second = as_second;
+        self.n_particles = n;
         self.wall_pairs = wall_pairs;
         self.wall_shear = wall_shear;
         self.wall_start = wall_start;
@@ -241,7 +227,7 @@ impl<D: Dim> NeighbourList<D> {
     /// Make sure history arrays exist (switching from a frictionless to a frictional law).
     pub fn ensure_history(&mut self) {
         if !self.keep_history {
-            self.shear = vec![D::Vec::ZERO; self.nbr.len()];
+            self.shear = vec![D::Vec::ZERO; self.pairs.len()];
             self.wall_shear = vec![D::Vec::ZERO; self.wall_pairs.len()];
             self.keep_history = true;
         }
@@ -405,15 +391,15 @@ mod tests {
             let skin = 0.1;
             let mut nl = NeighbourList::<D2>::new(&r, skin);
             nl.rebuild(&pos, &r, &[], false);
-            let pairs: Vec<(u32, u32)> = nl.pairs().map(|(i, j, _)| (i as u32, j as u32)).collect();
-            assert_eq!(pairs, brute(&pos, &r, skin), "alpha {alpha}");
-            // Every pair appears in both rows, and every row is sorted.
-            assert_eq!(nl.nbr.len(), 2 * pairs.len());
+            assert_eq!(nl.pairs, brute(&pos, &r, skin), "alpha {alpha}");
+            // Every pair is once some particle's own and once some particle's as second member.
+            assert_eq!(nl.as_second.len(), nl.pairs.len());
             for i in 0..pos.len() {
-                let row = &nl.nbr[nl.row(i)];
-                assert!(row.windows(2).all(|w| w[0] < w[1]), "row {i} sorted");
-                for &j in row {
-                    assert!(nl.nbr[nl.row(j as usize)].contains(&(i as u32)), "{i}-{j} in both rows");
+                for k in nl.pair_start[i]..nl.pair_start[i + 1] {
+                    assert_eq!(nl.pairs[k as usize].0 as usize, i);
+                }
+                for &k in &nl.as_second[nl.as_second_start[i] as usize..nl.as_second_start[i + 1] as usize] {
+                    assert_eq!(nl.pairs[k as usize].1 as usize, i);
                 }
             }
         }
@@ -425,13 +411,11 @@ mod tests {
         let r = vec![0.5; 3];
         let mut nl = NeighbourList::<D2>::new(&r, 0.1);
         nl.rebuild(&pos, &r, &[], true);
-        assert_eq!(nl.pairs().collect::<Vec<_>>(), vec![(0, 1, 0)]);
-        // Entry 0 is 1 in row 0, entry 1 is 0 in row 1: the same spring from both sides.
+        assert_eq!(nl.pairs, vec![(0, 1)]);
         nl.shear[0] = DVec2::new(0.0, 3.0);
-        nl.shear[1] = DVec2::new(0.0, -3.0);
         let pos2 = vec![DVec2::new(0.0, 0.0), DVec2::new(1.0, 0.0), DVec2::new(1.0, 1.0)];
         nl.rebuild(&pos2, &r, &[], true);
-        assert_eq!(nl.nbr, vec![1, 0, 2, 1]);
-        assert_eq!(nl.shear, vec![DVec2::new(0.0, 3.0), DVec2::new(0.0, -3.0), DVec2::ZERO, DVec2::ZERO]);
+        assert_eq!(nl.pairs, vec![(0, 1), (1, 2)]);
+        assert_eq!(nl.shear, vec![DVec2::new(0.0, 3.0), DVec2::ZERO]);
     }
 }

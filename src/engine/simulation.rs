@@ -1,21 +1,20 @@
 //! A simulation is a readable sequence of engines run every step (as YADE's engine list):
 //!
 //! 1. neighbour update: rebuild the Verlet lists when the skin is used up;
-//! 2. the pass: each particle's contact forces (particles and walls, the stage's contact law),
-//!    gravity, local damping and leapfrog, into the next state (`engine::pass`);
-//! 3. wall totals from the particle-wall forces;
-//! 4. wall motion: servo velocity, then displacement;
-//! 5. stability guard.
+//! 2. particle contact forces, with the stage's contact law;
+//! 3. wall contact forces, wall totals;
+//! 4. law of motion: gather, gravity, local damping, leapfrog;
+//! 5. wall motion: servo velocity, then displacement;
+//! 6. stability guard.
 //!
 //! The contact law is chosen per stage from the friction table: frictionless stages run
 //! [`NormalOnly`] (no tangential springs, no spins), frictional ones [`LinearCoulomb`].
 
 use crate::dim::{Dim, Linear};
-use crate::engine::forces::{pair_contact, wall_contact, OverlapPeak};
+use crate::engine::forces::{pair_forces, wall_forces, OverlapPeak, Slots};
 use crate::engine::guard::Guard;
-use crate::engine::integrate::{ordered_sum, MotionStats};
+use crate::engine::integrate::{advance, ordered_sum, MotionStats, Step};
 use crate::engine::neighbour::NeighbourList;
-use crate::engine::pass::{self, ContactOutputs, NextState, PassSettings};
 use crate::engine::state::Particles;
 use crate::engine::timestep::critical_timestep;
 use crate::engine::walls::{Servo, ServoWatch, Wall};
@@ -36,15 +35,13 @@ pub struct Simulation<D: Dim> {
     servo_watch: ServoWatch,
     pub guard: Guard,
     pub neighbours: NeighbourList<D>,
-    next: NextState<D>,
-    outputs: ContactOutputs<D>,
+    pair_slots: Slots<D>,
+    wall_slots: Slots<D>,
     unbalanced: Vec<f64>,
     last_motion: MotionStats,
     /// Largest overlap / smaller radius seen at any step since it was last reset (walls
     /// included): how far from rigid a stage went, e.g. at the impacts of the deposition.
     pub overlap_high_water: f64,
-    /// Evaluate frictionless contacts in lanes (`engine::batch`; same bits as the scalar path).
-    pub lanes: bool,
 }
 
 /// One contact, as measured (overlap > 0).
@@ -74,12 +71,11 @@ impl<D: Dim> Simulation<D> {
             servo_watch: ServoWatch::default(),
             guard: Guard::default(),
             neighbours,
-            next: NextState::default(),
-            outputs: ContactOutputs::default(),
+            pair_slots: Slots::default(),
+            wall_slots: Slots::default(),
             unbalanced: vec![],
             last_motion: MotionStats::default(),
             overlap_high_water: 0.0,
-            lanes: true,
         }
     }
 
@@ -133,22 +129,34 @@ impl<D: Dim> Simulation<D> {
             self.neighbours.rebuild(&self.particles.pos, &self.particles.radius, &self.walls, L::TANGENTIAL);
             self.last_motion.max_disp = 0.0;
         }
-        // 2. forces and motion, into the next state
+        // 2. particle contacts
+        let peak = pair_forces(law, &self.particles, &mut self.neighbours, &self.model, self.dt, &mut self.pair_slots);
+        // 3. wall contacts
+        let wpeak = wall_forces(
+            law,
+            &self.particles,
+            &mut self.neighbours,
+            &mut self.walls,
+            &self.model,
+            self.dt,
+            &mut self.wall_slots,
+        );
+        // 4. law of motion
+        let s = Step {
+            nl: &self.neighbours,
+            pair_slots: &self.pair_slots,
+            wall_slots: &self.wall_slots,
+            gravity: self.gravity,
+            alpha: self.local_damping,
+            dt: self.dt,
+            rotations: L::TANGENTIAL,
+        };
         if !measure {
             self.unbalanced.clear();
         }
-        let set = PassSettings { gravity: self.gravity, alpha: self.local_damping, dt: self.dt, advance: true, record: measure, lanes: self.lanes };
         let ub = if measure { Some(&mut self.unbalanced) } else { None };
-        let r = pass::run(law, &self.particles, &mut self.neighbours, &self.walls, &self.model, &set, &mut self.next, &mut self.outputs, ub);
-        let p = &mut self.particles;
-        std::mem::swap(&mut p.pos, &mut self.next.pos);
-        std::mem::swap(&mut p.vel, &mut self.next.vel);
-        if L::TANGENTIAL {
-            std::mem::swap(&mut p.spin, &mut self.next.spin);
-        }
-        // 3. wall totals
-        self.wall_totals();
-        // 4. walls: servo sets the velocity from this step's force, then every wall moves
+        let motion = advance(&mut self.particles, &s, ub);
+        // 5. walls: servo sets the velocity from this step's force, then every wall moves
         if let Some(servo) = self.servo {
             let w = &mut self.walls[servo.wall];
             let v = servo.normal_speed(w, self.dt);
@@ -174,30 +182,10 @@ impl<D: Dim> Simulation<D> {
             w.origin += w.velocity * self.dt;
         }
         self.step += 1;
-        self.last_motion = r.motion;
-        self.overlap_high_water = self.overlap_high_water.max(r.pair_peak.ratio).max(r.wall_peak.ratio);
-        // 5. guard
-        self.guard.check_step(self.step, r.pair_peak, r.wall_peak, r.motion)
-    }
-
-    /// Each wall's total force and contact stiffness from this pass's particle-wall forces,
-    /// summed in candidate order (deterministic).
-    fn wall_totals(&mut self) {
-        for w in self.walls.iter_mut() {
-            w.force = D::Vec::ZERO;
-            w.stiffness_sum = 0.0;
-            w.contacts = 0;
-        }
-        let p = &self.particles;
-        for (k, &(i, w)) in self.neighbours.wall_pairs.iter().enumerate() {
-            let f = self.outputs.wall_force[k];
-            if f != D::Vec::ZERO {
-                let wall = &mut self.walls[w as usize];
-                wall.force -= f;
-                wall.stiffness_sum += self.model.stiffness.wall(p.radius[i as usize]).0;
-                wall.contacts += 1;
-            }
-        }
+        self.last_motion = motion;
+        self.overlap_high_water = self.overlap_high_water.max(peak.ratio).max(wpeak.ratio);
+        // 6. guard
+        self.guard.check_step(self.step, peak, wpeak, motion)
     }
 
     /// Find contacts and compute their forces for the current positions without moving anything
@@ -206,14 +194,13 @@ impl<D: Dim> Simulation<D> {
         let tangential = self.tangential();
         self.neighbours.rebuild(&self.particles.pos, &self.particles.radius, &self.walls, tangential);
         self.last_motion.max_disp = 0.0;
-        let set = PassSettings { gravity: self.gravity, alpha: self.local_damping, dt: self.dt, advance: false, record: true, lanes: self.lanes };
-        let (p, nl, walls, model) = (&self.particles, &mut self.neighbours, &self.walls, &self.model);
         if tangential {
-            pass::run(&LinearCoulomb, p, nl, walls, model, &set, &mut self.next, &mut self.outputs, None);
+            pair_forces(&LinearCoulomb, &self.particles, &mut self.neighbours, &self.model, self.dt, &mut self.pair_slots);
+            wall_forces(&LinearCoulomb, &self.particles, &mut self.neighbours, &mut self.walls, &self.model, self.dt, &mut self.wall_slots);
         } else {
-            pass::run(&NormalOnly, p, nl, walls, model, &set, &mut self.next, &mut self.outputs, None);
+            pair_forces(&NormalOnly, &self.particles, &mut self.neighbours, &self.model, self.dt, &mut self.pair_slots);
+            wall_forces(&NormalOnly, &self.particles, &mut self.neighbours, &mut self.walls, &self.model, self.dt, &mut self.wall_slots);
         }
-        self.wall_totals();
     }
 
     pub fn run(&mut self, steps: u64) -> Result<()> {
@@ -232,13 +219,12 @@ impl<D: Dim> Simulation<D> {
         }
         let mobile = self.particles.inv_mass.iter().filter(|&&m| m > 0.0).count().max(1);
         let mean_ub = ordered_sum(&self.unbalanced) / mobile as f64;
-        // Pair forces in (i, j) order, then wall forces: the order of the per-pair slots of the
-        // two-pass engine, so the ratio keeps its bits.
-        let nl = &self.neighbours;
-        let mags: Vec<f64> = nl
-            .pairs()
-            .map(|(_, _, e)| self.outputs.pair_force_mag.get(e).copied().unwrap_or(0.0))
-            .chain(self.outputs.wall_force.iter().map(|f| f.norm()))
+        let mags: Vec<f64> = self
+            .pair_slots
+            .f
+            .iter()
+            .chain(self.wall_slots.f.iter())
+            .map(|f| f.norm())
             .filter(|&m| m > 0.0)
             .collect();
         if mags.is_empty() {
@@ -251,9 +237,25 @@ impl<D: Dim> Simulation<D> {
     /// Fraction of mobile particles touching nothing (in free flight): a deposit has settled only
     /// when this is (near) zero, since at rest under gravity every particle rests on something.
     pub fn floating_fraction(&self) -> f64 {
+        let nl = &self.neighbours;
         let p = &self.particles;
-        let mobile = (0..p.len()).filter(|&i| p.inv_mass[i] > 0.0).count();
-        let floating = (0..p.len()).filter(|&i| p.inv_mass[i] > 0.0 && !self.outputs.touching.get(i).copied().unwrap_or(false)).count();
+        let mut mobile = 0usize;
+        let mut floating = 0usize;
+        for i in 0..p.len() {
+            if p.inv_mass[i] == 0.0 {
+                continue;
+            }
+            mobile += 1;
+            let nonzero = |k: usize| self.pair_slots.f.get(k).is_some_and(|f| *f != D::Vec::ZERO);
+            let touching = nl.as_second[nl.as_second_start[i] as usize..nl.as_second_start[i + 1] as usize]
+                .iter()
+                .any(|&k| nonzero(k as usize))
+                || (nl.pair_start[i]..nl.pair_start[i + 1]).any(|k| nonzero(k as usize))
+                || (nl.wall_start[i]..nl.wall_start[i + 1]).any(|k| self.wall_slots.f.get(k as usize).is_some_and(|f| *f != D::Vec::ZERO));
+            if !touching {
+                floating += 1;
+            }
+        }
         if mobile == 0 {
             0.0
         } else {
@@ -261,42 +263,48 @@ impl<D: Dim> Simulation<D> {
         }
     }
 
+    /// Heap bytes held by the state, the neighbour lists and the force slots (capacities).
+    pub fn heap_bytes(&self) -> usize {
+        use std::mem::size_of;
+        let (v, w) = (size_of::<D::Vec>(), size_of::<D::Spin>());
+        let p = &self.particles;
+        let per = (p.pos.capacity() + p.vel.capacity()) * v
+            + p.spin.capacity() * w
+            + (p.radius.capacity() + p.mass.capacity() + p.inv_mass.capacity() + p.inv_inertia.capacity()) * 8
+            + p.kind.capacity();
+        let slots = |s: &Slots<D>| s.f.capacity() * v + s.t.capacity() * 2 * w;
+        per + slots(&self.pair_slots) + slots(&self.wall_slots) + self.unbalanced.capacity() * 8 + self.neighbours.heap_bytes()
+    }
+
     pub fn max_speed(&self) -> f64 {
         self.last_motion.max_speed
     }
 
-    /// Touching contacts (overlap > 0) with their forces at the current positions and
-    /// velocities (the stored springs, rotated into the current tangent plane and capped, not
-    /// incremented), particle pairs first in (i, j) order, then walls.
+    /// Touching contacts (overlap > 0) with their forces, particle pairs first then walls.
     pub fn contacts(&self) -> Vec<ContactRecord> {
-        if self.tangential() {
-            self.contacts_with(&LinearCoulomb)
-        } else {
-            self.contacts_with(&NormalOnly)
-        }
-    }
-
-    fn contacts_with<L: ContactLaw<D>>(&self, law: &L) -> Vec<ContactRecord> {
         let p = &self.particles;
-        let nl = &self.neighbours;
-        let need_v = law.needs_velocity(self.model.viscous_ratio);
         let mut out = Vec::new();
-        for (i, j, e) in nl.pairs() {
-            let mut spring = nl.shear.get(e).copied().unwrap_or(D::Vec::ZERO);
-            if let Some(c) = pair_contact(law, p, &self.model, need_v, i, j, &mut spring, 0.0) {
-                let fn_ = -D::dot(c.force, c.n);
-                let ft = (c.force + c.n * fn_).norm();
-                out.push(ContactRecord { i, j, kind: ContactType::of(p.kind[i], p.kind[j]), overlap: c.overlap, fn_, ft });
+        for (k, &(i, j)) in self.neighbours.pairs.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
+            let dx = p.pos[j] - p.pos[i];
+            let d = dx.norm();
+            let overlap = p.radius[i] + p.radius[j] - d;
+            if overlap > 0.0 {
+                let n = dx * (1.0 / d);
+                let f = self.pair_slots.f.get(k).copied().unwrap_or(D::Vec::ZERO);
+                let fn_ = -D::dot(f, n);
+                let ft = (f + n * fn_).norm();
+                out.push(ContactRecord { i, j, kind: ContactType::of(p.kind[i], p.kind[j]), overlap, fn_, ft });
             }
         }
-        for (k, &(i, w)) in nl.wall_pairs.iter().enumerate() {
+        for (k, &(i, w)) in self.neighbours.wall_pairs.iter().enumerate() {
             let (i, w) = (i as usize, w as usize);
-            let mut spring = nl.wall_shear.get(k).copied().unwrap_or(D::Vec::ZERO);
-            if let Some(c) = wall_contact(law, p, &self.walls[w], &self.model, need_v, i, &mut spring, 0.0) {
-                // c.n points into the wall; the record's normal force is the push on the particle.
-                let fn_ = -D::dot(c.force, c.n);
-                let ft = (c.force + c.n * fn_).norm();
-                out.push(ContactRecord { i, j: w, kind: ContactType::PW, overlap: c.overlap, fn_, ft });
+            let wall = &self.walls[w];
+            if let Some((n, overlap, _)) = wall.touch(p.pos[i], p.radius[i]) {
+                let f = self.wall_slots.f.get(k).copied().unwrap_or(D::Vec::ZERO);
+                let fn_ = D::dot(f, n);
+                let ft = (f - n * fn_).norm();
+                out.push(ContactRecord { i, j: w, kind: ContactType::PW, overlap, fn_, ft });
             }
         }
         out
@@ -306,7 +314,8 @@ impl<D: Dim> Simulation<D> {
     pub fn elastic_energy(&self) -> f64 {
         let p = &self.particles;
         let mut e = 0.0;
-        for (i, j, k) in self.neighbours.pairs() {
+        for (k, &(i, j)) in self.neighbours.pairs.iter().enumerate() {
+            let (i, j) = (i as usize, j as usize);
             let overlap = p.radius[i] + p.radius[j] - (p.pos[j] - p.pos[i]).norm();
             if overlap > 0.0 {
                 let (kn, ks) = self.model.stiffness.pair(p.radius[i], p.radius[j]);
@@ -334,7 +343,8 @@ impl<D: Dim> Simulation<D> {
     pub fn peak_overlap(&self) -> OverlapPeak {
         let p = &self.particles;
         let mut peak = OverlapPeak::default();
-        for (i, j, _) in self.neighbours.pairs() {
+        for &(i, j) in &self.neighbours.pairs {
+            let (i, j) = (i as usize, j as usize);
             let ov = p.radius[i] + p.radius[j] - (p.pos[j] - p.pos[i]).norm();
             let ratio = ov / p.radius[i].min(p.radius[j]);
             if ratio > peak.ratio {

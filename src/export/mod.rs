@@ -153,7 +153,7 @@ impl ExportSpec {
             deposit_unbalanced_tolerance: s.deposit.unbalanced_tolerance,
             deposit_max_floating_fraction: s.deposit.max_floating_fraction,
             deposit_max_steps: s.deposit.max_steps,
-            deposit_gravity_factor: s.deposit.gravity_factor,
+            deposit_gravity_factor: s.deposit_gravity(),
             compress_stress_tolerance: s.compress.stress_tolerance,
             compress_unbalanced_tolerance: s.compress.unbalanced_tolerance,
             compress_max_steps: s.compress.max_steps,

@@ -14,7 +14,7 @@ pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor
     let tol = s.deposit.unbalanced_tolerance;
     let float_tol = s.deposit.max_floating_fraction;
     let g = sim.gravity;
-    sim.gravity = g * s.deposit.gravity_factor;
+    sim.gravity = g * s.deposit_gravity();
     sim.overlap_high_water = 0.0;
     let steps = run_until(
         sim,
@@ -40,7 +40,7 @@ pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor
 /// the damped acceleration (1 - local damping) x deposition gravity: the reference against which
 /// the deposition's cost is read (a stage can end no earlier than its last grain has landed).
 pub fn free_fall_steps(cloud_height: f64, s: &Scene, dt: f64) -> u64 {
-    let a = (1.0 - s.damping.local) * s.integration.gravity.value() * s.deposit.gravity_factor;
+    let a = (1.0 - s.damping.local) * s.integration.gravity.value() * s.deposit_gravity();
     if !(a > 0.0 && dt > 0.0) {
         return 0;
     }

@@ -14,6 +14,10 @@ use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
+fn one() -> f64 {
+    1.0
+}
+
 /// What `bimix prepare` reports in summary.json (SI units unless a name says otherwise).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Summary {
@@ -63,6 +67,9 @@ pub struct Summary {
     /// grains stayed while falling (0 in older files).
     #[serde(default)]
     pub deposit_max_overlap_fraction: f64,
+    /// Gravity during the deposition / integration.gravity, as resolved (deposit.gravity_factor).
+    #[serde(default = "one")]
+    pub deposit_gravity_factor: f64,
     pub dt_s: f64,
     pub dt_critical_s: f64,
     pub unbalanced_ratio: f64,
@@ -148,6 +155,7 @@ fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Resul
     summary.cloud_height_mm = cloud_height * 1e3;
     summary.steps_free_fall = free_fall_steps(cloud_height, s, sim.dt);
     summary.deposit_max_overlap_fraction = deposit_overlap;
+    summary.deposit_gravity_factor = s.deposit_gravity();
     Ok(Prepared { scene: s.clone(), summary, assembly })
 }
 
@@ -243,6 +251,7 @@ pub fn measure<D: Dim>(
         cloud_height_mm: 0.0,
         steps_free_fall: 0,
         deposit_max_overlap_fraction: 0.0,
+        deposit_gravity_factor: 1.0,
         dt_s: sim.dt,
         dt_critical_s: sim.critical_timestep(),
         unbalanced_ratio: sim.unbalanced_ratio(),

@@ -144,18 +144,77 @@ pub struct DepositSpec {
     #[serde(default)]
     pub max_floating_fraction: f64,
     pub max_steps: u64,
-    /// Gravity during deposition as a multiple of integration.gravity (1 = as is). The fall of
-    /// near-rigid grains under local damping is the same motion on a time scale 1/sqrt(factor),
-    /// so the stage takes 1/sqrt(factor) of the steps while the grains stay rigid (impact and
-    /// weight overlaps, which grow with the factor, small against a diameter). Gravity is back
-    /// to integration.gravity for the compression. (1 in scene files written before it existed.)
-    #[serde(default = "one")]
-    pub gravity_factor: f64,
+    /// Gravity during deposition as a multiple of integration.gravity: a number, or "auto". The
+    /// fall of near-rigid grains under local damping is the same motion on a time scale
+    /// 1/sqrt(factor), so the stage takes 1/sqrt(factor) of the steps while the grains stay rigid;
+    /// impact overlaps grow as sqrt(factor), so "auto" takes the largest factor (at most
+    /// max_gravity_factor, at least 1) whose estimated impact overlap stays at impact_overlap
+    /// ([`Scene::deposit_gravity`]). Gravity is back to integration.gravity for the compression.
+    /// (1 in scene files written before it existed.)
+    #[serde(default)]
+    pub gravity_factor: GravityFactor,
+    /// Impact overlap, fraction of the small radius, that "auto" aims at.
+    #[serde(default = "impact_overlap")]
+    pub impact_overlap: f64,
+    #[serde(default = "max_gravity_factor")]
+    pub max_gravity_factor: f64,
 }
 
 fn one() -> f64 {
     1.0
 }
+fn impact_overlap() -> f64 {
+    0.05
+}
+fn max_gravity_factor() -> f64 {
+    64.0
+}
+
+/// `deposit.gravity_factor`: a fixed multiple, or chosen from the scene's stiffness and masses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GravityFactor {
+    Auto,
+    Fixed(f64),
+}
+
+impl Default for GravityFactor {
+    fn default() -> Self {
+        GravityFactor::Fixed(1.0)
+    }
+}
+
+impl Serialize for GravityFactor {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            GravityFactor::Auto => s.serialize_str("auto"),
+            GravityFactor::Fixed(v) => s.serialize_f64(*v),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for GravityFactor {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Number(f64),
+            Int(i64),
+            Text(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Number(v) => Ok(GravityFactor::Fixed(v)),
+            Raw::Int(v) => Ok(GravityFactor::Fixed(v as f64)),
+            Raw::Text(t) if t == "auto" => Ok(GravityFactor::Auto),
+            Raw::Text(t) => Err(serde::de::Error::custom(format!("`{t}`: expected a number or \"auto\""))),
+        }
+    }
+}
+
+/// The typical (near-largest) impact speed of a deposition at 1 g under local damping 0.7, as
+/// measured in the legacy protocol's deposits: their largest overlap at any step, through
+/// v = overlap sqrt(k / m_heaviest), is 0.1-0.26 m/s in 2D at alpha 2, 5, 9.5 and in 3D at alpha 1.4
+/// (README, "Where the steps go"). It scales with sqrt of the damped gravity.
+const IMPACT_SPEED_AT_1G: f64 = 0.2;
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 #[serde(deny_unknown_fields)]
@@ -271,18 +330,26 @@ impl Scene {
             friction: FrictionSpec { ll: 0.0, ls: 0.0, ss: 0.0, wall: 0.0 },
             damping: DampingSpec { local: 0.7, viscous_ratio: 0.0 },
             integration: IntegrationSpec {
-                dt_fraction: 0.3,
+                dt_fraction: 0.5,
                 gravity: Quantity::new(9.81, "m/s^2"),
                 skin_fraction: 0.1,
                 check_interval: 100,
             },
-            // 5e-2, not 1e-2: the compression stage re-equilibrates to 1e-3 anyway, and the tighter value
-            // cost 6.6x the steps in 3D with no change beyond seed spread (README, "Defaults").
-            deposit: DepositSpec { unbalanced_tolerance: 5e-2, max_floating_fraction: 0.0, max_steps: 2_000_000, gravity_factor: 1.0 },
+            // The compression stage re-equilibrates to 1e-3 anyway: a deposit is done once the pile has
+            // formed (ratio 0.1, 1 % of the grains between contacts); the equivalence study shows the
+            // prepared state does not move (README, "Where the steps go").
+            deposit: DepositSpec {
+                unbalanced_tolerance: 0.1,
+                max_floating_fraction: 0.01,
+                max_steps: 2_000_000,
+                gravity_factor: GravityFactor::Auto,
+                impact_overlap: impact_overlap(),
+                max_gravity_factor: max_gravity_factor(),
+            },
             compress: CompressSpec {
                 target_stress: Quantity::new(100.0, "kPa"),
                 servo_gain: 0.5,
-                max_wall_speed: Quantity::new(0.05, "m/s"),
+                max_wall_speed: Quantity::new(0.2, "m/s"),
                 stress_tolerance: 0.01,
                 unbalanced_tolerance: 1e-3,
                 max_steps: 2_000_000,
@@ -407,7 +474,11 @@ impl Scene {
         }
         pos("deposit.unbalanced_tolerance", self.deposit.unbalanced_tolerance)?;
         frac("deposit.max_floating_fraction", self.deposit.max_floating_fraction, 0.0, 1.0)?;
-        frac("deposit.gravity_factor", self.deposit.gravity_factor, 1e-3, 1e4)?;
+        if let GravityFactor::Fixed(g) = self.deposit.gravity_factor {
+            frac("deposit.gravity_factor", g, 1e-3, 1e4)?;
+        }
+        frac("deposit.impact_overlap", self.deposit.impact_overlap, 1e-6, 1.0)?;
+        frac("deposit.max_gravity_factor", self.deposit.max_gravity_factor, 1.0, 1e4)?;
         pos("compress.target_stress", self.compress.target_stress.value())?;
         // The servo multiplies the stress error by about (1 - gain) per step: 2 or more diverges.
         if !(self.compress.servo_gain > 0.0 && self.compress.servo_gain < 2.0) {
@@ -488,6 +559,35 @@ impl Scene {
     }
 }
 
+impl Scene {
+    /// The deposition's gravity factor. "auto": the estimated impact overlap of the heaviest
+    /// particle on a small one, delta_1 = v sqrt(m_heaviest / k_pair) / r_small at 1 g (v the
+    /// measured typical impact speed, scaled with sqrt of the damped gravity), grows as
+    /// sqrt(factor); the factor is (impact_overlap / delta_1)^2, kept within [1, max_gravity_factor].
+    /// So stiff, light grains (3D) fall fast, and heavy large disks on soft contacts (2D, alpha 5
+    /// and 9.5) fall as before.
+    pub fn deposit_gravity(&self) -> f64 {
+        match self.deposit.gravity_factor {
+            GravityFactor::Fixed(g) => g,
+            GravityFactor::Auto => {
+                let m = &self.mixture;
+                let ds = m.d_small.value();
+                let d_heavy = if m.p_percent > 0.0 { m.alpha * ds } else { ds };
+                let mass = crate::protocol::build::mass_convention(self).mass_inertia(self.material.density.value(), 0.5 * d_heavy).0;
+                let rule = crate::protocol::build::contact_model(self).stiffness;
+                let k = rule.pair(0.5 * d_heavy, 0.5 * ds).0;
+                let damped = (1.0 - self.damping.local) * self.integration.gravity.value();
+                let v = IMPACT_SPEED_AT_1G * (damped / (0.3 * 9.81)).sqrt();
+                let delta1 = v * (mass / k).sqrt() / (0.5 * ds);
+                if !(delta1 > 0.0 && delta1.is_finite()) {
+                    return 1.0;
+                }
+                (self.deposit.impact_overlap / delta1).powi(2).clamp(1.0, self.deposit.max_gravity_factor)
+            }
+        }
+    }
+}
+
 /// One line of documentation per scene field, printed above it by [`Scene::to_toml`].
 const FIELD_DOCS: &[(&str, &str)] = &[
     ("dim", "2 (disks in the xy plane, gravity -y) or 3 (spheres, gravity -z)"),
@@ -520,7 +620,9 @@ const FIELD_DOCS: &[(&str, &str)] = &[
     ("deposit.unbalanced_tolerance", "deposition ends when the mean unbalanced force ratio is below this"),
     ("deposit.max_floating_fraction", "... and at most this fraction of particles touches nothing (still falling)"),
     ("deposit.max_steps", "step budget of the deposition; past it the stage stops with what it reached"),
-    ("deposit.gravity_factor", "gravity during deposition / integration.gravity: the same rigid-grain fall in 1/sqrt(factor) of the steps"),
+    ("deposit.gravity_factor", "gravity during deposition / integration.gravity, or \"auto\": the same rigid-grain fall in 1/sqrt(factor) of the steps, impacts sqrt(factor) deeper"),
+    ("deposit.impact_overlap", "\"auto\": the largest factor whose estimated impact overlap (fraction of the small radius) stays at this"),
+    ("deposit.max_gravity_factor", "\"auto\": never more than this"),
     ("compress.target_stress", "stress the top-wall servo holds (paper: 100 kPa)"),
     ("compress.servo_gain", "fraction of the stress error the servo closes per step"),
     ("compress.max_wall_speed", "servo speed limit"),
@@ -625,6 +727,29 @@ mod tests {
         let t = Scene::default_for(2, 2.0, 50.0).to_toml().replace("alpha = 2.0", "alpha = 0.5");
         let e = Scene::from_toml(&t).unwrap_err().to_string();
         assert!(e.contains("mixture.alpha") && e.contains("0.5"), "{e}");
+    }
+
+    #[test]
+    fn auto_gravity_keeps_the_estimated_impact_overlap_at_its_target() {
+        let g = |d: u32, a: f64| Scene::default_for(d, a, 50.0).deposit_gravity();
+        // 2D at the N/m stiffness: heavy large disks on soft contacts fall at 1 g from alpha 5 on.
+        assert!((g(2, 1.0) - 56.0).abs() < 2.0, "{}", g(2, 1.0));
+        assert!((g(2, 2.0) - 14.1).abs() < 1.0, "{}", g(2, 2.0));
+        assert!((g(2, 5.0) - 2.25).abs() < 0.2, "{}", g(2, 5.0));
+        assert_eq!(g(2, 9.5), 1.0);
+        // 3D (kn = 4 Ec R, light spheres): the cap.
+        assert_eq!(g(3, 1.4), 64.0);
+        assert!(g(3, 2.0) > 20.0 && g(3, 2.0) < 40.0, "{}", g(3, 2.0));
+        // A stiffer material allows more: kn x 100 lifts the 2D alpha 9.5 factor to 100 / 6.3^2 x 25.
+        let mut s = Scene::default_for(2, 9.5, 50.0);
+        s.override_with(&Overrides { kn: Some(1.5e9), ..Default::default() });
+        assert!((s.deposit_gravity() - 62.8).abs() < 2.0, "{}", s.deposit_gravity());
+        // A fixed factor is taken as given.
+        s.deposit.gravity_factor = GravityFactor::Fixed(3.0);
+        assert_eq!(s.deposit_gravity(), 3.0);
+        let back = Scene::from_toml(&s.to_toml()).unwrap();
+        assert_eq!(back.deposit.gravity_factor, GravityFactor::Fixed(3.0));
+        assert_eq!(Scene::from_toml(&Scene::default_for(2, 2.0, 50.0).to_toml()).unwrap().deposit.gravity_factor, GravityFactor::Auto);
     }
 
     #[test]

@@ -74,7 +74,7 @@ mod tests {
         let p = s
             .patched(&parse_list("deposit.gravity_factor=16; compress.max_wall_speed=\"0.2 m/s\"; seed=7").unwrap())
             .unwrap();
-        assert_eq!(p.deposit.gravity_factor, 16.0);
+        assert_eq!(p.deposit_gravity(), 16.0);
         assert_eq!(p.compress.max_wall_speed.value(), 0.2);
         assert_eq!(p.seed, 7);
         let mut back = p.clone();

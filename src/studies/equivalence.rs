@@ -85,7 +85,7 @@ pub fn legacy(s: &mut Scene) {
     let three = s.dim == 3;
     s.integration.dt_fraction = 0.3;
     s.box_.generation_fraction = if three { 0.25 } else { 0.40 };
-    s.deposit.gravity_factor = 1.0;
+    s.deposit.gravity_factor = crate::scene::GravityFactor::Fixed(1.0);
     s.deposit.unbalanced_tolerance = 5e-2;
     s.deposit.max_floating_fraction = 0.0;
     s.deposit.max_steps = 2_000_000;
@@ -465,7 +465,7 @@ mod tests {
         let case = &standard_cases()[0].scene;
         let p = Protocol::parse("legacy:deposit.gravity_factor=16").unwrap();
         let s = p.apply(case).unwrap();
-        assert_eq!(s.deposit.gravity_factor, 16.0);
+        assert_eq!(s.deposit_gravity(), 16.0);
         assert_eq!(s.integration.dt_fraction, 0.3);
         assert_eq!(s.box_.width.value(), 0.040);
         let d = Protocol::parse("default").unwrap().apply(case).unwrap();
