@@ -147,7 +147,7 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
     for rs in &o.scenes {
         monitor.stage(&rs.name);
         // Rows are kept by scene name: a scene settled anew (its definition changed) voids them.
-        let was_settled = crate::studies::holds(&o.out.join("scenes").join(&rs.name), &rs.scene().to_toml());
+        let was_settled = crate::studies::holds(&o.out.join("scenes").join(&rs.name), &rs.scene());
         let dir = settled_scene(rs, &o.out, monitor)?;
         if !was_settled {
             rows.retain(|r| r.scene != rs.name);

@@ -36,6 +36,9 @@ impl OverlapPeak {
 }
 
 const CHUNK: usize = 1024;
+/// Wall candidates are a few per boundary particle: up to 4 chunks are one task, so that a box's
+/// walls do not pay for a fork-join of their own each step.
+const WALL_CHUNKS_PER_TASK: usize = 4;
 
 /// Particle-particle forces for all candidate pairs.
 pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
@@ -159,7 +162,8 @@ fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, nl: &NeighbourList<D>, rul
                 let d = d2.sqrt();
                 let n = dx * (1.0 / d);
                 let overlap = reach - d;
-                let r_min = ri.min(rj);
+                // Radii are positive and finite: a compare is min's result without its NaN rules.
+                let r_min = if ri < rj { ri } else { rj };
                 if overlap > peak.ratio * r_min {
                     peak = OverlapPeak { ratio: overlap / r_min, i, j };
                 }
@@ -168,7 +172,8 @@ fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, nl: &NeighbourList<D>, rul
                     None => ec4 * r_min,
                 };
                 // NormalOnly: fn = max(kn overlap, 0); the force on i is 0 - n fn.
-                *f = D::Vec::ZERO - n * (kn * overlap).max(0.0);
+                let fn_mag = kn * overlap;
+                *f = D::Vec::ZERO - n * if fn_mag > 0.0 { fn_mag } else { 0.0 };
             }
             peak
         })
@@ -251,6 +256,7 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
             .zip(out.t.par_chunks_mut(CHUNK))
             .zip(shear.par_chunks_mut(CHUNK))
             .enumerate()
+            .with_min_len(WALL_CHUNKS_PER_TASK)
             .map(|(c, ((fs, ts), sh))| {
                 let mut peak = OverlapPeak::default();
                 for m in 0..fs.len() {
@@ -263,6 +269,7 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
         out.f
             .par_chunks_mut(CHUNK)
             .enumerate()
+            .with_min_len(WALL_CHUNKS_PER_TASK)
             .map(|(c, fs)| {
                 let mut peak = OverlapPeak::default();
                 for (m, f) in fs.iter_mut().enumerate() {

@@ -48,9 +48,11 @@ pub fn local_damping<V: Linear>(f: V, v: V, alpha: f64) -> V {
     if alpha == 0.0 {
         return f;
     }
-    // sign(v) without branches: velocity signs flip unpredictably in a settling packing.
+    // sign(v) as a select of +-1 (copysign) or 0, without branches: velocity signs flip
+    // unpredictably in a settling packing. (A NaN velocity gives +-1, not 0: the guard stops
+    // such a step anyway.)
     f.map2(v, |fk, vk| {
-        let s = (vk > 0.0) as i32 as f64 - (vk < 0.0) as i32 as f64;
+        let s = if vk == 0.0 { 0.0 } else { 1.0f64.copysign(vk) };
         fk - alpha * fk.abs() * s
     })
 }
@@ -99,13 +101,20 @@ fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: 
     let (pf, pt, wf, wt) = (&pairs.f[..], &pairs.t[..], &wslots.f[..], &wslots.t[..]);
     let chunk = |c: usize, xs: &mut [D::Vec], vs: &mut [D::Vec], ws: &mut [D::Spin], us: &mut [f64]| {
         let mut st = MotionStats::default();
-        for m in 0..xs.len() {
-            let i = c * CH + m;
+        // The chunk's slices of every per-particle array, all of its length: indexing them by m
+        // needs no bounds check.
+        let (base, len) = (c * CH, xs.len());
+        let range = base..base + len;
+        let (masses, ims, iis, refs) = (&mass[range.clone()], &inv_mass[range.clone()], &inv_inertia[range.clone()], &nl.ref_pos[range]);
+        let (second_start, own_start, wall_start) =
+            (&nl.as_second_start[base..=base + len], &nl.pair_start[base..=base + len], &nl.wall_start[base..=base + len]);
+        let (vs, ws, us) = (&mut vs[..len], &mut ws[..if ROT { len } else { 0 }], &mut us[..if UB { len } else { 0 }]);
+        for m in 0..len {
+            let i = base + m;
             // Gather in pair order: pairs (a, i), a < i, where i receives -F, then i's own pairs.
-            let mut f = gravity * mass[i];
+            let mut f = gravity * masses[m];
             let mut t = D::Spin::ZERO;
-            let second = &nl.as_second[nl.as_second_start[i] as usize..nl.as_second_start[i + 1] as usize];
-            for &k in second {
+            for &k in &nl.as_second[second_start[m] as usize..second_start[m + 1] as usize] {
                 // SAFETY: as_second holds indices of `pairs`, and the slots have its length
                 // (asserted in `advance`).
                 let k = k as usize;
@@ -114,7 +123,7 @@ fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: 
                     t += unsafe { pt.get_unchecked(k) }.1;
                 }
             }
-            let own = nl.pair_start[i] as usize..nl.pair_start[i + 1] as usize;
+            let own = own_start[m] as usize..own_start[m + 1] as usize;
             for &fk in &pf[own.clone()] {
                 f += fk;
             }
@@ -123,7 +132,7 @@ fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: 
                     t += tk.0;
                 }
             }
-            let walls = nl.wall_start[i] as usize..nl.wall_start[i + 1] as usize;
+            let walls = wall_start[m] as usize..wall_start[m + 1] as usize;
             for &fk in &wf[walls.clone()] {
                 f += fk;
             }
@@ -132,7 +141,7 @@ fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: 
                     t += tk.0;
                 }
             }
-            let im = inv_mass[i];
+            let im = ims[m];
             if UB {
                 us[m] = if im > 0.0 { f.norm() } else { 0.0 };
             }
@@ -142,12 +151,12 @@ fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: 
                 *v += local_damping(f, v_now, alpha) * (im * dt);
                 *x += *v * dt;
             }
-            if ROT && inv_inertia[i] > 0.0 {
+            if ROT && iis[m] > 0.0 {
                 let w = &mut ws[m];
-                let w_now = *w + t * (0.5 * inv_inertia[i] * dt);
-                *w += local_damping(t, w_now, alpha) * (inv_inertia[i] * dt);
+                let w_now = *w + t * (0.5 * iis[m] * dt);
+                *w += local_damping(t, w_now, alpha) * (iis[m] * dt);
             }
-            let disp = (*x - nl.ref_pos[i]).norm_sq();
+            let disp = (*x - refs[m]).norm_sq();
             let speed = v.norm_sq();
             if !(x.all_finite() && v.all_finite()) && st.non_finite.is_none() {
                 st.non_finite = Some(i);

@@ -204,10 +204,11 @@ pub struct EquivRow {
     pub candidate_deposit_max_overlap: f64,
 }
 
-/// A recorded failure in `dir` for this same scene.
-fn recorded_failure(dir: &Path, toml: &str) -> Option<String> {
+/// A recorded failure in `dir` for this same scene (compared as a value, as `studies::holds`).
+fn recorded_failure(dir: &Path, s: &Scene) -> Option<String> {
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(dir.join("failed.json")).ok()?).ok()?;
-    (v["scene"].as_str() == Some(toml)).then(|| v["message"].as_str().unwrap_or("").to_string())
+    let recorded = Scene::from_toml(v["scene"].as_str()?).ok()?;
+    (&recorded == s).then(|| v["message"].as_str().unwrap_or("").to_string())
 }
 
 fn run_one(s: &Scene, dir: &Path, case: &str, protocol: &str) -> Result<RunRow> {
@@ -227,11 +228,11 @@ fn run_one(s: &Scene, dir: &Path, case: &str, protocol: &str) -> Result<RunRow> 
         deposit_max_overlap_fraction: f64::NAN,
         wall_seconds: f64::NAN,
     };
-    if let Some(msg) = recorded_failure(dir, &toml) {
+    if let Some(msg) = recorded_failure(dir, s) {
         row.failed = msg;
         return Ok(row);
     }
-    if !super::holds(dir, &toml) {
+    if !super::holds(dir, s) {
         match crate::protocol::prepare::prepare_on_current_pool(s, &Silent) {
             Ok(p) => crate::io::write_prepared(dir, &p)?,
             Err(e @ (BimixError::Unstable { .. } | BimixError::NotConverged { .. })) => {

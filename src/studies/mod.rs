@@ -18,16 +18,18 @@ pub fn small_packing(dir: &std::path::Path, monitor: &dyn crate::protocol::Monit
     prepared(&s, dir, monitor)
 }
 
-/// Whether `dir` holds a finished `prepare` of the scene whose TOML is `toml` (the cache key of
-/// every study: a changed scene is run again).
-pub fn holds(dir: &std::path::Path, toml: &str) -> bool {
-    dir.join("summary.json").exists() && std::fs::read_to_string(dir.join("scene.toml")).ok().as_deref() == Some(toml)
+/// Whether `dir` holds a finished `prepare` of scene `s` (the cache key of every study: a changed
+/// scene is run again). Scenes are compared as values, not as text: a file written before a field
+/// existed reads with that field's default, which is the behaviour it was made with.
+pub fn holds(dir: &std::path::Path, s: &crate::scene::Scene) -> bool {
+    dir.join("summary.json").exists()
+        && std::fs::read_to_string(dir.join("scene.toml")).ok().and_then(|t| crate::scene::Scene::from_toml(&t).ok()).as_ref() == Some(s)
 }
 
 /// `s` prepared into `dir` on the current rayon pool (all cores unless RAYON_NUM_THREADS says
 /// otherwise), unless `dir` already holds it.
 pub fn prepared(s: &crate::scene::Scene, dir: &std::path::Path, monitor: &dyn crate::protocol::Monitor) -> crate::error::Result<std::path::PathBuf> {
-    if holds(dir, &s.to_toml()) {
+    if holds(dir, s) {
         return Ok(dir.to_path_buf());
     }
     let p = crate::protocol::prepare::prepare_on_current_pool(s, monitor)?;

@@ -111,8 +111,7 @@ pub fn run(out: &Path, protocols: &[Protocol]) -> Result<Vec<StepAccount>> {
             let s = proto.apply(&base)?;
             let dir = out.join(&case).join(proto.slug());
             let trace_path = dir.join("trace.csv");
-            let toml = s.to_toml();
-            if !(super::holds(&dir, &toml) && trace_path.exists()) {
+            if !(super::holds(&dir, &s) && trace_path.exists()) {
                 let t = Trace::new(&Silent);
                 let p = crate::protocol::prepare::prepare_on_current_pool(&s, &t)?;
                 crate::io::write_trace(&trace_path, &t.take())?;

@@ -179,7 +179,7 @@ fn recorded_failure(dir: &Path, s: &Scene) -> Option<String> {
 fn sample(s: &Scene, dir: &Path, threads: usize, shear_case: Option<u32>, monitor: &dyn Monitor) -> Result<Sample> {
     let toml = s.to_toml();
     let failed = dir.join("failed.json");
-    if !super::holds(dir, &toml) {
+    if !super::holds(dir, s) {
         let p = match crate::protocol::prepare::prepare(s, threads, monitor) {
             Ok(p) => p,
             Err(e @ (BimixError::Unstable { .. } | BimixError::NotConverged { .. })) => {
