@@ -161,17 +161,19 @@ enum Cmd {
         case: CaseArgs,
     },
     /// The speed-accuracy chart: one case under a grid of method choices (timestep, tolerances,
-    /// stiffness, damping, skin, box, mass, threads), each against a converged reference
-    /// (OUT/tradeoff.csv, tradeoff_zl/porosity[/phi].png). Defaults: 2D alpha 2, P 50 %, B 24 mm.
+    /// stiffness, damping, skin, box, mass, threads, and the protocol's levers: deposition gravity,
+    /// servo wall speed, the legacy protocol), each against a converged reference
+    /// (OUT/tradeoff.csv, tradeoff_zl/porosity[/phi].png). Defaults: 2D alpha 2, P 50 %, B 40 mm.
     Tradeoff {
         #[command(flatten)]
         case: CaseArgs,
         /// Start from this scene file instead of the defaults.
         #[arg(long)]
         scene: Option<PathBuf>,
-        #[arg(long, default_value_t = 3)]
+        #[arg(long, default_value_t = 5)]
         seeds: u64,
-        /// Only these families (timestep, tolerance, stiffness, damping, skin, box, mass, threads).
+        /// Only these families (protocol, gravity, wall speed, timestep, tolerance, stiffness, damping,
+        /// skin, box, mass, threads).
         #[arg(long, value_delimiter = ',')]
         families: Vec<String>,
         /// Also shear each sample with this Table 2 case and compare phi_max.
@@ -489,9 +491,9 @@ fn run(cli: Cli) -> Result<()> {
                 case.dim = case.dim.or(Some(2));
                 case.alpha = case.alpha.or(Some(2.0));
                 case.p = case.p.or(Some(50.0));
-                case.box_mm = case.box_mm.or(Some(24.0));
+                case.box_mm = case.box_mm.or(Some(40.0));
             }
-            const FAMILIES: [&str; 8] = ["timestep", "tolerance", "stiffness", "damping", "skin", "box", "mass", "threads"];
+            const FAMILIES: [&str; 11] = ["protocol", "gravity", "wall speed", "timestep", "tolerance", "stiffness", "damping", "skin", "box", "mass", "threads"];
             for f in &families {
                 if !FAMILIES.contains(&f.as_str()) {
                     return Err(BimixError::invalid("--families", f, &format!("one of {}", FAMILIES.join(", "))));
@@ -529,8 +531,8 @@ fn run(cli: Cli) -> Result<()> {
             let bar = Bar::new();
             let res = (|| -> Result<()> {
                 crate::studies::stability::stability_map(&out.join("stability"), &bar)?;
-                let base = CaseArgs { dim: Some(2), alpha: Some(2.0), p: Some(50.0), box_mm: Some(24.0), kn: None, seed: None }.scene(None)?;
-                let t = crate::studies::tradeoff::TradeoffOptions { base, seeds: 3, families: vec![], shear_case: Some(2), peers: peers.clone(), out: out.join("tradeoff") };
+                let base = CaseArgs { dim: Some(2), alpha: Some(2.0), p: Some(50.0), box_mm: Some(40.0), kn: None, seed: None }.scene(None)?;
+                let t = crate::studies::tradeoff::TradeoffOptions { base, seeds: 5, families: vec![], shear_case: Some(2), peers: peers.clone(), out: out.join("tradeoff") };
                 crate::studies::tradeoff::tradeoff(&t, &bar)?;
                 if !peers.is_empty() {
                     let r = crate::bench::race::RaceOptions { scenes: crate::bench::race::default_scenes(), peers: peers.clone(), threads: vec![1, 2], steps: 2000, out: out.join("bench") };

@@ -150,16 +150,37 @@ impl<D: Dim> NeighbourList<D> {
         self.bin(pos);
         let skin = self.skin;
         let this = &*self;
-        let mut pairs: Vec<(u32, u32)> = (0..n)
+        // Search in fixed chunks of particles, one buffer per chunk; each pair is found once, by
+        // its larger member, as (min, max).
+        const SEARCH_CHUNK: usize = 512;
+        let found: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(SEARCH_CHUNK))
             .into_par_iter()
-            .with_min_len(256)
-            .flat_map_iter(|i| {
-                let mut out = Vec::new();
-                this.search(i, pos, radius, skin, &mut out);
-                out.into_iter()
+            .map(|c| {
+                let mut out = Vec::with_capacity(4 * SEARCH_CHUNK);
+                for i in c * SEARCH_CHUNK..((c + 1) * SEARCH_CHUNK).min(n) {
+                    this.search(i, pos, radius, skin, &mut out);
+                }
+                out
             })
             .collect();
-        pairs.par_sort_unstable();
+        // Sorted by (i, j) with a counting sort on i (the CSR of own pairs) and a sort of each
+        // particle's few j: the same list as a comparison sort, in linear time.
+        let mut pair_start = vec![0u32; n + 1];
+        for &(a, _) in found.iter().flatten() {
+            pair_start[a as usize + 1] += 1;
+        }
+        for i in 0..n {
+            pair_start[i + 1] += pair_start[i];
+        }
+        let mut fill = pair_start.clone();
+        let mut pairs = vec![(0u32, 0u32); pair_start[n] as usize];
+        for &(a, b) in found.iter().flatten() {
+            pairs[fill[a as usize] as usize] = (a, b);
+            fill[a as usize] += 1;
+        }
+        for i in 0..n {
+            pairs[pair_start[i] as usize..pair_start[i + 1] as usize].sort_unstable();
+        }
 
         // Carry tangential springs over by a merge join of the two sorted lists.
         let shear = if keep_history {
@@ -169,14 +190,11 @@ impl<D: Dim> NeighbourList<D> {
         };
 
         // Own pairs are runs of the sorted list; pairs as second member, in pair order.
-        let mut pair_start = vec![0u32; n + 1];
         let mut as_second_start = vec![0u32; n + 1];
-        for &(a, b) in &pairs {
-            pair_start[a as usize + 1] += 1;
+        for &(_, b) in &pairs {
             as_second_start[b as usize + 1] += 1;
         }
         for i in 0..n {
-            pair_start[i + 1] += pair_start[i];
             as_second_start[i + 1] += as_second_start[i];
         }
         let mut fill = as_second_start.clone();

@@ -61,7 +61,23 @@ pub fn reference(s: &mut Scene) {
 /// The grid. `families` empty = all; the Table 1 box only when the case has one.
 pub fn variants(base: &Scene, families: &[String]) -> Vec<Variant> {
     let mut v = vec![variant("default", "default", |_| {})];
-    for f in [0.1, 0.2, 0.5, 0.8] {
+    v.push(variant("protocol", "legacy protocol (bimix 0.1)", |s| {
+        more_steps(s, 3.0);
+        crate::studies::equivalence::legacy(s)
+    }));
+    for g in [1.0, 4.0, 64.0] {
+        v.push(variant("gravity", format!("deposit gravity x{g}"), move |s| {
+            more_steps(s, 1.0 + (s.deposit_gravity() / g).sqrt());
+            s.deposit.gravity_factor = crate::scene::GravityFactor::Fixed(g)
+        }));
+    }
+    for w in [0.05, 0.8] {
+        v.push(variant("wall speed", format!("servo wall speed {w} m/s"), move |s| {
+            more_steps(s, s.compress.max_wall_speed.value() / w);
+            s.compress.max_wall_speed = Quantity::new(w, "m/s")
+        }));
+    }
+    for f in [0.1, 0.3, 0.8] {
         v.push(variant("timestep", format!("dt {f}"), move |s| {
             more_steps(s, s.integration.dt_fraction / f);
             s.integration.dt_fraction = f;
