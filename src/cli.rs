@@ -185,10 +185,11 @@ enum Cmd {
         #[arg(long, default_value = "out/tradeoff")]
         out: PathBuf,
     },
-    /// Regenerate every method study: the stability map (OUT/stability), the speed-accuracy chart
-    /// (OUT/tradeoff, default case, 3 seeds, shear case 2, peers on the chart), the race against
-    /// the peers (OUT/bench/bench.json) and the scaling study (OUT/bench/scaling_t1, _t2). Each
-    /// part resumes from what is already there; about 1.5 h on 2 cores from nothing.
+    /// Regenerate every method study: the stability map (OUT/stability), where the steps go
+    /// (OUT/steps), the equivalence of the default protocol with the legacy one (OUT/equivalence,
+    /// 16 seeds), the speed-accuracy chart (OUT/tradeoff, 2D alpha 2 P 50 % B 40 mm, 5 seeds, shear
+    /// case 2, peers on the chart), the race against the peers (OUT/bench/bench.json) and the
+    /// scaling study (OUT/bench/scaling_t1, _t2). Each part resumes from what is already there.
     Methods {
         #[arg(long, default_value = "out/methods")]
         out: PathBuf,
@@ -531,6 +532,11 @@ fn run(cli: Cli) -> Result<()> {
             let bar = Bar::new();
             let res = (|| -> Result<()> {
                 crate::studies::stability::stability_map(&out.join("stability"), &bar)?;
+                use crate::studies::equivalence as eq;
+                let protocols = [eq::Protocol::parse("legacy")?, eq::Protocol::parse("default")?];
+                crate::studies::steps::run(&out.join("steps"), &protocols)?;
+                let [legacy, default] = protocols;
+                eq::run(&eq::Options { cases: eq::standard_cases(), baseline: legacy, candidates: vec![default], seeds: 16, jobs: 2, out: out.join("equivalence") })?;
                 let base = CaseArgs { dim: Some(2), alpha: Some(2.0), p: Some(50.0), box_mm: Some(40.0), kn: None, seed: None }.scene(None)?;
                 let t = crate::studies::tradeoff::TradeoffOptions { base, seeds: 5, families: vec![], shear_case: Some(2), peers: peers.clone(), out: out.join("tradeoff") };
                 crate::studies::tradeoff::tradeoff(&t, &bar)?;
@@ -545,7 +551,7 @@ fn run(cli: Cli) -> Result<()> {
             })();
             bar.0.finish_and_clear();
             res?;
-            println!("-> {}: stability/, tradeoff/, bench/bench.md, bench/scaling_t1/, bench/scaling_t2/", out.display());
+            println!("-> {}: stability/, steps/, equivalence/, tradeoff/, bench/bench.md, bench/scaling_t1/, bench/scaling_t2/", out.display());
         }
         Cmd::Equivalence { cases, baseline, candidate, seeds, jobs, out } => {
             use crate::studies::equivalence as eq;
