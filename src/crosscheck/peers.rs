@@ -48,6 +48,9 @@ pub fn locate_driver(code: Code, driver: Driver) -> Result<(PathBuf, PathBuf)> {
 /// The command line of `driver` for `code` on `threads` threads (YADE -j) or MPI ranks (LIGGGHTS).
 fn command(code: Code, driver: Driver, export: &Path, out: &Path, threads: usize, steps: u64) -> Result<(PathBuf, Command)> {
     let (exe, file) = locate_driver(code, driver)?;
+    // Absolute paths: the peer runs with its output folder as working directory.
+    let absolute = |p: &Path| std::path::absolute(p).map_err(|e| BimixError::io(p, e));
+    let (export, out, file) = (&absolute(export)?, &absolute(out)?, &absolute(&file)?);
     let cmd = match code {
         Code::Yade => {
             let mut c = Command::new(&exe);
@@ -87,7 +90,9 @@ fn run_logged(exe: &Path, mut cmd: Command, out: &Path, log: &Path) -> Result<f6
     std::fs::create_dir_all(out).map_err(|e| BimixError::io(out, e))?;
     let logf = std::fs::File::create(log).map_err(|e| BimixError::io(log, e))?;
     let errf = logf.try_clone().map_err(|e| BimixError::io(log, e))?;
-    cmd.env("OMP_NUM_THREADS", "1").stdin(Stdio::null()).stdout(logf).stderr(errf);
+    // The run's own folder is its working directory: whatever a peer writes beside its outputs
+    // (LIGGGHTS' restart_forced_*.data when it is signalled, YADE's history) stays there.
+    cmd.current_dir(out).env("OMP_NUM_THREADS", "1").stdin(Stdio::null()).stdout(logf).stderr(errf);
     let t0 = std::time::Instant::now();
     let status = cmd.status().map_err(|e| BimixError::External { code: exe.display().to_string(), detail: e.to_string() })?;
     let secs = t0.elapsed().as_secs_f64();
