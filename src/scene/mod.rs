@@ -349,7 +349,10 @@ impl Scene {
             compress: CompressSpec {
                 target_stress: Quantity::new(100.0, "kPa"),
                 servo_gain: 0.5,
-                max_wall_speed: Quantity::new(0.2, "m/s"),
+                // 0.2 m/s halves the compression's steps but overshoots force chains: at alpha 9.5,
+                // P 70 % (reduced box) 2 of 16 seeds then passed the 35 % overlap guard, which none
+                // did at 0.05 (README, "Where the steps go").
+                max_wall_speed: Quantity::new(0.05, "m/s"),
                 stress_tolerance: 0.01,
                 unbalanced_tolerance: 1e-3,
                 max_steps: 2_000_000,
