@@ -161,11 +161,18 @@ pub fn run_until<D: Dim>(
     monitor.stage(name);
     let start = sim.step;
     let mut last = String::new();
+    // An instability says in which stage, and where in it, it happened.
+    let in_stage = |e: BimixError, sim: &Simulation<D>| match e {
+        BimixError::Unstable { step, particle, what, advice } => {
+            BimixError::Unstable { step, particle, what: format!("in the {name} stage (its step {}): {what}", sim.step - start), advice }
+        }
+        e => e,
+    };
     while sim.step - start < max_steps {
         for _ in 1..interval {
-            sim.step(false)?;
+            sim.step(false).map_err(|e| in_stage(e, sim))?;
         }
-        sim.step(true)?;
+        sim.step(true).map_err(|e| in_stage(e, sim))?;
         let (ok, msg) = done(sim);
         monitor.tick(sim.step - start, &msg);
         if monitor.wants_probes() {
