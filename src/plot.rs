@@ -43,6 +43,33 @@ pub struct Chart {
     pub log_y: bool,
     /// Text beside points (x, y, text).
     pub labels: Vec<(f64, f64, String)>,
+    /// Where the legend goes (default: middle right).
+    pub legend_at: LegendAt,
+    /// Fixed x range (else from the data), and a number of x ticks (else plotters' choice).
+    pub x_range: Option<(f64, f64)>,
+    pub x_ticks: Option<usize>,
+}
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LegendAt {
+    #[default]
+    MiddleRight,
+    UpperLeft,
+    UpperRight,
+    LowerLeft,
+    LowerRight,
+}
+
+impl LegendAt {
+    fn position(self) -> SeriesLabelPosition {
+        match self {
+            LegendAt::MiddleRight => SeriesLabelPosition::MiddleRight,
+            LegendAt::UpperLeft => SeriesLabelPosition::UpperLeft,
+            LegendAt::UpperRight => SeriesLabelPosition::UpperRight,
+            LegendAt::LowerLeft => SeriesLabelPosition::LowerLeft,
+            LegendAt::LowerRight => SeriesLabelPosition::LowerRight,
+        }
+    }
 }
 
 const COLORS: [RGBColor; 8] = [
@@ -126,15 +153,22 @@ impl Chart {
     {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let (x0, x1, y0, y1) = self.bounds();
+        let (x0, x1) = self.x_range.unwrap_or((x0, x1));
+        // A tick within round-off of zero is zero (not "-1e-17").
+        let (xspan, yspan) = ((x1 - x0).abs(), (y1 - y0).abs());
+        let snap = |v: f64, span: f64| if v.abs() < 1e-9 * span { 0.0 } else { v };
         let mut b = ChartBuilder::on(&root);
         b.caption(&self.title, ("sans-serif", 22)).margin(14).x_label_area_size(44).y_label_area_size(60);
         macro_rules! body {
             ($chart:expr) => {{
                 let mut chart = $chart;
-                chart
-                    .configure_mesh()
-                    .x_label_formatter(&|v| tick(*v))
-                    .y_label_formatter(&|v| tick(*v))
+                let mut mesh = chart.configure_mesh();
+                if let Some(n) = self.x_ticks {
+                    mesh.x_labels(n);
+                }
+                mesh
+                    .x_label_formatter(&|v| tick(snap(*v, xspan)))
+                    .y_label_formatter(&|v| tick(snap(*v, yspan)))
                     .x_desc(self.x_label.as_str())
                     .y_desc(self.y_label.as_str())
                     .label_style(("sans-serif", 14))
@@ -143,11 +177,11 @@ impl Chart {
                 let grey = RGBColor(120, 120, 120);
                 let dark = RGBColor(70, 70, 70);
                 for (y, label) in &self.hlines {
-                    chart
-                        .draw_series(LineSeries::new(vec![(x0, *y), (x1, *y)], dark.stroke_width(2)))
-                        .map_err(|e| e.to_string())?
-                        .label(label.clone())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], dark.stroke_width(2)));
+                    let drawn = chart.draw_series(LineSeries::new(vec![(x0, *y), (x1, *y)], dark.stroke_width(2))).map_err(|e| e.to_string())?;
+                    // An unlabelled line (a zero line) stays out of the legend.
+                    if !label.is_empty() {
+                        drawn.label(label.clone()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], dark.stroke_width(2)));
+                    }
                 }
                 for (x, label) in &self.vlines {
                     chart
@@ -170,6 +204,15 @@ impl Chart {
                             chart
                                 .draw_series(LineSeries::new(vec![(p.0, lo), (p.0, p.1 + p.2)], c.stroke_width(1)))
                                 .map_err(|e| e.to_string())?;
+                            // Caps, on a linear x axis (a log axis has no constant width).
+                            if !self.log_x {
+                                let w = 0.006 * xspan;
+                                for yb in [lo, p.1 + p.2] {
+                                    chart
+                                        .draw_series(LineSeries::new(vec![(p.0 - w, yb), (p.0 + w, yb)], c.stroke_width(1)))
+                                        .map_err(|e| e.to_string())?;
+                                }
+                            }
                         }
                     }
                     let style = if s.hollow { c.stroke_width(2) } else { c.filled() };
@@ -189,6 +232,7 @@ impl Chart {
                 }
                 chart
                     .configure_series_labels()
+                    .position(self.legend_at.position())
                     .background_style(WHITE.mix(0.85))
                     .border_style(BLACK)
                     .label_font(("sans-serif", 13))

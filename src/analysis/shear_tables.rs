@@ -263,6 +263,7 @@ pub fn run_shear_tables(table: u32, scale: Scale, only: Option<&[f64]>, out: &Pa
             log_x: false,
             log_y: false,
             labels: vec![],
+            ..Default::default()
         }
         .save(&out.join(stem))?;
     }

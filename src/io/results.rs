@@ -165,6 +165,7 @@ fn shear_charts(dir: &Path, o: &crate::protocol::shear::ShearOutcome) -> Result<
         log_x: false,
         log_y: false,
         labels: vec![],
+        ..Default::default()
     }
     .save(&dir.join("shear_ratio"))?;
     Chart {
@@ -177,6 +178,7 @@ fn shear_charts(dir: &Path, o: &crate::protocol::shear::ShearOutcome) -> Result<
         log_x: false,
         log_y: false,
         labels: vec![],
+        ..Default::default()
     }
     .save(&dir.join("shear_dilatancy"))
 }

@@ -428,31 +428,50 @@ fn report(rows: &[EquivRow], runs: &[RunRow], o: &Options) -> String {
 }
 
 fn charts(out: &Path, rows: &[EquivRow]) -> Result<()> {
-    let mut cands: Vec<String> = rows.iter().map(|r| r.candidate.clone()).collect();
-    cands.dedup();
-    let mut cases: Vec<String> = rows.iter().map(|r| r.case.clone()).collect();
-    cases.sort();
-    cases.dedup();
-    for &(q, margin) in &MARGINS {
-        let mut chart = Chart {
-            title: format!("{q}: candidate - baseline, 90 % CI (margin +-{margin})"),
-            x_label: "candidate (see equivalence.md)".into(),
-            y_label: format!("d {q}"),
-            hlines: vec![(margin, format!("+{margin}")), (-margin, format!("-{margin}")), (0.0, String::new())],
-            ..Default::default()
-        };
-        for (ci, case) in cases.iter().enumerate() {
-            let pts: Vec<(f64, f64, f64)> = rows
-                .iter()
-                .filter(|r| &r.case == case && r.quantity == q && r.pairs > 1)
-                .map(|r| {
-                    let x = cands.iter().position(|c| c == &r.candidate).unwrap_or(0) as f64 + 1.0 + 0.12 * (ci as f64 - 1.0);
-                    (x, r.diff, 0.5 * (r.ci90_hi - r.ci90_lo))
-                })
-                .collect();
-            chart.series.push(Series { name: case.clone(), points: pts, line: false, hollow: false });
+    let mut cands: Vec<String> = vec![];
+    let mut cases: Vec<String> = vec![];
+    for r in rows {
+        if !cands.contains(&r.candidate) {
+            cands.push(r.candidate.clone());
         }
-        chart.save(&out.join(format!("equivalence_{q}")))?;
+        if !cases.contains(&r.case) {
+            cases.push(r.case.clone());
+        }
+    }
+    for &(q, margin) in &MARGINS {
+        // x: the case (1, 2, ...), candidates side by side; the margins as labelled lines.
+        let width = 0.5 / cands.len() as f64;
+        let x = |case: &str, cand: &str| {
+            let (ci, ki) = (cases.iter().position(|c| c == case).unwrap_or(0), cands.iter().position(|c| c == cand).unwrap_or(0));
+            ci as f64 + 1.0 + width * (ki as f64 - 0.5 * (cands.len() as f64 - 1.0))
+        };
+        let series = cands
+            .iter()
+            .map(|cand| Series {
+                name: cand.clone(),
+                points: rows.iter().filter(|r| &r.candidate == cand && r.quantity == q && r.pairs > 1).map(|r| (x(&r.case, cand), r.diff, 0.5 * (r.ci90_hi - r.ci90_lo))).collect(),
+                line: false,
+                hollow: false,
+            })
+            .collect();
+        let labels = rows
+            .iter()
+            .filter(|r| r.quantity == q && r.pairs > 1 && r.candidate == cands[0])
+            .map(|r| (x(&r.case, &r.candidate) + 0.04, r.diff, format!("{} ({}, {} seeds)", r.case, r.verdict.name(), r.pairs)))
+            .collect();
+        Chart {
+            title: format!("{q}: candidate - baseline, mean and 90 % CI over paired seeds"),
+            x_label: "case".into(),
+            y_label: format!("difference in {q}"),
+            series,
+            hlines: vec![(margin, format!("margin +{margin}")), (-margin, format!("margin -{margin}")), (0.0, String::new())],
+            labels,
+            legend_at: crate::plot::LegendAt::LowerRight,
+            x_range: Some((0.6, cases.len() as f64 + 0.9)),
+            x_ticks: Some(cases.len()),
+            ..Default::default()
+        }
+        .save(&out.join(format!("equivalence_{q}")))?;
     }
     Ok(())
 }

@@ -330,6 +330,7 @@ fn write(rows: &[MapRow], out: &Path) -> Result<()> {
             log_x,
             log_y: true,
             labels: vec![],
+            ..Default::default()
         }
         .save(&out.join(format!("stability_{family}")))?;
     }

@@ -71,7 +71,7 @@ pub fn variants(base: &Scene, families: &[String]) -> Vec<Variant> {
             s.deposit.gravity_factor = crate::scene::GravityFactor::Fixed(g)
         }));
     }
-    for w in [0.05, 0.8] {
+    for w in [0.0125, 0.2] {
         v.push(variant("wall speed", format!("servo wall speed {w} m/s"), move |s| {
             more_steps(s, s.compress.max_wall_speed.value() / w);
             s.compress.max_wall_speed = Quantity::new(w, "m/s")

@@ -123,6 +123,7 @@ pub fn charts(out: &Path, dim: u32, curves: &[(f64, Vec<CurvePoint>)]) -> Result
         log_x: false,
         log_y: false,
         labels: vec![],
+        ..Default::default()
     };
     zl.save(&out.join("zl_vs_p"))?;
     let por = Chart {
@@ -143,6 +144,7 @@ pub fn charts(out: &Path, dim: u32, curves: &[(f64, Vec<CurvePoint>)]) -> Result
         log_x: false,
         log_y: false,
         labels: vec![],
+        ..Default::default()
     };
     por.save(&out.join("porosity_vs_p"))?;
     let zp = Chart {
@@ -158,6 +160,7 @@ pub fn charts(out: &Path, dim: u32, curves: &[(f64, Vec<CurvePoint>)]) -> Result
         log_x: false,
         log_y: false,
         labels: vec![],
+        ..Default::default()
     };
     zp.save(&out.join("zl_vs_porosity"))
 }
