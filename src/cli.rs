@@ -203,7 +203,7 @@ enum Cmd {
     /// runs.csv, charts). A protocol: `legacy` (before the fewer-steps work) or `default`,
     /// optionally followed by `:field=value;field=value` (scene fields, as `bimix scene` shows).
     Equivalence {
-        /// Case labels or prefixes: 2d_a2_p50_b40, 2d_a9.5_p70_b64, 3d_a1.4_p50_b13 (default: all).
+        /// Case labels or prefixes: 2d_a2_p50_b40, 2d_a9.5_p70_b64, 3d_a1.4_p50_b13 (default: all), or any case written as {dim}d_a{alpha}_p{P}_b{box mm} (default scene).
         #[arg(long, value_delimiter = ',')]
         cases: Vec<String>,
         #[arg(long, default_value = "legacy")]

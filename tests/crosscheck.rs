@@ -56,13 +56,13 @@ fn offline(name: &str, spec: SweepSpec) {
 #[test]
 fn recorded_peers_agree_with_bimix_2d() {
     let s = bimix::crosscheck::scene(2, 2.0, Some(24.0), None, 1).unwrap();
-    offline("2d_alpha2_b24", SweepSpec::new(s, vec![0.0, 50.0, 100.0], 2).unwrap());
+    offline("2d_alpha2_b24", SweepSpec::new(s, vec![0.0, 50.0, 100.0], 4).unwrap());
 }
 
 #[test]
 fn recorded_peers_agree_with_bimix_3d() {
     let s = bimix::crosscheck::scene(3, 1.0, Some(6.0), None, 1).unwrap();
-    offline("3d_alpha1_b6", SweepSpec::new(s, vec![0.0, 50.0, 100.0], 2).unwrap());
+    offline("3d_alpha1_b6", SweepSpec::new(s, vec![0.0, 50.0, 100.0], 4).unwrap());
 }
 
 fn tiny_scene(dim: u32) -> bimix::scene::Scene {
@@ -117,37 +117,43 @@ fn yade_reads_back_what_bimix_exported() {
 }
 
 /// Same cloud, same dt, same law: YADE and bimix follow the same trajectory until round-off
-/// differences grow. Measured on this case: the largest distance is 0 after 4000 steps, 2e-15 m
-/// after 8000 (first impacts on the floor and between particles included), then grows
-/// exponentially as collisions amplify the round-off (2e-9 m at 9000, 3e-5 m at 15000): chaos,
-/// not a model difference. So: after 8000 steps every particle within 1e-12 m.
+/// differences grow. Measured on this case at dt = 0.3 of critical: the largest distance is 0
+/// after 4000 steps, 2e-15 m after 8000 (first impacts on the floor and between particles
+/// included), then grows exponentially as collisions amplify the round-off (2e-9 m at 9000, 3e-5 m
+/// at 15000): chaos, not a model difference. At the default dt = 0.5 the same physical time comes
+/// in fewer steps: 1e-19 m after 3000 steps, 7e-17 m after 4000 (2 contacts), 4e-8 m at 6000,
+/// 2e-5 m at 8000. So: every particle within 1e-12 m after 8000 steps at dt 0.3 and after 4000 at
+/// dt 0.5. (The probe steps under the real gravity: the deposition's gravity factor belongs to the
+/// deposit stage, not to these raw steps, in both codes.)
 #[test]
 fn yade_and_bimix_follow_the_same_early_trajectory() {
     if !peers_or_explain("yade_and_bimix_follow_the_same_early_trajectory") {
         return;
     }
-    let s = tiny_scene(2);
-    let dir = tempfile::tempdir().unwrap();
-    let ex = dir.path().join("export");
-    export_scene(&s, Code::Yade, &ex).unwrap();
-    let steps = 8000;
-    let out = dir.path().join("probe");
-    let driver = concat!(env!("CARGO_MANIFEST_DIR"), "/yade_scripts/prepare.py");
-    let o = Command::new("yade").args(["-n", "-x", driver]).arg(&ex).arg(&out).args(["--steps", &steps.to_string()]).output().unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let mut sim = bimix::protocol::build::build::<bimix::dim::D2>(&s).unwrap();
-    sim.run(steps).unwrap();
-    let touching = sim.contacts().len();
-    let mut r = csv::Reader::from_path(out.join("bodies.csv")).unwrap();
-    let mut worst: f64 = 0.0;
-    for (k, rec) in r.records().enumerate() {
-        let y: Vec<f64> = rec.unwrap().iter().map(|v| v.parse().unwrap()).collect();
-        let p = sim.particles.pos[k];
-        worst = worst.max(((y[4] - p.x).powi(2) + (y[5] - p.y).powi(2)).sqrt());
+    for (dt_fraction, steps) in [(0.3, 8000u64), (0.5, 4000)] {
+        let mut s = tiny_scene(2);
+        s.integration.dt_fraction = dt_fraction;
+        let dir = tempfile::tempdir().unwrap();
+        let ex = dir.path().join("export");
+        export_scene(&s, Code::Yade, &ex).unwrap();
+        let out = dir.path().join("probe");
+        let driver = concat!(env!("CARGO_MANIFEST_DIR"), "/yade_scripts/prepare.py");
+        let o = Command::new("yade").args(["-n", "-x", driver]).arg(&ex).arg(&out).args(["--steps", &steps.to_string()]).output().unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let mut sim = bimix::protocol::build::build::<bimix::dim::D2>(&s).unwrap();
+        sim.run(steps).unwrap();
+        let touching = sim.contacts().len();
+        let mut r = csv::Reader::from_path(out.join("bodies.csv")).unwrap();
+        let mut worst: f64 = 0.0;
+        for (k, rec) in r.records().enumerate() {
+            let y: Vec<f64> = rec.unwrap().iter().map(|v| v.parse().unwrap()).collect();
+            let p = sim.particles.pos[k];
+            worst = worst.max(((y[4] - p.x).powi(2) + (y[5] - p.y).powi(2)).sqrt());
+        }
+        eprintln!("dt {dt_fraction}, after {steps} steps: {touching} contacts, largest YADE-bimix distance {worst:.3e} m");
+        assert!(touching > 0, "the window must include impacts (dt {dt_fraction})");
+        assert!(worst < 1e-12, "trajectories differ by {worst} m after {steps} steps (dt {dt_fraction})");
     }
-    eprintln!("after {steps} steps: {touching} contacts, largest YADE-bimix distance {worst:.3e} m");
-    assert!(touching > 0, "the window must include impacts");
-    assert!(worst < 1e-12, "trajectories differ by {worst} m");
 }
 
 /// One tiny case through all three codes for real: each reaches the target stress and a dense

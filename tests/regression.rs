@@ -10,7 +10,8 @@ fn reduced_2d_sweep_matches_the_recorded_curve() {
     let recorded: Vec<CurvePoint> = csv::Reader::from_path(path).unwrap().deserialize().map(|r| r.unwrap()).collect();
     let mut s = Scene::default_for(2, 2.0, 0.0);
     s.box_.width = Quantity::new(24.0, "mm");
-    let spec = SweepSpec::new(s, vec![0.0, 30.0, 60.0, 100.0], 3).unwrap();
+    let seeds = recorded[0].seeds as u64;
+    let spec = SweepSpec::new(s, vec![0.0, 30.0, 60.0, 100.0], seeds).unwrap();
     let dir = tempfile::tempdir().unwrap();
     let now = mean_curve(&spec.run(dir.path(), 2, 1, "regression").unwrap());
     assert_eq!(now.len(), recorded.len());

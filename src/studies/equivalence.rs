@@ -47,6 +47,23 @@ pub fn standard_cases() -> Vec<Case> {
     vec![case("2d_a2_p50_b40", 6, 2.0, 50.0), case("2d_a9.5_p70_b64", 6, 9.5, 70.0), case("3d_a1.4_p50_b13", 7, 1.4, 50.0)]
 }
 
+/// Any other case, written as its label `{dim}d_a{alpha}_p{P}_b{box mm}`: the default scene of that
+/// mixture in that box (e.g. the regression gate's `2d_a2_p30_b24`).
+fn parse_case(label: &str) -> Option<Case> {
+    let parts: Vec<&str> = label.split('_').collect();
+    let [d, a, p, b] = parts.as_slice() else { return None };
+    let dim: u32 = d.strip_suffix('d')?.parse().ok().filter(|d| *d == 2 || *d == 3)?;
+    let num = |t: &str, prefix: char| t.strip_prefix(prefix)?.parse::<f64>().ok().filter(|x| x.is_finite() && *x >= 0.0);
+    let (alpha, p, b) = (num(a, 'a')?, num(p, 'p')?, num(b, 'b')?);
+    if alpha < 1.0 || p > 100.0 || b <= 0.0 {
+        return None;
+    }
+    let mut s = Scene::default_for(dim, alpha, p);
+    s.box_.width = Quantity::new(b, "mm");
+    s.validate().ok()?;
+    Some(Case { label: label.into(), scene: s })
+}
+
 /// Pick cases by label prefix (`2d_a2`, `3d`, ...); `all` or empty = every standard case.
 pub fn select_cases(names: &[String]) -> Result<Vec<Case>> {
     let all = standard_cases();
@@ -56,11 +73,18 @@ pub fn select_cases(names: &[String]) -> Result<Vec<Case>> {
     let mut out = vec![];
     for n in names {
         let hit: Vec<Case> = all.iter().filter(|c| c.label.starts_with(n.as_str())).cloned().collect();
-        if hit.is_empty() {
+        if !hit.is_empty() {
+            out.extend(hit);
+        } else if let Some(c) = parse_case(n) {
+            out.push(c);
+        } else {
             let labels: Vec<&str> = all.iter().map(|c| c.label.as_str()).collect();
-            return Err(BimixError::invalid("--cases", n, &format!("no case starts so; the cases are {}", labels.join(", "))));
+            return Err(BimixError::invalid(
+                "--cases",
+                n,
+                &format!("no case starts so and it is not of the form 2d_a2_p30_b24 (dim, alpha, P %, box mm); the standard cases are {}", labels.join(", ")),
+            ));
         }
-        out.extend(hit);
     }
     Ok(out)
 }
