@@ -253,12 +253,17 @@ impl Chart {
     /// Write `stem.png` and `stem.svg` (each atomically: drawn to a temporary name, then renamed).
     pub fn save(&self, stem: &Path) -> Result<()> {
         register();
-        let png = stem.with_extension("png");
-        let svg = stem.with_extension("svg");
+        // Appended, not `with_extension`: a stem like `trace_3d_alpha1.4_p50` has a dot of its own.
+        let with = |ext: &str| {
+            let mut name = stem.as_os_str().to_owned();
+            name.push(ext);
+            std::path::PathBuf::from(name)
+        };
+        let (png, svg) = (with(".png"), with(".svg"));
         if let Some(d) = stem.parent() {
             std::fs::create_dir_all(d).map_err(|e| BimixError::io(d, e))?;
         }
-        let tmp_png = stem.with_extension("tmp.png"); // the encoder picks the format from the extension
+        let tmp_png = with(".tmp.png"); // the encoder picks the format from the extension
         self.draw(BitMapBackend::new(&tmp_png, (900, 620)).into_drawing_area()).map_err(err(&png))?;
         std::fs::rename(&tmp_png, &png).map_err(|e| BimixError::io(&png, e))?;
         let mut text = String::new();

@@ -208,6 +208,10 @@ pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
     let mut s = String::new();
     let _ = writeln!(s, "# The race: particle-steps per second on the same settled scenes\n");
     let _ = writeln!(s, "Written by `bimix bench --vs yade,liggghts`; rows in bench.json. bimix / code = how many times faster bimix is on the same thread count; x2 = the code's own rate on 2 threads (ranks) over 1.\n");
+    let _ = writeln!(
+        s,
+        "Each peer at its best settings for these scenes: the box trimmed to the lid (`export_prepared_for_race`: no empty headroom for a domain decomposition to split); LIGGGHTS `processors * 1 1` in 2D and `* * 1` in 3D (ranks split the width the particles fill, so each of 2 ranks holds half of them), `newton off`, `neighbor SKIN bin`, `pair_style gran model hooke/stiffness` with `tangential no_history` for these frictionless scenes; YADE `-jT` (OpenMP threads), `InsertionSortCollider` with `verletDist` = the skin and `Law2_ScGeom_FrictPhys_CundallStrack` with friction 0; bimix `--threads T`. Timed: the stepping loop only, after 10 warm-up steps, walls fixed.\n"
+    );
     let _ = writeln!(s, "| scene | code | particles | steps | 1 thread | 2 threads | bimix / code (1) | bimix / code (2) | x2 | max displacement (m) |");
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
     let mut keys: Vec<(String, String)> = vec![];

@@ -40,6 +40,15 @@ pub struct ScalingRow {
     /// Heap bytes per particle (state, neighbour lists, pass buffers).
     #[serde(default)]
     pub bytes_per_particle: f64,
+    /// One neighbour-list rebuild of the final state, ms.
+    #[serde(default)]
+    pub rebuild_ms: f64,
+    /// The cost per particle-step with the rebuilds' time (count x rebuild_ms) taken out: what a
+    /// step costs at rest. The tiled packings are not quite at rest (the faces of the copies meet
+    /// at arbitrary offsets and the frictionless grains rearrange there), so the larger tilings
+    /// rebuild every 10-70 steps where a settled packing rebuilds every few thousand.
+    #[serde(default)]
+    pub ns_per_particle_step_between_rebuilds: f64,
 }
 
 /// The particles of a prepared folder repeated `k` times along every axis.
@@ -98,6 +107,8 @@ where
         max_displacement_m: r.max_displacement_m,
         rebuilds_per_kstep: 1e3 * r.rebuilds as f64 / steps as f64,
         bytes_per_particle: r.bytes_per_particle,
+        rebuild_ms: r.rebuild_ms,
+        ns_per_particle_step_between_rebuilds: 1e9 * (r.wall_seconds - r.rebuilds as f64 * r.rebuild_ms * 1e-3).max(0.0) / (r.particles as f64 * steps as f64),
     })
 }
 
@@ -142,12 +153,14 @@ pub fn scaling(out: &Path, scenes: &Path, threads: usize, monitor: &dyn Monitor)
 
 fn charts(rows: &[ScalingRow], out: &Path) -> Result<()> {
     use crate::plot::{Chart, Series};
-    let series = |study: &str, dim: u32, x: &dyn Fn(&ScalingRow) -> f64, name: String| Series {
+    let series_of = |study: &str, dim: u32, x: &dyn Fn(&ScalingRow) -> f64, y: &dyn Fn(&ScalingRow) -> f64, name: String, hollow: bool| Series {
         name,
-        points: rows.iter().filter(|r| r.study == study && r.dim == dim).map(|r| (x(r), r.ns_per_particle_step, 0.0)).collect(),
+        points: rows.iter().filter(|r| r.study == study && r.dim == dim).map(|r| (x(r), y(r), 0.0)).collect(),
         line: true,
-        hollow: false,
+        hollow,
     };
+    let series = |study: &str, dim: u32, x: &dyn Fn(&ScalingRow) -> f64, name: String| series_of(study, dim, x, &|r| r.ns_per_particle_step, name, false);
+    let at_rest = |dim: u32, name: String| series_of("n", dim, &|r| r.particles as f64, &|r| r.ns_per_particle_step_between_rebuilds, name, true);
     let t = rows.first().map_or(1, |r| r.threads);
     Chart {
         title: format!("Cost per particle-step against N ({t} thread(s))"),
@@ -155,9 +168,12 @@ fn charts(rows: &[ScalingRow], out: &Path) -> Result<()> {
         y_label: "ns per particle-step".into(),
         series: vec![
             series("n", 2, &|r| r.particles as f64, "2D alpha 2, P 50 % (tiled)".into()),
+            at_rest(2, "2D, rebuild time taken out".into()),
             series("n", 3, &|r| r.particles as f64, "3D alpha 1.4, P 50 % (tiled)".into()),
+            at_rest(3, "3D, rebuild time taken out".into()),
         ],
         log_x: true,
+        legend_at: crate::plot::LegendAt::UpperLeft,
         ..Default::default()
     }
     .save(&out.join("scaling_n"))?;

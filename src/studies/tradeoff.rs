@@ -77,6 +77,9 @@ pub fn variants(base: &Scene, families: &[String]) -> Vec<Variant> {
             s.compress.max_wall_speed = Quantity::new(w, "m/s")
         }));
     }
+    for d in [4.0, 16.0] {
+        v.push(variant("density scale", format!("compress density x{d}"), move |s| s.compress.density_scale = d));
+    }
     for f in [0.1, 0.3, 0.8] {
         v.push(variant("timestep", format!("dt {f}"), move |s| {
             more_steps(s, s.integration.dt_fraction / f);
