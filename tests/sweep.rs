@@ -1,4 +1,4 @@
-//! Sweeps: resume without recomputation, refuse a mismatched folder, case addressing.
+//! Sweeps: resume without recomputation, grow the seeds in place, refuse a mismatched folder, case addressing.
 
 use bimix::scene::{units::Quantity, Scene};
 use bimix::sweep::SweepSpec;
@@ -40,7 +40,16 @@ fn a_sweep_resumes_and_never_recomputes_a_finished_case() {
     let mut other = spec();
     other.scene.damping.local = 0.5;
     let e = other.run(dir.path(), 1, 1, "x").unwrap_err().to_string();
-    assert!(e.contains("different sweep"), "{e}");
+    assert!(e.contains("different sweep") && e.contains("scene"), "{e}");
+    // The same sweep with more seeds grows in place: the finished cases are reused, untouched.
+    let grown = SweepSpec { seeds: 3, ..spec() };
+    let all3 = grown.run(dir.path(), 2, 1, "grow").unwrap();
+    assert_eq!(all3.len(), 6);
+    assert_eq!(std::fs::metadata(&sum1).unwrap().modified().unwrap(), stamp, "finished case recomputed when growing");
+    assert_eq!(SweepSpec::load(dir.path()).unwrap().seeds, 3);
+    // ... but does not shrink (the curves would silently drop finished seeds).
+    let e = spec().run(dir.path(), 1, 1, "x").unwrap_err().to_string();
+    assert!(e.contains("seeds: 3 there, 2 asked"), "{e}");
 }
 
 #[test]

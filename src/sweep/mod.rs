@@ -85,13 +85,25 @@ impl SweepSpec {
             let old = std::fs::read_to_string(&path).map_err(|e| BimixError::io(&path, e))?;
             let old: SweepSpec = toml::from_str(&old)
                 .map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() })?;
-            if old != *self {
-                return Err(BimixError::Input {
-                    what: path.display().to_string(),
-                    detail: "this folder holds a different sweep (scene, P list or seeds differ); use another --out".into(),
-                });
+            if old == *self {
+                return Ok(());
             }
-            return Ok(());
+            // More seeds on the same scene and P list: the finished cases (named by P and seed)
+            // stay valid, so the sweep grows in place (a 1-seed table run becomes a 3-seed one).
+            if old.seeds < self.seeds && (SweepSpec { seeds: self.seeds, ..old.clone() }) == *self {
+                return write_atomic(&path, text.as_bytes());
+            }
+            let what = if old.scene != self.scene {
+                "scene".to_string()
+            } else if old.p_percent != self.p_percent {
+                "P list".to_string()
+            } else {
+                format!("seeds: {} there, {} asked; a sweep grows its seeds in place but does not shrink", old.seeds, self.seeds)
+            };
+            return Err(BimixError::Input {
+                what: path.display().to_string(),
+                detail: format!("this folder holds a different sweep ({what} differs); use another --out"),
+            });
         }
         write_atomic(&path, text.as_bytes())
     }
