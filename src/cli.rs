@@ -173,7 +173,7 @@ enum Cmd {
         #[arg(long, default_value_t = 5)]
         seeds: u64,
         /// Only these families (protocol, gravity, wall speed, timestep, tolerance, stiffness, damping,
-        /// skin, box, mass, threads).
+        /// skin, box, mass, threads, density scale).
         #[arg(long, value_delimiter = ',')]
         families: Vec<String>,
         /// Also shear each sample with this Table 2 case and compare phi_max.
