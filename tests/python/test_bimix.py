@@ -8,6 +8,7 @@ uses the Rust binary `target/release/bimix` (built by `cargo test --release` / `
 import json
 import math
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -108,6 +109,13 @@ def test_scene_round_trips_through_toml_and_keywords_override():
     assert (u.p, u.seed, u.alpha, u.box_mm) == (30, 9, 2.0, 24.0)
 
 
+def with_field(toml, name, value):
+    """The scene text with one field's value replaced (whatever the default is)."""
+    out, n = re.subn(rf"(?m)^{name} = .*$", f"{name} = {value}", toml)
+    assert n == 1, f"{name} not found once in the scene"
+    return out
+
+
 @pytest.mark.parametrize(
     "make, field",
     [
@@ -117,7 +125,7 @@ def test_scene_round_trips_through_toml_and_keywords_override():
         (lambda: bimix.Scene(2, alpha=2, p=150), "p_percent"),
         (lambda: bimix.Scene(2, alpha=2, p=50, box_mm=-3), "box"),
         (lambda: bimix.Scene(2, alpha=2, p=50, box_mm=12), "measure.clearance_large_diameters"),
-        (lambda: bimix.Scene(toml=small_2d().to_toml().replace("dt_fraction = 0.3", "dt_fraction = 5.0")),
+        (lambda: bimix.Scene(toml=with_field(small_2d().to_toml(), "dt_fraction", "5.0")),
          "integration.dt_fraction"),
         (lambda: bimix.Scene(toml="dim = 2\n[mixture]\nalpha = 'two'\n"), "mixture"),
     ],
