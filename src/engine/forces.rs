@@ -16,6 +16,16 @@ pub struct Slots<D: Dim> {
     pub t: Vec<(D::Spin, D::Spin)>,
 }
 
+impl<D: Dim> Slots<D> {
+    /// One slot per candidate; torque slots only for laws with torques.
+    fn fit(&mut self, len: usize, torques: bool) {
+        self.f.resize(len, D::Vec::ZERO);
+        if torques {
+            self.t.resize(len, (D::Spin::ZERO, D::Spin::ZERO));
+        }
+    }
+}
+
 /// The largest overlap seen, relative to the smaller radius, with where it happened.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct OverlapPeak {
@@ -50,10 +60,7 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
     out: &mut Slots<D>,
 ) -> OverlapPeak {
     let np = nl.pairs.len();
-    out.f.resize(np, D::Vec::ZERO);
-    if L::TANGENTIAL {
-        out.t.resize(np, (D::Spin::ZERO, D::Spin::ZERO));
-    }
+    out.fit(np, L::TANGENTIAL);
     let need_v = law.needs_velocity(model.viscous_ratio);
     if !L::TANGENTIAL && !need_v && model.viscous_ratio == 0.0 {
         return frictionless_pair_forces(p, nl, &model.stiffness, out);
@@ -202,10 +209,7 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
     out: &mut Slots<D>,
 ) -> OverlapPeak {
     let nw = nl.wall_pairs.len();
-    out.f.resize(nw, D::Vec::ZERO);
-    if L::TANGENTIAL {
-        out.t.resize(nw, (D::Spin::ZERO, D::Spin::ZERO));
-    }
+    out.fit(nw, L::TANGENTIAL);
     if L::TANGENTIAL {
         nl.wall_shear.resize(nw, D::Vec::ZERO);
     }
@@ -213,8 +217,6 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
     let mu = model.friction.get(ContactType::PW);
     let wp = &nl.wall_pairs;
     let walls_ro: &[Wall<D>] = walls;
-    let mut empty: Vec<D::Vec> = Vec::new();
-    let shear: &mut Vec<D::Vec> = if L::TANGENTIAL { &mut nl.wall_shear } else { &mut empty };
     let compute = |k: usize, shear: Option<&mut D::Vec>, f: &mut D::Vec, t: Option<&mut (D::Spin, D::Spin)>, peak: &mut OverlapPeak| {
         let (i, w) = (wp[k].0 as usize, wp[k].1 as usize);
         let wall = &walls_ro[w];
@@ -254,7 +256,7 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
         out.f
             .par_chunks_mut(CHUNK)
             .zip(out.t.par_chunks_mut(CHUNK))
-            .zip(shear.par_chunks_mut(CHUNK))
+            .zip(nl.wall_shear.par_chunks_mut(CHUNK))
             .enumerate()
             .with_min_len(WALL_CHUNKS_PER_TASK)
             .map(|(c, ((fs, ts), sh))| {

@@ -91,6 +91,20 @@ pub fn advance<D: Dim>(p: &mut Particles<D>, s: &Step<'_, D>, unbalanced: Option
     }
 }
 
+/// Add the slots `run` of a contiguous run owned by the particle: forces, and (ROT) the torques
+/// on the owner.
+#[inline(always)]
+fn add_run<D: Dim, const ROT: bool>(f: &mut D::Vec, t: &mut D::Spin, fs: &[D::Vec], ts: &[(D::Spin, D::Spin)], run: std::ops::Range<usize>) {
+    for &fk in &fs[run.clone()] {
+        *f += fk;
+    }
+    if ROT {
+        for tk in &ts[run] {
+            *t += tk.0;
+        }
+    }
+}
+
 /// The pass for one combination of rotations (ROT) and unbalanced-force output (UB), so that
 /// neither test is made per particle.
 fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: &Step<'_, D>, ub: &mut [f64]) -> MotionStats {
@@ -123,24 +137,9 @@ fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: 
                     t += unsafe { pt.get_unchecked(k) }.1;
                 }
             }
-            let own = own_start[m] as usize..own_start[m + 1] as usize;
-            for &fk in &pf[own.clone()] {
-                f += fk;
-            }
-            if ROT {
-                for tk in &pt[own] {
-                    t += tk.0;
-                }
-            }
-            let walls = wall_start[m] as usize..wall_start[m + 1] as usize;
-            for &fk in &wf[walls.clone()] {
-                f += fk;
-            }
-            if ROT {
-                for tk in &wt[walls] {
-                    t += tk.0;
-                }
-            }
+            // Then i's own pairs, then its walls: contiguous runs whose slots act on i as they are.
+            add_run::<D, ROT>(&mut f, &mut t, pf, pt, own_start[m] as usize..own_start[m + 1] as usize);
+            add_run::<D, ROT>(&mut f, &mut t, wf, wt, wall_start[m] as usize..wall_start[m + 1] as usize);
             let im = ims[m];
             if UB {
                 us[m] = if im > 0.0 { f.norm() } else { 0.0 };

@@ -165,19 +165,7 @@ impl<D: Dim> NeighbourList<D> {
             .collect();
         // Sorted by (i, j) with a counting sort on i (the CSR of own pairs) and a sort of each
         // particle's few j: the same list as a comparison sort, in linear time.
-        let mut pair_start = vec![0u32; n + 1];
-        for &(a, _) in found.iter().flatten() {
-            pair_start[a as usize + 1] += 1;
-        }
-        for i in 0..n {
-            pair_start[i + 1] += pair_start[i];
-        }
-        let mut fill = pair_start.clone();
-        let mut pairs = vec![(0u32, 0u32); pair_start[n] as usize];
-        for &(a, b) in found.iter().flatten() {
-            pairs[fill[a as usize] as usize] = (a, b);
-            fill[a as usize] += 1;
-        }
+        let (pair_start, mut pairs) = bucket(n, found.iter().flatten().map(|&(a, b)| (a, (a, b))));
         for i in 0..n {
             pairs[pair_start[i] as usize..pair_start[i + 1] as usize].sort_unstable();
         }
@@ -190,19 +178,7 @@ impl<D: Dim> NeighbourList<D> {
         };
 
         // Own pairs are runs of the sorted list; pairs as second member, in pair order.
-        let mut as_second_start = vec![0u32; n + 1];
-        for &(_, b) in &pairs {
-            as_second_start[b as usize + 1] += 1;
-        }
-        for i in 0..n {
-            as_second_start[i + 1] += as_second_start[i];
-        }
-        let mut fill = as_second_start.clone();
-        let mut as_second = vec![0u32; pairs.len()];
-        for (k, &(_, b)) in pairs.iter().enumerate() {
-            as_second[fill[b as usize] as usize] = k as u32;
-            fill[b as usize] += 1;
-        }
+        let (as_second_start, as_second) = bucket(n, pairs.iter().enumerate().map(|(k, &(_, b))| (b, k as u32)));
 
         // Wall candidates: every particle within reach of a wall it can touch.
         let mut wall_pairs = Vec::new();
@@ -354,6 +330,25 @@ impl<D: Dim> NeighbourList<D> {
 }
 
 /// Copy history from (old pairs, old values) onto new sorted pairs; absent pairs start at zero.
+/// A counting sort: `items` (key below `n`, value) grouped by key, keeping their order within a
+/// key; returns the CSR offsets (values of key i at start[i]..start[i + 1]) and the values.
+fn bucket<T: Copy + Default>(n: usize, items: impl Iterator<Item = (u32, T)> + Clone) -> (Vec<u32>, Vec<T>) {
+    let mut start = vec![0u32; n + 1];
+    for (key, _) in items.clone() {
+        start[key as usize + 1] += 1;
+    }
+    for i in 0..n {
+        start[i + 1] += start[i];
+    }
+    let mut fill = start.clone();
+    let mut out = vec![T::default(); start[n] as usize];
+    for (key, v) in items {
+        out[fill[key as usize] as usize] = v;
+        fill[key as usize] += 1;
+    }
+    (start, out)
+}
+
 fn carry<V: Linear>(old: &[(u32, u32)], old_v: &[V], new: &[(u32, u32)], had: bool) -> Vec<V> {
     let mut out = vec![V::ZERO; new.len()];
     if !had || old_v.len() != old.len() {
