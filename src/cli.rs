@@ -494,16 +494,16 @@ fn run(cli: Cli) -> Result<()> {
                 case.p = case.p.or(Some(50.0));
                 case.box_mm = case.box_mm.or(Some(40.0));
             }
-            const FAMILIES: [&str; 11] = ["protocol", "gravity", "wall speed", "timestep", "tolerance", "stiffness", "damping", "skin", "box", "mass", "threads"];
+            let base = case.scene(scene.as_ref())?;
+            let known = crate::studies::tradeoff::families(&base);
             for f in &families {
-                if !FAMILIES.contains(&f.as_str()) {
-                    return Err(BimixError::invalid("--families", f, &format!("one of {}", FAMILIES.join(", "))));
+                if !known.contains(&f.as_str()) {
+                    return Err(BimixError::invalid("--families", f, &format!("one of {}", known.join(", "))));
                 }
             }
             if let Some(c) = shear_case {
                 crate::protocol::shear::table2_case(c)?;
             }
-            let base = case.scene(scene.as_ref())?;
             let opts = crate::studies::tradeoff::TradeoffOptions { base, seeds, families, shear_case, peers: peer_codes(&peers, "--peers")?, out: out.clone() };
             let bar = Bar::new();
             let res = crate::studies::tradeoff::tradeoff(&opts, &bar);

@@ -1,11 +1,15 @@
 //! How the cost of a step grows with N and with alpha (`bimix bench --scaling`).
 //!
 //! N: a settled packing of ~1,000 particles is tiled k^dim times (copies side by side and stacked,
-//! in a box k times wider and taller, walls fixed): the tiles are settled packings whose faces met
-//! flat walls, so the copies touch with overlaps of the order of a wall contact's and the packing
-//! stays dense and at rest. That gives 10^3 to 10^5 particles without settling 10^5 particles, with
-//! the contact density of a real packing. Alpha: settled 2D packings of ~2,000 particles at alpha
-//! 1, 2 and 5, and 10,000 at 9.5 (P = 50 %). Each run has ~5e7 particle-steps, so small N is timed as well as large.
+//! in a box k times wider and taller, walls fixed): 10^3 to 10^6 particles without settling them,
+//! with the contact density of a real packing. The tiles' faces met flat walls, so the copies meet
+//! at arbitrary offsets and the frictionless grains there slide into each other's gaps: the tiled
+//! packing is not at rest (lists rebuilt every 10-70 steps, against every few thousand in a settled
+//! packing), which is why each row also reports the cost with the rebuilds' time taken out. Keep
+//! that in mind before reading the raw cost as a locality effect.
+//!
+//! Alpha: settled 2D packings of ~2,000 particles at alpha 1, 2 and 5, and 10,000 at 9.5 (P = 50 %).
+//! Each run has ~5e7 particle-steps, so small N is timed as well as large.
 
 use super::race::{settled_scene, RaceScene};
 use super::rate;

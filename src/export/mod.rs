@@ -34,10 +34,6 @@ pub struct WallSpec {
     pub position: f64,
 }
 
-fn one() -> f64 {
-    1.0
-}
-
 /// Everything a peer driver needs, in SI.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ExportSpec {
@@ -80,7 +76,7 @@ pub struct ExportSpec {
     pub deposit_max_floating_fraction: f64,
     pub deposit_max_steps: u64,
     /// Gravity during deposition / `gravity` (scene deposit.gravity_factor; 1 in older exports).
-    #[serde(default = "one")]
+    #[serde(default = "crate::scene::one")]
     pub deposit_gravity_factor: f64,
     pub compress_stress_tolerance: f64,
     pub compress_unbalanced_tolerance: f64,

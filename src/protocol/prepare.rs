@@ -14,10 +14,6 @@ use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 use std::time::Instant;
 
-fn one() -> f64 {
-    1.0
-}
-
 /// What `bimix prepare` reports in summary.json (SI units unless a name says otherwise).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Summary {
@@ -68,7 +64,7 @@ pub struct Summary {
     #[serde(default)]
     pub deposit_max_overlap_fraction: f64,
     /// Gravity during the deposition / integration.gravity, as resolved (deposit.gravity_factor).
-    #[serde(default = "one")]
+    #[serde(default = "crate::scene::one")]
     pub deposit_gravity_factor: f64,
     pub dt_s: f64,
     pub dt_critical_s: f64,

@@ -160,7 +160,8 @@ pub struct DepositSpec {
     pub max_gravity_factor: f64,
 }
 
-fn one() -> f64 {
+/// Serde default of the fields that were absent (= 1) in files written before them.
+pub(crate) fn one() -> f64 {
     1.0
 }
 fn impact_overlap() -> f64 {

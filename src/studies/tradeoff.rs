@@ -58,6 +58,17 @@ pub fn reference(s: &mut Scene) {
     s.compress.stress_tolerance *= 0.1;
 }
 
+/// The families of the grid (`--families` picks among these), in grid order.
+pub fn families(base: &Scene) -> Vec<&'static str> {
+    let mut out: Vec<&'static str> = vec![];
+    for v in variants(base, &[]) {
+        if v.family != "default" && !out.contains(&v.family) {
+            out.push(v.family);
+        }
+    }
+    out
+}
+
 /// The grid. `families` empty = all; the Table 1 box only when the case has one.
 pub fn variants(base: &Scene, families: &[String]) -> Vec<Variant> {
     let mut v = vec![variant("default", "default", |_| {})];
