@@ -5,7 +5,7 @@ use crate::dim::{D2, D3};
 use crate::error::{BimixError, Result};
 use crate::protocol::{prepare::prepare, Monitor};
 use crate::scene::{CaseOptions, Scene};
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::PathBuf;
 use std::time::Duration;
@@ -298,11 +298,51 @@ struct CaseArgs {
 impl CaseArgs {
     fn scene(&self, file: Option<&PathBuf>) -> Result<Scene> {
         let base = match file {
-            Some(f) => Some(Scene::from_toml(&std::fs::read_to_string(f).map_err(|e| BimixError::io(f, e))?)?),
+            Some(f) => Some(crate::io::read_text(f).and_then(|t| Scene::from_toml(&t)).map_err(|e| with_flag("--scene", e))?),
             None => None,
         };
         let case = CaseOptions { dim: self.dim, alpha: self.alpha, p_percent: self.p, box_mm: self.box_mm, kn: self.kn, seed: self.seed };
         Scene::for_case(base, &case, "--")
+    }
+}
+
+/// An error about the file or folder a flag named, said with the flag.
+fn with_flag(flag: &str, e: BimixError) -> BimixError {
+    BimixError::Input { what: format!("`{flag}`"), detail: e.to_string() }
+}
+
+/// An output folder must be a folder we can write: refuse a file (`--out /dev/null`) or an
+/// unwritable place before the run, not after it.
+fn check_out(flag: &str, dir: &std::path::Path) -> Result<()> {
+    let not_folder = |p: &std::path::Path| with_flag(flag, BimixError::Input { what: p.display().to_string(), detail: "exists and is not a folder".into() });
+    // The folder itself, or the nearest part of its path that exists (nothing is created here).
+    let mut probe = dir.to_path_buf();
+    while !probe.exists() {
+        match probe.parent() {
+            Some(p) if !p.as_os_str().is_empty() => probe = p.to_path_buf(),
+            _ => {
+                probe = PathBuf::from(".");
+                break;
+            }
+        }
+    }
+    if !probe.is_dir() {
+        return Err(not_folder(&probe));
+    }
+    tempfile::NamedTempFile::new_in(&probe).map(drop).map_err(|e| with_flag(flag, BimixError::io(&probe, e)))
+}
+
+impl Cmd {
+    /// The output folder a command writes into, with its flag.
+    fn out_dir(&self) -> Option<(&'static str, &PathBuf)> {
+        match self {
+            Cmd::Demo { out } | Cmd::Prepare { out, .. } | Cmd::Sweep { out, .. } | Cmd::Export { out, .. } => Some(("--out", out)),
+            Cmd::Tradeoff { out, .. } | Cmd::Methods { out, .. } | Cmd::Equivalence { out, .. } => Some(("--out", out)),
+            Cmd::Steps { out, .. } | Cmd::Stability { out } => Some(("--out", out)),
+            Cmd::Shear { out: Some(out), .. } | Cmd::Tables { out: Some(out), .. } | Cmd::Crosscheck { out: Some(out), .. } => Some(("--out", out)),
+            Cmd::Bench { dir, vs, scaling, .. } if !vs.is_empty() || *scaling => Some(("--dir", dir)),
+            _ => None,
+        }
     }
 }
 
@@ -343,21 +383,89 @@ impl Monitor for Bar {
     }
 }
 
+/// The parser, with every numeric flag taking a value that starts with a minus (`--dim -1`,
+/// `--alpha -inf`): the value's own check then refuses it and names the flag, where clap alone
+/// would read `-inf` as the unknown flag `-i`.
+fn command() -> clap::Command {
+    use std::any::TypeId;
+    let numbers = [TypeId::of::<f64>(), TypeId::of::<u32>(), TypeId::of::<u64>(), TypeId::of::<usize>()];
+    let numeric = move |a: &clap::Arg| {
+        let t = a.get_value_parser().type_id();
+        numbers.iter().any(|id| t == *id)
+    };
+    Cli::command().mut_subcommands(move |c| c.mut_args(|a| if numeric(&a) { a.allow_hyphen_values(true) } else { a }))
+}
+
+/// Parse `args` and check them as the command would before it runs anything (flags, the scene
+/// they make, bounds on threads and seeds), without running it: `Ok` with the scenes the command
+/// would run, or the message the command would print. The fuzz tests drive the CLI through this.
+pub fn check_args<I, T>(args: I) -> std::result::Result<Vec<Scene>, String>
+where
+    I: IntoIterator<Item = T>,
+    T: Into<std::ffi::OsString> + Clone,
+{
+    let cli = command().try_get_matches_from(args).and_then(|m| Cli::from_arg_matches(&m)).map_err(|e| e.to_string())?;
+    let cmd = cli.cmd.unwrap_or(Cmd::Demo { out: PathBuf::from("out/demo") });
+    let check = || -> Result<Vec<Scene>> {
+        if let Some((flag, dir)) = cmd.out_dir() {
+            check_out(flag, dir)?;
+        }
+        Ok(match &cmd {
+            Cmd::Prepare { case, threads, scene, .. } => {
+                crate::protocol::thread_pool(*threads, "--threads")?;
+                vec![case.scene(scene.as_ref())?]
+            }
+            Cmd::Scene { case } => vec![case.scene(None)?],
+            Cmd::Export { from: None, case, scene, .. } => vec![case.scene(scene.as_ref())?],
+            Cmd::Sweep { dim, alpha, p_list, box_mm, kn, seed, seeds, scene, jobs, threads, .. } => {
+                crate::protocol::thread_pool(*threads, "--threads")?;
+                crate::protocol::thread_pool(*jobs, "--jobs")?;
+                let case = CaseArgs { dim: *dim, alpha: *alpha, p: p_list.first().copied(), box_mm: *box_mm, kn: *kn, seed: *seed };
+                let spec = crate::sweep::SweepSpec::new(case.scene(scene.as_ref())?, p_list.clone(), *seeds)?;
+                vec![spec.scene]
+            }
+            Cmd::Bench { dim, alpha, n, from: None, vs, scaling: false, .. } if vs.is_empty() => vec![crate::bench::bench_scene(*dim, *alpha, *n)?],
+            Cmd::Crosscheck { dim, alpha, p_list, box_mm, kn, seed, seeds, codes, .. } => {
+                peer_codes(codes, "--codes")?;
+                let spec = crate::sweep::SweepSpec::new(crate::crosscheck::scene(*dim, *alpha, *box_mm, *kn, *seed)?, p_list.clone(), *seeds)?;
+                vec![spec.scene]
+            }
+            _ => vec![],
+        })
+    };
+    check().map_err(|e| e.to_string())
+}
+
 /// Parse `args` (the program name first) and run; returns the process exit code (0 ok, 2 error).
 pub fn main_with<I, T>(args: I) -> i32
 where
     I: IntoIterator<Item = T>,
     T: Into<std::ffi::OsString> + Clone,
 {
-    let cli = match Cli::try_parse_from(args) {
+    let parsed = command().try_get_matches_from(args).and_then(|m| Cli::from_arg_matches(&m));
+    let cli = match parsed {
         Ok(c) => c,
         Err(e) => {
             let _ = e.print();
             return if e.use_stderr() { 2 } else { 0 };
         }
     };
+    // Ctrl-C asks every stage to stop at its next check (the run then returns Interrupted); a
+    // second Ctrl-C is the default signal and ends the process at once. (In a process that
+    // already has a handler, e.g. Python's, keep that one.)
+    let _ = ctrlc::set_handler(|| {
+        if crate::protocol::stop_requested() {
+            std::process::exit(130);
+        }
+        eprintln!("\nstopping at the next check (Ctrl-C again to kill at once) ...");
+        crate::protocol::request_stop();
+    });
     match run(cli) {
         Ok(()) => 0,
+        Err(e @ BimixError::Interrupted { .. }) => {
+            eprintln!("{e}: stopped by Ctrl-C. Nothing half-written was left (each output is written whole, summary.json last); finished cases are kept, and the same command resumes.");
+            130
+        }
         Err(e) => {
             eprintln!("error: {e}");
             2
@@ -366,7 +474,11 @@ where
 }
 
 fn run(cli: Cli) -> Result<()> {
-    match cli.cmd.unwrap_or(Cmd::Demo { out: PathBuf::from("out/demo") }) {
+    let cmd = cli.cmd.unwrap_or(Cmd::Demo { out: PathBuf::from("out/demo") });
+    if let Some((flag, dir)) = cmd.out_dir() {
+        check_out(flag, dir)?;
+    }
+    match cmd {
         Cmd::Demo { out } => {
             for (dim, alpha, b) in [(2u32, 2.0, Some(40.0)), (3, 1.4, None)] {
                 let case = CaseArgs { dim: Some(dim), alpha: Some(alpha), p: Some(50.0), box_mm: b, kn: None, seed: None };
@@ -619,7 +731,7 @@ fn run(cli: Cli) -> Result<()> {
                     bench_sim::<D3>(&crate::protocol::load::load_prepared(&dir)?.1, steps, uniform_grid)?
                 }
             } else {
-                let s = crate::bench::bench_scene(dim, alpha, n);
+                let s = crate::bench::bench_scene(dim, alpha, n)?;
                 eprintln!("settling a {dim}D packing of ~{n} particles (alpha {alpha}) ...");
                 if dim == 2 {
                     bench_sim::<D2>(&crate::bench::settled::<D2>(&s)?, steps, uniform_grid)?

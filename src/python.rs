@@ -112,7 +112,7 @@ impl PyScene {
             (Some(_), Some(_)) => return Err(PyValueError::new_err("give either toml= or file=, not both")),
             (Some(t), None) => Some(Scene::from_toml(t).map_err(to_py)?),
             (None, Some(f)) => {
-                let t = std::fs::read_to_string(&f).map_err(|e| to_py(BimixError::io(&f, e)))?;
+                let t = crate::io::read_text(&f).map_err(to_py)?;
                 Some(Scene::from_toml(&t).map_err(to_py)?)
             }
             (None, None) => None,

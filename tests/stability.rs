@@ -63,8 +63,20 @@ fn divergence_past_the_limit_is_caught_not_integrated() {
 fn too_soft_a_stiffness_for_the_stress_is_caught() {
     let mut s = Scene::default_for(2, 1.0, 50.0);
     s.box_.width = Quantity::new(15.0, "mm");
+    // Far too soft (a typical contact at 100 kPa would overlap by 40 radii): refused before the run.
     s.material.kn = Quantity::new(2e4, "N/m");
     s.material.ks = Quantity::new(2e4, "N/m");
+    match prepare(&s, 1, &Silent) {
+        Err(BimixError::Invalid { field, why, .. }) => {
+            assert_eq!(field, "material.kn");
+            assert!(why.contains("too soft") && why.contains("compress.target_stress"), "{why}");
+        }
+        other => panic!("expected a refusal, got {:?}", other.map(|p| p.summary)),
+    }
+    // A tenth of the paper's: a typical contact stays below the guard (0.27 of a radius), the
+    // force chains do not (x2.5-3.5, the stability map): the run's overlap guard catches it.
+    s.material.kn = Quantity::new(1.5e6, "N/m");
+    s.material.ks = Quantity::new(1.5e6, "N/m");
     match prepare(&s, 1, &Silent) {
         Err(BimixError::Unstable { what, advice, .. }) => {
             assert!(what.contains("overlap"), "{what}");

@@ -11,28 +11,36 @@ pub mod scaling;
 
 use crate::dim::{Dim, Linear};
 use crate::engine::Simulation;
-use crate::error::Result;
+use crate::error::{BimixError, Result};
 use crate::protocol::{build::build, compress::compress, deposit::deposit, Silent};
 use crate::scene::{CountRule, Scene};
 use serde::Serialize;
 use std::time::Instant;
 
-/// A scene of about `n` particles (P = 50 %, fill rule) in a box sized to hold them.
-pub fn bench_scene(dim: u32, alpha: f64, n: usize) -> Scene {
+/// A scene of about `n` particles (P = 50 %, fill rule) in a box sized to hold them. The
+/// arguments are the CLI's `--dim`, `--alpha` and `--n`, and errors name those flags.
+pub fn bench_scene(dim: u32, alpha: f64, n: usize) -> Result<Scene> {
+    if dim != 2 && dim != 3 {
+        return Err(BimixError::invalid("--dim", dim, "must be 2 or 3"));
+    }
+    if !(alpha.is_finite() && (1.0..=20.0).contains(&alpha)) {
+        return Err(BimixError::invalid("--alpha", alpha, "the size ratio must lie in [1, 20]"));
+    }
+    if !(10..=crate::scene::MAX_PARTICLES).contains(&n) {
+        return Err(BimixError::invalid("--n", n, &format!("the particle count must lie in [10, {:.0e}]", crate::scene::MAX_PARTICLES as f64)));
+    }
     let mut s = Scene::default_for(dim, alpha, 50.0);
     s.mixture.count_rule = CountRule::Fill;
     s.mixture.n_total = n;
     // Box side so that n particles fill it at the fill fraction: solve with a probe plan.
-    let probe = crate::mixture::MixturePlan::from_scene(&{
-        let mut t = s.clone();
-        t.mixture.n_total = 0;
-        t
-    })
-    .expect("default scene is valid");
+    let mut probe = s.clone();
+    probe.mixture.n_total = 0;
+    let probe = crate::mixture::MixturePlan::from_scene(&probe)?;
     let n0 = (probe.n_small + probe.n_large) as f64;
     let b = s.box_.width.value() * (n as f64 / n0).powf(1.0 / dim as f64);
     s.box_.width = crate::scene::units::Quantity::new((b * 1e3 * 10.0).round() / 10.0, "mm");
-    s
+    s.validate()?;
+    Ok(s)
 }
 
 pub fn settled<D: Dim>(s: &Scene) -> Result<Simulation<D>> {

@@ -34,12 +34,12 @@ impl RaceScene {
     /// In 3D the contact-modulus rule (kn = 4 Ec R_min) is replaced by its value for two small
     /// spheres as a per-particle constant (4e4 N/m, 2e4 per contact): the peers take one
     /// stiffness per contact type, and the race must run the same model in all three codes.
-    pub fn scene(&self) -> Scene {
-        let mut s = bench_scene(self.dim, self.alpha, self.n);
+    pub fn scene(&self) -> Result<Scene> {
+        let mut s = bench_scene(self.dim, self.alpha, self.n)?;
         if self.dim == 3 {
             s.override_with(&crate::scene::Overrides { kn: Some(4e4), ..Default::default() });
         }
-        s
+        Ok(s)
     }
 }
 
@@ -86,7 +86,7 @@ fn code_name(c: Code) -> &'static str {
 
 /// The settled scene's `prepare` folder, made (on 2 threads) unless a matching one is there.
 pub fn settled_scene(rs: &RaceScene, out: &Path, monitor: &dyn Monitor) -> Result<PathBuf> {
-    crate::studies::prepared(&rs.scene(), &out.join("scenes").join(&rs.name), monitor)
+    crate::studies::prepared(&rs.scene()?, &out.join("scenes").join(&rs.name), monitor)
 }
 
 /// bimix on the prepared folder, walls fixed, for each thread count; the thread counts must give
@@ -147,7 +147,7 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
     for rs in &o.scenes {
         monitor.stage(&rs.name);
         // Rows are kept by scene name: a scene settled anew (its definition changed) voids them.
-        let was_settled = crate::studies::holds(&o.out.join("scenes").join(&rs.name), &rs.scene());
+        let was_settled = crate::studies::holds(&o.out.join("scenes").join(&rs.name), &rs.scene()?);
         let dir = settled_scene(rs, &o.out, monitor)?;
         if !was_settled {
             rows.retain(|r| r.scene != rs.name);

@@ -14,3 +14,12 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     tmp.persist(path).map_err(|e| BimixError::io(path, e.error))?;
     Ok(())
 }
+
+/// Read a text file; a file that is not UTF-8 is refused with the byte offset of the first bad byte.
+pub fn read_text(path: &Path) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|e| BimixError::io(path, e))?;
+    String::from_utf8(bytes).map_err(|e| BimixError::Input {
+        what: path.display().to_string(),
+        detail: format!("is not UTF-8 text: invalid byte 0x{:02x} at byte offset {}", e.as_bytes()[e.utf8_error().valid_up_to()], e.utf8_error().valid_up_to()),
+    })
+}

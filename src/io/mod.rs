@@ -4,5 +4,5 @@ pub mod atomic;
 pub mod results;
 pub mod vtk;
 
-pub use atomic::write_atomic;
+pub use atomic::{read_text, write_atomic};
 pub use results::{read_contacts, read_particles, read_shear_summary, read_summary, write_prepared, write_shear, write_trace, ParticleRow};

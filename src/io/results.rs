@@ -128,7 +128,7 @@ pub fn read_contacts(path: &Path) -> Result<Vec<ContactRecord>> {
 }
 
 pub fn read_summary(path: &Path) -> Result<Summary> {
-    let text = std::fs::read_to_string(path).map_err(|e| BimixError::io(path, e))?;
+    let text = super::read_text(path)?;
     serde_json::from_str(&text).map_err(|e| input_err(path, e))
 }
 
@@ -142,7 +142,7 @@ pub fn write_shear(dir: &Path, o: &crate::protocol::shear::ShearOutcome) -> Resu
 
 /// Read a shear summary.json.
 pub fn read_shear_summary(path: &Path) -> Result<crate::protocol::shear::ShearSummary> {
-    let text = std::fs::read_to_string(path).map_err(|e| BimixError::io(path, e))?;
+    let text = super::read_text(path)?;
     serde_json::from_str(&text).map_err(|e| input_err(path, e))
 }
 

@@ -40,6 +40,17 @@ fn moment(a: f64, b: f64, k: i32) -> f64 {
     (b.powi(k + 1) - a.powi(k + 1)) / ((k + 1) as f64 * (b - a))
 }
 
+/// Mean solid measure (area in 2D, volume in 3D) of a ball whose diameter is uniform in
+/// dn (1 +- deviation).
+pub fn mean_measure(dim: u32, dn: f64, deviation: f64) -> f64 {
+    let e = moment(dn * (1.0 - deviation), dn * (1.0 + deviation), dim as i32);
+    if dim == 2 {
+        std::f64::consts::PI / 4.0 * e
+    } else {
+        std::f64::consts::PI / 6.0 * e
+    }
+}
+
 #[derive(Clone, Debug)]
 pub struct MixturePlan {
     pub n_small: usize,
@@ -56,15 +67,7 @@ impl MixturePlan {
         let d = s.dim as i32;
         let ds = m.d_small.value();
         let dl = m.alpha * ds;
-        let measure = |dn: f64| {
-            let e = moment(dn * (1.0 - m.deviation), dn * (1.0 + m.deviation), d);
-            if d == 2 {
-                std::f64::consts::PI / 4.0 * e
-            } else {
-                std::f64::consts::PI / 6.0 * e
-            }
-        };
-        let (a_s, a_l) = (measure(ds), measure(dl));
+        let (a_s, a_l) = (mean_measure(s.dim, ds, m.deviation), mean_measure(s.dim, dl, m.deviation));
         let p = m.p_percent / 100.0;
         let b = s.box_.width.value();
         let n_total = if m.n_total > 0 {

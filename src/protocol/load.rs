@@ -13,15 +13,33 @@ use std::path::Path;
 
 pub fn load_scene(dir: &Path) -> Result<Scene> {
     let path = dir.join("scene.toml");
-    let text = std::fs::read_to_string(&path).map_err(|e| BimixError::io(&path, e))?;
-    Scene::from_toml(&text)
+    let text = crate::io::read_text(&path)?;
+    Scene::from_toml(&text).map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() })
 }
 
 /// The prepared assembly at rest in its box, top wall at the measured height, servo holding the
 /// scene's target stress.
 pub fn load_prepared<D: Dim>(dir: &Path) -> Result<(Scene, Simulation<D>)> {
-    let summary = read_summary(&dir.join("summary.json"))?;
-    load_at_height::<D>(dir, summary.sample_height_mm * 1e-3)
+    let path = dir.join("summary.json");
+    let summary = read_summary(&path)?;
+    let bad = |field: &str, detail: String| BimixError::Input { what: format!("{} field `{field}`", path.display()), detail };
+    if !(summary.sample_height_mm.is_finite() && summary.sample_height_mm > 0.0) {
+        return Err(bad("sample_height_mm", format!("{} is not a positive length", summary.sample_height_mm)));
+    }
+    let (s, sim) = load_at_height::<D>(dir, summary.sample_height_mm * 1e-3)?;
+    let b = s.box_.width.value() * 1e3;
+    if !((summary.box_mm - b).abs() <= 1e-9 * b) {
+        return Err(bad("box_mm", format!("{} differs from the scene's box.width ({b} mm)", summary.box_mm)));
+    }
+    let n_large = sim.particles.kind.iter().filter(|&&k| k == Kind::Large).count();
+    let n_small = sim.particles.len() - n_large;
+    if (summary.n_small, summary.n_large) != (n_small, n_large) {
+        return Err(bad(
+            "n_small, n_large",
+            format!("{} and {} do not match particles.csv ({n_small} small, {n_large} large)", summary.n_small, summary.n_large),
+        ));
+    }
+    Ok((s, sim))
 }
 
 /// The particles of `dir/particles.csv` in the box of `dir/scene.toml`, top wall at `height`.
@@ -31,8 +49,62 @@ pub fn load_at_height<D: Dim>(dir: &Path, height: f64) -> Result<(Scene, Simulat
         return Err(BimixError::Input { what: dir.display().to_string(), detail: format!("holds a {}D scene", s.dim) });
     }
     let rows = read_particles(&dir.join("particles.csv"))?;
+    check_rows(&dir.join("particles.csv"), &s, &rows, height)?;
     let sim = simulation_from_rows::<D>(&s, &rows, s.box_.width.value(), height)?;
     Ok((s, sim))
+}
+
+/// A prepared assembly must be one the scene could have made: ids 0..n once each, radii from the
+/// scene's size classes, every particle inside the box below the top wall (up to the overlap the
+/// guard allows), and a top wall resting on the sample, not far above it.
+fn check_rows(path: &Path, s: &Scene, rows: &[crate::io::ParticleRow], height: f64) -> Result<()> {
+    let bad = |row: usize, detail: String| BimixError::Input { what: format!("{} row {row}", path.display()), detail };
+    if rows.len() < 2 {
+        return Err(BimixError::Input { what: path.display().to_string(), detail: format!("holds {} particles; a sample has at least 2", rows.len()) });
+    }
+    if rows.len() > crate::scene::MAX_PARTICLES {
+        return Err(BimixError::Input { what: path.display().to_string(), detail: format!("holds {} particles, more than the limit {}", rows.len(), crate::scene::MAX_PARTICLES) });
+    }
+    let m = &s.mixture;
+    let ds = m.d_small.value();
+    let (r_lo, r_hi) = (0.5 * ds * (1.0 - m.deviation) * 0.999, 0.5 * m.alpha * ds * (1.0 + m.deviation) * 1.001);
+    let width = s.box_.width.value();
+    let h_coord = s.dim as usize - 1;
+    let mut seen = vec![false; rows.len()];
+    let mut top: f64 = 0.0;
+    for (k, r) in rows.iter().enumerate() {
+        let line = k + 1;
+        if r.id >= rows.len() || std::mem::replace(&mut seen[r.id], true) {
+            return Err(bad(line, format!("field `id`: {} is {} (ids are 0..{} once each)", r.id, if r.id >= rows.len() { "out of range" } else { "a duplicate" }, rows.len() - 1)));
+        }
+        if !(r_lo..=r_hi).contains(&r.radius) {
+            return Err(bad(
+                line,
+                format!("field `radius`: {:.4e} m is outside the scene's sizes ({:.4e} to {:.4e} m)", r.radius, r_lo, r_hi),
+            ));
+        }
+        let c = [r.x, r.y, r.z.unwrap_or(0.0)];
+        let slack = s.guard.max_overlap_fraction * r.radius;
+        for (axis, &x) in c.iter().enumerate().take(s.dim as usize) {
+            let hi = if axis == h_coord { height } else { width };
+            if !(x - r.radius >= -slack && x + r.radius <= hi + slack) {
+                let name = ["x", "y", "z"][axis];
+                return Err(bad(
+                    line,
+                    format!("field `{name}`: {x:.4e} m puts the particle (radius {:.3e} m) outside the box [0, {hi:.4e}] m", r.radius),
+                ));
+            }
+        }
+        top = top.max(c[h_coord] + r.radius);
+    }
+    // A top wall well above the sample holds no stress: a prepared sample touches it.
+    if height > top + 2.0 * r_hi * 2.0 {
+        return Err(BimixError::Input {
+            what: path.display().to_string(),
+            detail: format!("the top wall height (summary.json `sample_height_mm`, or run.json `sample_height_m`) {:.4e} m is far above the highest particle top ({top:.4e} m): not a compressed sample", height),
+        });
+    }
+    Ok(())
 }
 
 /// The particles `rows` in a box `width` wide (square in 3D) with its top wall at `height`, with
@@ -87,7 +159,7 @@ pub struct PeerRun {
 /// contacts are found geometrically from the positions (overlap > 0), the same rule for every code.
 pub fn measure_peer(dir: &Path) -> Result<crate::protocol::prepare::Summary> {
     let path = dir.join("run.json");
-    let text = std::fs::read_to_string(&path).map_err(|e| BimixError::io(&path, e))?;
+    let text = crate::io::read_text(&path)?;
     let run: PeerRun = serde_json::from_str(&text).map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() })?;
     let s = load_scene(dir)?;
     if !dir.join("particles.csv").exists() && dir.join("atoms.dump").exists() {

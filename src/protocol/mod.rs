@@ -17,6 +17,10 @@ use serde::{Deserialize, Serialize};
 
 /// A rayon pool of `threads` workers (0 = one per core); `field` names the option in errors.
 pub fn thread_pool(threads: usize, field: &str) -> Result<rayon::ThreadPool> {
+    const MAX_THREADS: usize = 1024;
+    if threads > MAX_THREADS {
+        return Err(BimixError::invalid(field, threads, &format!("at most {MAX_THREADS} (0 = one per core)")));
+    }
     rayon::ThreadPoolBuilder::new().num_threads(threads).build().map_err(|e| BimixError::invalid(field, threads, &e.to_string()))
 }
 
@@ -54,9 +58,21 @@ pub trait Monitor: Sync {
     /// What a stage's criteria saw at one check (`bimix prepare --trace` records these).
     fn probe(&self, _probe: &Probe) {}
     /// Polled at every convergence check: true stops the stage with `BimixError::Interrupted`.
+    /// By default, whether the process was asked to stop ([`request_stop`], Ctrl-C on the CLI).
     fn cancelled(&self) -> bool {
-        false
+        stop_requested()
     }
+}
+
+static STOP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Ask every running stage to stop at its next check (the CLI's Ctrl-C handler calls this).
+pub fn request_stop() {
+    STOP.store(true, std::sync::atomic::Ordering::SeqCst);
+}
+
+pub fn stop_requested() -> bool {
+    STOP.load(std::sync::atomic::Ordering::SeqCst)
 }
 
 pub struct Silent;

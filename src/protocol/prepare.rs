@@ -178,13 +178,14 @@ pub fn measure<D: Dim>(
     let dl = s.mixture.alpha * s.mixture.d_small.value();
     let clearance = s.measure.clearance_large_diameters * dl;
     let radius = 0.5 * width.min(height) - clearance;
-    if radius < 0.5 * dl {
+    // The same rule as the scene's check before the run, with the sample's final height.
+    if radius < dl {
         return Err(BimixError::invalid(
             "measure.clearance_large_diameters",
             s.measure.clearance_large_diameters,
             &format!(
-                "leaves a measurement ball of radius {:.2} mm in a {:.1} x {:.1} mm sample, smaller than a large \
-                 particle; enlarge box.width or lower the clearance",
+                "leaves a measurement ball of radius {:.2} mm in a {:.1} x {:.1} mm sample, less than one large \
+                 diameter; enlarge box.width or lower the clearance",
                 radius * 1e3,
                 width * 1e3,
                 height * 1e3

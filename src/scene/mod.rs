@@ -5,6 +5,9 @@
 
 pub mod patch;
 pub mod units;
+mod validate;
+
+pub use validate::MAX_PARTICLES;
 
 use crate::error::{BimixError, Result};
 use crate::mixture::table1;
@@ -379,8 +382,16 @@ impl Scene {
     pub fn from_toml(text: &str) -> Result<Scene> {
         let de = toml::Deserializer::parse(text).map_err(|e| BimixError::SceneParse(e.to_string()))?;
         let scene: Scene = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            BimixError::SceneParse(format!("field `{path}`: {}", e.into_inner()))
+            let mut path = e.path().to_string();
+            let inner = e.into_inner();
+            let message = inner.message().to_string();
+            // A key missing inside a section: name it in full (`shear.displacement_fraction`).
+            if let Some(key) = message.strip_prefix("missing field `").and_then(|m| m.strip_suffix('`')) {
+                path = if path == "." || path.is_empty() { key.to_string() } else { format!("{path}.{key}") };
+                return BimixError::SceneParse(format!("field `{path}` is missing"));
+            }
+            let at = inner.span().map(|r| format!(" (byte {} of the file)", r.start)).unwrap_or_default();
+            BimixError::SceneParse(format!("field `{path}`: {message}{at}"))
         })?;
         scene.validate()?;
         Ok(scene)
@@ -405,136 +416,6 @@ impl Scene {
             out.push('\n');
         }
         out
-    }
-
-    /// Check every value a run depends on; the error names the field and the value.
-    pub fn validate(&self) -> Result<()> {
-        fn pos(field: &str, v: f64) -> Result<()> {
-            if v.is_finite() && v > 0.0 { Ok(()) } else { Err(bad(field, v, "must be a positive number")) }
-        }
-        fn frac(field: &str, v: f64, lo: f64, hi: f64) -> Result<()> {
-            if v.is_finite() && v >= lo && v <= hi {
-                Ok(())
-            } else {
-                Err(bad(field, v, &format!("must lie in [{lo}, {hi}]")))
-            }
-        }
-        if self.dim != 2 && self.dim != 3 {
-            return Err(bad("dim", self.dim, "must be 2 (disks) or 3 (spheres)"));
-        }
-        let m = &self.mixture;
-        if !(m.alpha.is_finite() && m.alpha >= 1.0) {
-            return Err(bad("mixture.alpha", m.alpha, "the size ratio DL/DS must be a number >= 1"));
-        }
-        frac("mixture.p_percent", m.p_percent, 0.0, 100.0)?;
-        pos("mixture.d_small", m.d_small.value())?;
-        frac("mixture.deviation", m.deviation, 0.0, 0.5)?;
-        frac("mixture.fill_fraction", m.fill_fraction, 0.05, 2.0)?;
-        if m.count_rule == CountRule::Table1 && (self.dim != 2 || table1::box_mm(m.alpha).is_none()) {
-            return Err(bad(
-                "mixture.count_rule",
-                "table1",
-                "Table 1 gives counts for 2D and alpha in {1, 2, 5, 9.5} only; use \"fill\"",
-            ));
-        }
-        let dmax = m.alpha * m.d_small.value() * (1.0 + m.deviation);
-        pos("box.width", self.box_.width.value())?;
-        if self.box_.width.value() < 3.0 * dmax {
-            return Err(bad(
-                "box.width",
-                self.box_.width.text(),
-                &format!("is less than 3 large diameters ({:.3} mm); the box cannot hold a sample", 3e3 * dmax),
-            ));
-        }
-        frac("box.generation_fraction", self.box_.generation_fraction, 0.01, 0.5)?;
-        let mt = &self.material;
-        pos("material.density", mt.density.value())?;
-        pos("material.kn", mt.kn.value())?;
-        pos("material.ks", mt.ks.value())?;
-        pos("material.contact_modulus", mt.contact_modulus.value())?;
-        pos("material.kn_ks_ratio", mt.kn_ks_ratio)?;
-        pos("material.wall_kn", mt.wall_kn.value())?;
-        pos("material.wall_ks", mt.wall_ks.value())?;
-        if self.dim == 3 && mt.mass == MassSpec::Disk {
-            return Err(bad("material.mass", "disk", "3D particles are spheres; use \"sphere\""));
-        }
-        for (f, v) in [
-            ("friction.ll", self.friction.ll),
-            ("friction.ls", self.friction.ls),
-            ("friction.ss", self.friction.ss),
-            ("friction.wall", self.friction.wall),
-        ] {
-            frac(f, v, 0.0, 10.0)?;
-        }
-        frac("damping.local", self.damping.local, 0.0, 0.99)?;
-        frac("damping.viscous_ratio", self.damping.viscous_ratio, 0.0, 1.0)?;
-        pos("integration.dt_fraction", self.integration.dt_fraction)?;
-        frac("integration.skin_fraction", self.integration.skin_fraction, 0.0, 2.0)?;
-        if !self.integration.gravity.value().is_finite() || self.integration.gravity.value() < 0.0 {
-            return Err(bad("integration.gravity", self.integration.gravity.text(), "must be >= 0"));
-        }
-        if self.integration.check_interval == 0 {
-            return Err(bad("integration.check_interval", 0, "must be at least 1"));
-        }
-        pos("deposit.unbalanced_tolerance", self.deposit.unbalanced_tolerance)?;
-        frac("deposit.max_floating_fraction", self.deposit.max_floating_fraction, 0.0, 1.0)?;
-        if let GravityFactor::Fixed(g) = self.deposit.gravity_factor {
-            frac("deposit.gravity_factor", g, 1e-3, 1e4)?;
-        }
-        frac("deposit.impact_overlap", self.deposit.impact_overlap, 1e-6, 1.0)?;
-        frac("deposit.max_gravity_factor", self.deposit.max_gravity_factor, 1.0, 1e4)?;
-        pos("compress.target_stress", self.compress.target_stress.value())?;
-        // The servo multiplies the stress error by about (1 - gain) per step: 2 or more diverges.
-        if !(self.compress.servo_gain > 0.0 && self.compress.servo_gain < 2.0) {
-            return Err(bad(
-                "compress.servo_gain",
-                self.compress.servo_gain,
-                "must be in (0, 2): the servo multiplies the stress error by about 1 - gain each step, so 2 or more oscillates with growing amplitude",
-            ));
-        }
-        pos("compress.max_wall_speed", self.compress.max_wall_speed.value())?;
-        pos("compress.stress_tolerance", self.compress.stress_tolerance)?;
-        pos("compress.unbalanced_tolerance", self.compress.unbalanced_tolerance)?;
-        frac("compress.density_scale", self.compress.density_scale, 1.0, 1e8)?;
-        frac("measure.clearance_large_diameters", self.measure.clearance_large_diameters, 0.0, 100.0)?;
-        // Refuse before the run a circle that cannot fit (the sample is about as high as wide; the
-        // exact check with the final height follows the compression).
-        let dl = self.mixture.alpha * self.mixture.d_small.value();
-        let radius = 0.5 * self.box_.width.value() - self.measure.clearance_large_diameters * dl;
-        if radius < 0.5 * dl {
-            return Err(bad(
-                "measure.clearance_large_diameters",
-                self.measure.clearance_large_diameters,
-                &format!(
-                    "leaves no measurement circle in a {:.1} mm box (radius {:.2} mm < DL/2 = {:.2} mm): \
-                     B must exceed {:.1} mm, or lower the clearance",
-                    self.box_.width.value() * 1e3,
-                    radius * 1e3,
-                    0.5 * dl * 1e3,
-                    (2.0 * self.measure.clearance_large_diameters + 1.0) * dl * 1e3
-                ),
-            ));
-        }
-        pos("guard.max_dt_fraction", self.guard.max_dt_fraction)?;
-        if self.integration.dt_fraction > self.guard.max_dt_fraction {
-            return Err(bad(
-                "integration.dt_fraction",
-                self.integration.dt_fraction,
-                &format!(
-                    "is past the stability limit (guard.max_dt_fraction = {} x the critical estimate \
-                     sqrt(m_min/k_max)); 0.3 is the tested default",
-                    self.guard.max_dt_fraction
-                ),
-            ));
-        }
-        pos("guard.max_overlap_fraction", self.guard.max_overlap_fraction)?;
-        pos("guard.max_speed", self.guard.max_speed.value())?;
-        pos("shear.speed", self.shear.speed.value())?;
-        frac("shear.displacement_fraction", self.shear.displacement_fraction, 1e-6, 0.5)?;
-        frac("shear.split_fraction", self.shear.split_fraction, 0.05, 0.95)?;
-        pos("shear.record_every", self.shear.record_every.value())?;
-        pos("shear.max_inertial_number", self.shear.max_inertial_number)?;
-        Ok(())
     }
 
     /// Apply the `prepare` flags on top of this scene. `kn` replaces the stiffness rule by a
@@ -690,7 +571,23 @@ impl Scene {
             }
         };
         s.override_with(&Overrides { alpha: c.alpha, p_percent: c.p_percent, box_mm: c.box_mm, kn: c.kn, seed: c.seed });
-        s.validate()?;
+        s.validate().map_err(|e| match e {
+            // A field the caller set by an option: name the option as they wrote it.
+            BimixError::Invalid { field, value, why } => {
+                let given = [
+                    ("mixture.alpha", "alpha", c.alpha.is_some()),
+                    ("mixture.p_percent", "p", c.p_percent.is_some()),
+                    ("box.width", "box-mm", c.box_mm.is_some()),
+                    ("material.kn", "kn", c.kn.is_some()),
+                ];
+                let option = if prefix.is_empty() { |o: &str| o.replace('-', "_") } else { |o: &str| o.to_string() };
+                match given.iter().find(|(f, _, set)| *set && *f == field) {
+                    Some((f, o, _)) => BimixError::Invalid { field: format!("{prefix}{} ({f})", option(o)), value, why },
+                    None => BimixError::Invalid { field, value, why },
+                }
+            }
+            e => e,
+        })?;
         Ok(s)
     }
 }

@@ -36,6 +36,9 @@ pub struct Case {
 
 impl SweepSpec {
     pub fn new(scene: Scene, p_percent: Vec<f64>, seeds: u64) -> Result<Self> {
+        // A sweep lists its cases up front: bound it before anything is allocated.
+        const MAX_SEEDS: u64 = 10_000;
+        const MAX_CASES: u64 = 100_000;
         if p_percent.is_empty() {
             return Err(BimixError::invalid("--p", "(empty)", "give at least one P"));
         }
@@ -46,6 +49,16 @@ impl SweepSpec {
         }
         if seeds == 0 {
             return Err(BimixError::invalid("--seeds", 0, "need at least one seed"));
+        }
+        if seeds > MAX_SEEDS {
+            return Err(BimixError::invalid("--seeds", seeds, &format!("at most {MAX_SEEDS} seeds per P")));
+        }
+        if p_percent.len() as u64 * seeds > MAX_CASES {
+            return Err(BimixError::invalid(
+                "--seeds",
+                seeds,
+                &format!("{} P values x {seeds} seeds is more than {MAX_CASES} cases in one sweep", p_percent.len()),
+            ));
         }
         let mut p = p_percent;
         p.sort_by(|a, b| a.partial_cmp(b).unwrap());
@@ -164,6 +177,9 @@ impl SweepSpec {
         self.claim(out)?;
         let cases = self.cases();
         let done = cases.iter().filter(|c| self.finished(out, c).ok().flatten().is_some()).count();
+        if done > 0 {
+            eprintln!("{label}: reusing {done} of {} cases already finished in {}", cases.len(), out.display());
+        }
         let bar = ProgressBar::new(cases.len() as u64);
         bar.set_style(
             ProgressStyle::with_template("{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} cases (eta {eta}) {msg}").unwrap(),
