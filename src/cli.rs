@@ -149,6 +149,10 @@ enum Cmd {
         jobs: usize,
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Run nothing: judge the runs recorded in DIR/crosscheck_runs.csv again (verdicts,
+        /// crosscheck.md, charts), e.g. a recorded folder under reference/crosscheck/.
+        #[arg(long)]
+        rejudge: Option<PathBuf>,
     },
     /// Measure a peer code's result folder (particles.csv, run.json, scene.toml) -> summary.json.
     Measure {
@@ -499,15 +503,28 @@ fn run(cli: Cli) -> Result<()> {
             };
             println!("exported {} particles for {:?} -> {}", spec.n_particles, to, out.display());
         }
-        Cmd::Crosscheck { dim, alpha, p_list, box_mm, kn, seed, seeds, codes, jobs, out } => {
+        Cmd::Crosscheck { rejudge: Some(dir), dim, alpha, .. } => {
+            let rows = crate::crosscheck::read_rows(&dir.join("crosscheck_runs.csv"))?;
+            let v = crate::crosscheck::write_judgement(&dir, &rows, &format!("{dim}D alpha {alpha}"), dim)?;
+            print!("{}", std::fs::read_to_string(dir.join("crosscheck.md")).unwrap_or_default());
+            println!("-> {} ({} comparisons)", dir.join("crosscheck.csv").display(), v.len());
+        }
+        Cmd::Crosscheck { dim, alpha, p_list, box_mm, kn, seed, seeds, codes, jobs, out, rejudge: None } => {
             let list = peer_codes(&codes, "--codes")?;
             let s = crate::crosscheck::scene(dim, alpha, box_mm, kn, seed)?;
             let spec = crate::sweep::SweepSpec::new(s, p_list, seeds)?;
             let out = out.unwrap_or_else(|| crate::crosscheck::default_out(dim, alpha));
             let (_, v) = crate::crosscheck::run(&spec, &out, &list, jobs)?;
             print!("{}", std::fs::read_to_string(out.join("crosscheck.md")).unwrap_or_default());
-            let outside = v.iter().filter(|x| !x.within).count();
-            println!("-> {} ({} of {} comparisons outside tolerance)", out.join("crosscheck.md").display(), outside, v.len());
+            let n = |k: crate::stats::Verdict| v.iter().filter(|x| x.verdict == k).count();
+            println!(
+                "-> {}, crosscheck.csv ({} comparisons: {} agree, {} differ, {} inconclusive)",
+                out.join("crosscheck.md").display(),
+                v.len(),
+                n(crate::stats::Verdict::Agree),
+                n(crate::stats::Verdict::Differ),
+                n(crate::stats::Verdict::Inconclusive)
+            );
         }
         Cmd::Shear { from, case, displacement_mm, threads, out } => {
             let out = out.unwrap_or_else(|| from.join(format!("shear_case{case}")));

@@ -35,9 +35,24 @@ pub fn reference_dir() -> PathBuf {
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("reference"))
 }
 
+/// The paper's tables, compiled in, for a bimix installed without its source tree (pip).
+const TABLES: [(&str, &str); 7] = [
+    ("table1.toml", include_str!("../reference/paper/table1.toml")),
+    ("table2.toml", include_str!("../reference/paper/table2.toml")),
+    ("table3.toml", include_str!("../reference/paper/table3.toml")),
+    ("table4.toml", include_str!("../reference/paper/table4.toml")),
+    ("table5.toml", include_str!("../reference/paper/table5.toml")),
+    ("table6.toml", include_str!("../reference/paper/table6.toml")),
+    ("table7.toml", include_str!("../reference/paper/table7.toml")),
+];
+
 fn load<T: for<'de> Deserialize<'de>>(name: &str) -> Result<T> {
     let path = reference_dir().join("paper").join(name);
-    let text = std::fs::read_to_string(&path).map_err(|e| BimixError::io(&path, e))?;
+    let embedded = TABLES.iter().find(|(n, _)| *n == name).map(|(_, t)| t.to_string());
+    let text = match (path.is_file(), embedded) {
+        (false, Some(t)) if std::env::var_os("BIMIX_REFERENCE").is_none() => t,
+        _ => std::fs::read_to_string(&path).map_err(|e| BimixError::io(&path, e))?,
+    };
     toml::from_str(&text).map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() })
 }
 

@@ -6,6 +6,7 @@
 //! BIMIX_REQUIRE_PEERS=1 they fail.
 
 use bimix::crosscheck::{read_rows, verdicts, Row};
+use bimix::stats::Verdict;
 use bimix::export::{export_scene, Code};
 use bimix::sweep::SweepSpec;
 use std::path::Path;
@@ -33,12 +34,16 @@ fn peers_or_explain(test: &str) -> bool {
     false
 }
 
-/// Recorded peer runs (reference/crosscheck/*/crosscheck.csv) against bimix's current results for
-/// the same cases: every P within tolerance (seed-mean difference vs 3 sqrt(2/n) pooled spread,
-/// floors 0.005 porosity and 0.1 ZL).
+/// Recorded peer runs (reference/crosscheck/*/crosscheck_runs.csv) against bimix's current results
+/// for the same cases, judged by the equivalence test (90 % interval of peer - bimix against +-0.005
+/// porosity, +-0.1 ZL and Z): no comparison may come out `differ`, and the ones the recording
+/// decided as `agree` (recorded crosscheck.csv) must still agree.
 fn offline(name: &str, spec: SweepSpec) {
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("reference/crosscheck").join(name);
-    let recorded = read_rows(&dir.join("crosscheck.csv")).unwrap();
+    let recorded = read_rows(&dir.join("crosscheck_runs.csv")).unwrap();
+    let mut judged = csv::Reader::from_path(dir.join("crosscheck.csv")).unwrap();
+    let agreed: Vec<bimix::crosscheck::Verdict> =
+        judged.deserialize().map(|r| r.unwrap()).filter(|v: &bimix::crosscheck::Verdict| v.verdict == Verdict::Agree).collect();
     let out = tempfile::tempdir().unwrap();
     spec.claim(out.path()).unwrap();
     let mut rows: Vec<Row> = recorded.iter().filter(|r| r.code != "bimix").cloned().collect();
@@ -50,7 +55,11 @@ fn offline(name: &str, spec: SweepSpec) {
     assert!(v.len() >= 2 * spec.p_percent.len(), "both peers at every P: {}", v.len());
     let report = bimix::crosscheck::report(&rows, &v, name);
     eprintln!("{report}");
-    assert!(v.iter().all(|x| x.within), "outside tolerance:\n{report}");
+    assert!(v.iter().all(|x| x.verdict != Verdict::Differ), "a peer differs from bimix:\n{report}");
+    for a in &agreed {
+        let now = v.iter().find(|x| x.p_percent == a.p_percent && x.code == a.code && x.quantity == a.quantity).unwrap();
+        assert_eq!(now.verdict, Verdict::Agree, "P {} {} {}: agreed when recorded, now {:?}\n{report}", a.p_percent, a.code, a.quantity, now.verdict);
+    }
 }
 
 #[test]
@@ -161,25 +170,37 @@ fn yade_and_bimix_follow_the_same_early_trajectory() {
     }
 }
 
-/// One tiny case through all three codes for real: each reaches the target stress and a dense
-/// frictionless packing, measured by bimix's code.
+/// One small case through all three codes for real, judged by the equivalence test: 2D alpha 1,
+/// P 50 %, B 12 mm (~140 disks), 12 seeds per code. Each run reaches the target stress and a dense
+/// frictionless packing; Z must come out `agree` with both peers (measured here: 90 % intervals
+/// [-0.05, +0.03] and [-0.04, +0.06] against +-0.1, so 12 seeds are enough), and nothing may
+/// `differ`. Porosity in this box's 2 mm circle spreads by 0.013-0.018 per seed, too much to
+/// decide +-0.005 with 12 seeds: it stays `inconclusive` (the report gives the seeds it would take).
 #[test]
-fn live_three_code_run_on_a_tiny_case() {
-    if !peers_or_explain("live_three_code_run_on_a_tiny_case") {
+fn live_three_code_equivalence_on_a_small_case() {
+    if !peers_or_explain("live_three_code_equivalence_on_a_small_case") {
         return;
     }
     let s = tiny_scene(2);
-    let spec = SweepSpec::new(s, vec![50.0], 1).unwrap();
+    let spec = SweepSpec::new(s, vec![50.0], 12).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let (rows, v) = bimix::crosscheck::run(&spec, dir.path(), &[Code::Yade, Code::Liggghts], 3).unwrap();
-    assert_eq!(rows.len(), 3);
+    let (rows, v) = bimix::crosscheck::run(&spec, dir.path(), &[Code::Yade, Code::Liggghts], 2).unwrap();
+    assert_eq!(rows.len(), 36);
     for r in &rows {
         assert!((r.stress_top_pa - 1e5).abs() < 2e3, "{}: stress {}", r.code, r.stress_top_pa);
         assert!(r.z > 3.5 && r.z < 4.6, "{}: Z {}", r.code, r.z);
         assert!(r.porosity > 0.07 && r.porosity < 0.22, "{}: porosity {}", r.code, r.porosity);
     }
-    assert_eq!(v.len(), 2);
-    for f in ["crosscheck.csv", "crosscheck.md", "crosscheck_zl_vs_p.png", "crosscheck_porosity_vs_p.svg"] {
+    assert_eq!(v.len(), 6, "two peers x porosity, ZL, Z");
+    let report = std::fs::read_to_string(dir.path().join("crosscheck.md")).unwrap();
+    eprintln!("{report}");
+    for x in &v {
+        assert_ne!(x.verdict, Verdict::Differ, "{x:?}\n{report}");
+        if x.quantity == "z" {
+            assert_eq!(x.verdict, Verdict::Agree, "{x:?}\n{report}");
+        }
+    }
+    for f in ["crosscheck.csv", "crosscheck_runs.csv", "crosscheck.md", "crosscheck_zl_vs_p.png", "crosscheck_diff_zl.png", "crosscheck_porosity_vs_p.svg"] {
         assert!(dir.path().join(f).exists(), "{f}");
     }
 }
@@ -295,4 +316,43 @@ fn race_runs_the_same_scene_in_all_three_codes() {
     for c in ["| bimix |", "| yade |", "| liggghts |"] {
         assert!(md.contains(c), "{md}");
     }
+}
+
+/// A LIGGGHTS run that is signalled (Ctrl-C, a killed job) quits without writing
+/// restart_forced_liggghts_<step>.data anywhere: not into its output folder, not into the
+/// caller's directory (`write_restart_on_signal no` in the drivers; without it, LIGGGHTS 3.8.0
+/// writes one on the first SIGINT).
+#[cfg(unix)]
+#[test]
+fn a_signalled_liggghts_run_writes_no_restart_file() {
+    if !peers_or_explain("a_signalled_liggghts_run_writes_no_restart_file") {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let ex = dir.path().join("export");
+    let s = bimix::crosscheck::scene(2, 2.0, Some(60.0), None, 1).unwrap();
+    export_scene(&s, Code::Liggghts, &ex).unwrap();
+    let (exe, driver) = bimix::crosscheck::peers::locate(Code::Liggghts).unwrap();
+    let out = dir.path().join("res");
+    std::fs::create_dir_all(&out).unwrap();
+    let drivers = driver.parent().unwrap();
+    let child = Command::new(exe)
+        .arg("-in")
+        .arg(&driver)
+        .arg("-var").arg("drivers").arg(drivers)
+        .arg("-var").arg("export").arg(&ex)
+        .arg("-var").arg("out").arg(&out)
+        .current_dir(&out)
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_secs(2));
+    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let o = child.wait_with_output().unwrap();
+    let log = String::from_utf8_lossy(&o.stdout);
+    assert!(!log.contains("Forced restart written"), "{log}");
+    let restarts = |d: &Path| std::fs::read_dir(d).unwrap().filter(|e| e.as_ref().unwrap().file_name().to_string_lossy().starts_with("restart_forced")).count();
+    assert_eq!(restarts(&out), 0, "a restart file in the output folder");
+    assert_eq!(restarts(Path::new(".")), 0, "a restart file in the caller's directory");
+    assert!(!out.join("run.json").exists(), "an interrupted run left a run.json: {log}");
 }

@@ -2,13 +2,12 @@
 //! one code (bimix's), compared case by case.
 //!
 //! Each code follows its own trajectory from the same initial cloud (granular packings are
-//! chaotic: round-off differences grow), so agreement is statistical: per P, the seed-mean of a
-//! peer must lie within the tolerance of bimix's seed-mean, with the tolerance derived from the
-//! seed spread: tol = max(t sqrt(2/n) s, floor), s the pooled standard deviation over n seeds per
-//! code, t the two-sided 99 % Student quantile for 2n - 2 degrees of freedom (a two-sample t test:
-//! with 2 seeds the spread itself is known to one degree of freedom, so t = 9.9, not 3), floors
-//! 0.005 for porosity and 0.1 for ZL (the aims of issue 4). More seeds tighten it quickly (t = 4.6
-//! at 3 seeds, 3.4 at 5).
+//! chaotic: round-off differences grow), so agreement is statistical, and it is decided by an
+//! equivalence test: per P and quantity, the 90 % confidence interval (Welch) of the difference of
+//! the seed-means, peer - bimix, against the margins +-0.005 in porosity and +-0.1 in ZL and Z.
+//! `agree`: the whole interval inside the margin; `differ`: the whole interval outside it;
+//! `inconclusive`: otherwise, with the seeds per code that the observed spread says would decide.
+//! Two seeds per code give intervals ten times the margins: inconclusive, never "agree".
 
 pub mod peers;
 
@@ -26,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
-/// One row of crosscheck.csv.
+/// One row of crosscheck_runs.csv: one case in one code.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Row {
     pub case: usize,
@@ -109,23 +108,41 @@ pub fn run_case_with(spec: &SweepSpec, out: &Path, case: &crate::sweep::Case, co
     }
 }
 
-#[derive(Clone, Debug, Serialize)]
+/// The margins of the cross-code comparison (issue 4's aims): porosity, ZL, Z.
+pub const MARGINS: [(&str, f64); 3] = [("porosity", 0.005), ("zl", 0.1), ("z", 0.1)];
+
+/// One row of crosscheck.csv: one quantity at one P, one peer against bimix.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Verdict {
     pub p_percent: f64,
     pub code: String,
-    pub seeds: usize,
-    pub porosity: f64,
-    pub porosity_bimix: f64,
-    pub d_porosity: f64,
-    pub tol_porosity: f64,
-    pub zl: f64,
-    pub zl_bimix: f64,
-    pub d_zl: f64,
-    pub tol_zl: f64,
-    pub within: bool,
+    pub quantity: String,
+    pub seeds_bimix: usize,
+    pub seeds_peer: usize,
+    pub bimix: f64,
+    pub bimix_sd: f64,
+    pub peer: f64,
+    pub peer_sd: f64,
+    /// peer - bimix, and its 90 % confidence interval.
+    pub diff: f64,
+    pub lo: f64,
+    pub hi: f64,
+    pub margin: f64,
+    pub verdict: crate::stats::Verdict,
+    /// Seeds per code that the observed spreads say would decide (empty once decided, or when the
+    /// difference sits on the margin).
+    pub seeds_to_decide: Option<usize>,
 }
 
-/// Compare each peer's seed-means with bimix's, per P.
+fn quantity(r: &Row, q: &str) -> f64 {
+    match q {
+        "porosity" => r.porosity,
+        "zl" => r.zl,
+        _ => r.z,
+    }
+}
+
+/// Each peer against bimix, per P and quantity.
 pub fn verdicts(rows: &[Row]) -> Vec<Verdict> {
     let mut ps: Vec<f64> = rows.iter().map(|r| r.p_percent).collect();
     ps.sort_by(|a, b| a.partial_cmp(b).unwrap());
@@ -135,62 +152,45 @@ pub fn verdicts(rows: &[Row]) -> Vec<Verdict> {
     codes.dedup();
     let mut out = vec![];
     for &p in &ps {
-        let col = |code: &str, f: fn(&Row) -> f64| -> Vec<f64> {
-            rows.iter().filter(|r| r.p_percent == p && r.code == code).map(f).collect()
-        };
-        let (bp, bz) = (col("bimix", |r| r.porosity), col("bimix", |r| r.zl));
-        if bp.is_empty() {
-            continue;
-        }
+        let col = |code: &str, q: &str| -> Vec<f64> { rows.iter().filter(|r| r.p_percent == p && r.code == code).map(|r| quantity(r, q)).collect() };
         for c in &codes {
-            let (cp, cz) = (col(c, |r| r.porosity), col(c, |r| r.zl));
-            if cp.is_empty() {
-                continue;
+            for (q, margin) in MARGINS {
+                let (b, x) = (col("bimix", q), col(c, q));
+                if b.is_empty() || x.is_empty() {
+                    continue;
+                }
+                let e = crate::stats::welch(&b, &x, margin);
+                let ((mb, sb), (mx, sx)) = (mean_std(&b), mean_std(&x));
+                out.push(Verdict {
+                    p_percent: p,
+                    code: c.clone(),
+                    quantity: q.into(),
+                    seeds_bimix: b.len(),
+                    seeds_peer: x.len(),
+                    bimix: mb,
+                    bimix_sd: sb,
+                    peer: mx,
+                    peer_sd: sx,
+                    diff: e.diff,
+                    lo: e.lo,
+                    hi: e.hi,
+                    margin,
+                    verdict: e.verdict,
+                    seeds_to_decide: if e.verdict == crate::stats::Verdict::Inconclusive { e.seeds_to_decide } else { None },
+                });
             }
-            let n = bp.len().min(cp.len()) as f64;
-            let pooled = |a: &[f64], b: &[f64]| {
-                let (sa, sb) = (mean_std(a).1, mean_std(b).1);
-                ((sa * sa + sb * sb) / 2.0).sqrt()
-            };
-            let k = student_t_99(2.0 * n - 2.0) * (2.0 / n).sqrt();
-            let tol_p = (k * pooled(&bp, &cp)).max(0.005);
-            let tol_z = (k * pooled(&bz, &cz)).max(0.1);
-            let (mp, mz) = (mean_std(&cp).0, mean_std(&cz).0);
-            let (bmp, bmz) = (mean_std(&bp).0, mean_std(&bz).0);
-            out.push(Verdict {
-                p_percent: p,
-                code: c.clone(),
-                seeds: cp.len(),
-                porosity: mp,
-                porosity_bimix: bmp,
-                d_porosity: mp - bmp,
-                tol_porosity: tol_p,
-                zl: mz,
-                zl_bimix: bmz,
-                d_zl: mz - bmz,
-                tol_zl: tol_z,
-                within: (mp - bmp).abs() <= tol_p && (mz - bmz).abs() <= tol_z,
-            });
         }
     }
     out
 }
 
-/// Two-sided 99 % quantile of Student's t distribution (t_0.995) for `df` degrees of freedom.
-pub fn student_t_99(df: f64) -> f64 {
-    const T: [f64; 30] = [
-        63.657, 9.925, 5.841, 4.604, 4.032, 3.707, 3.499, 3.355, 3.250, 3.169, 3.106, 3.055, 3.012, 2.977, 2.947,
-        2.921, 2.898, 2.878, 2.861, 2.845, 2.831, 2.819, 2.807, 2.797, 2.787, 2.779, 2.771, 2.763, 2.756, 2.750,
-    ];
-    if df < 1.0 {
-        return f64::INFINITY;
+/// The verdicts as crosscheck.csv.
+pub fn verdicts_csv(v: &[Verdict]) -> Result<Vec<u8>> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for x in v {
+        w.serialize(x).map_err(|e| BimixError::Input { what: "crosscheck.csv".into(), detail: e.to_string() })?;
     }
-    let k = df.floor() as usize;
-    if k <= 30 {
-        T[k - 1]
-    } else {
-        2.576 // normal limit
-    }
+    w.into_inner().map_err(|e| BimixError::Input { what: "crosscheck.csv".into(), detail: e.to_string() })
 }
 
 pub fn report(rows: &[Row], v: &[Verdict], title: &str) -> String {
@@ -198,29 +198,43 @@ pub fn report(rows: &[Row], v: &[Verdict], title: &str) -> String {
     let _ = writeln!(md, "# Cross-code check: {title}\n");
     let _ = writeln!(
         md,
-        "Seed-means per P; d = peer - bimix; tolerance max(t sqrt(2/n) s_pooled, floor), t the two-sided 99 % Student \
-         quantile for 2n - 2 degrees of freedom, floors 0.005 (porosity) and 0.1 (ZL).\n"
+        "Seed-means per P (± seed standard deviation); d = peer - bimix with its 90 % confidence interval (Welch); \
+         `agree`: the interval inside ±margin (0.005 porosity, 0.1 ZL and Z), `differ`: wholly outside, `inconclusive`: \
+         otherwise, with the seeds per code the observed spread says would decide.\n"
     );
-    let _ = writeln!(md, "| P (%) | code | seeds | porosity | bimix | d | tol | ZL | bimix | d | tol | verdict |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "| P (%) | code | quantity | seeds (bimix/peer) | bimix | peer | d | 90 % CI | margin | verdict | seeds to decide |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|---|");
     for x in v {
+        let d = if x.quantity == "porosity" { 4 } else { 3 };
         let _ = writeln!(
             md,
-            "| {} | {} | {} | {:.4} | {:.4} | {:+.4} | {:.4} | {:.3} | {:.3} | {:+.3} | {:.3} | {} |",
+            "| {} | {} | {} | {}/{} | {:.d$} ± {:.d$} | {:.d$} ± {:.d$} | {:+.d$} | [{:+.d$}, {:+.d$}] | ±{} | {} | {} |",
             x.p_percent,
             x.code,
-            x.seeds,
-            x.porosity,
-            x.porosity_bimix,
-            x.d_porosity,
-            x.tol_porosity,
-            x.zl,
-            x.zl_bimix,
-            x.d_zl,
-            x.tol_zl,
-            if x.within { "within" } else { "OUTSIDE" }
+            x.quantity,
+            x.seeds_bimix,
+            x.seeds_peer,
+            x.bimix,
+            x.bimix_sd,
+            x.peer,
+            x.peer_sd,
+            x.diff,
+            x.lo,
+            x.hi,
+            x.margin,
+            x.verdict.name(),
+            x.seeds_to_decide.map(|n| n.to_string()).unwrap_or_default(),
         );
     }
+    let count = |k: crate::stats::Verdict| v.iter().filter(|x| x.verdict == k).count();
+    let _ = writeln!(
+        md,
+        "\n{} comparisons: {} agree, {} differ, {} inconclusive.",
+        v.len(),
+        count(crate::stats::Verdict::Agree),
+        count(crate::stats::Verdict::Differ),
+        count(crate::stats::Verdict::Inconclusive)
+    );
     let mut codes: Vec<&str> = rows.iter().map(|r| r.code.as_str()).collect();
     codes.sort();
     codes.dedup();
@@ -235,7 +249,7 @@ pub fn report(rows: &[Row], v: &[Verdict], title: &str) -> String {
     md
 }
 
-pub fn charts(out: &Path, rows: &[Row], dim: u32) -> Result<()> {
+pub fn charts(out: &Path, rows: &[Row], dim: u32, verdicts: &[Verdict]) -> Result<()> {
     let mut codes: Vec<String> = rows.iter().map(|r| r.code.clone()).collect();
     codes.sort();
     codes.dedup();
@@ -275,11 +289,41 @@ pub fn charts(out: &Path, rows: &[Row], dim: u32) -> Result<()> {
         series: series(|r| r.porosity),
         ..Default::default()
     }
-    .save(&out.join("crosscheck_porosity_vs_p"))
+    .save(&out.join("crosscheck_porosity_vs_p"))?;
+    // The verdicts: each peer's difference from bimix with its 90 % interval, against the margins.
+    let peers: Vec<&String> = codes.iter().filter(|c| *c != "bimix").collect();
+    for (q, margin) in MARGINS {
+        let series = peers
+            .iter()
+            .enumerate()
+            .map(|(k, c)| {
+                // Side by side: each code shifted a little in P so the bars do not cover each other.
+                let shift = (k as f64 - (peers.len() as f64 - 1.0) / 2.0) * 1.5;
+                let pts = verdicts.iter().filter(|v| &&v.code == c && v.quantity == q).map(|v| (v.p_percent + shift, v.diff, 0.5 * (v.hi - v.lo))).collect();
+                Series { name: format!("{c} - bimix (90 % CI)"), points: pts, line: false, hollow: k % 2 == 1 }
+            })
+            .collect();
+        let name = match q {
+            "zl" => "ZL",
+            "z" => "Z",
+            _ => "porosity",
+        };
+        Chart {
+            title: format!("{dim}D: {name}, peer - bimix, against the margin +-{margin}"),
+            x_label: "P (%)".into(),
+            y_label: format!("difference in {name}"),
+            series,
+            hlines: vec![(margin, format!("+{margin}")), (-margin, format!("-{margin}")), (0.0, String::new())],
+            ..Default::default()
+        }
+        .save(&out.join(format!("crosscheck_diff_{q}")))?;
+    }
+    Ok(())
 }
 
 /// Run every case in every code (bimix always), `jobs` processes at a time, and write
-/// crosscheck.csv, crosscheck.md and the overlay charts.
+/// crosscheck_runs.csv (one row per case and code), crosscheck.csv (the verdicts), crosscheck.md
+/// and the overlay charts.
 pub fn run(spec: &SweepSpec, out: &Path, codes: &[Code], jobs: usize) -> Result<(Vec<Row>, Vec<Verdict>)> {
     run_with(spec, out, codes, jobs, &Silent)
 }
@@ -315,15 +359,22 @@ pub fn run_with(spec: &SweepSpec, out: &Path, codes: &[Code], jobs: usize, monit
     for r in &rows {
         w.serialize(r).map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })?;
     }
-    write_atomic(&out.join("crosscheck.csv"), &w.into_inner().expect("in memory"))?;
-    let v = verdicts(&rows);
+    write_atomic(&out.join("crosscheck_runs.csv"), &w.into_inner().expect("in memory"))?;
     let title = format!("{}D alpha {}, B = {}", spec.scene.dim, spec.scene.mixture.alpha, spec.scene.box_.width);
-    write_atomic(&out.join("crosscheck.md"), report(&rows, &v, &title).as_bytes())?;
-    charts(out, &rows, spec.scene.dim)?;
+    let v = write_judgement(out, &rows, &title, spec.scene.dim)?;
     Ok((rows, v))
 }
 
-/// Read a crosscheck.csv (e.g. a recorded one under reference/).
+/// Judge `rows` and write crosscheck.csv (the verdicts), crosscheck.md and the charts into `out`.
+pub fn write_judgement(out: &Path, rows: &[Row], title: &str, dim: u32) -> Result<Vec<Verdict>> {
+    let v = verdicts(rows);
+    write_atomic(&out.join("crosscheck.csv"), &verdicts_csv(&v)?)?;
+    write_atomic(&out.join("crosscheck.md"), report(rows, &v, title).as_bytes())?;
+    charts(out, rows, dim, &v)?;
+    Ok(v)
+}
+
+/// Read a crosscheck_runs.csv (e.g. a recorded one under reference/).
 pub fn read_rows(path: &Path) -> Result<Vec<Row>> {
     let mut r = csv::Reader::from_path(path).map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() })?;
     r.deserialize()
@@ -369,28 +420,54 @@ mod tests {
         }
     }
 
+    fn verdict<'a>(v: &'a [Verdict], q: &str) -> &'a Verdict {
+        v.iter().find(|x| x.quantity == q).unwrap()
+    }
+
     #[test]
-    fn verdict_uses_the_t_quantile_and_the_floors() {
-        // Identical spreads 0.01 in porosity: pooled s = 0.00707, n = 2, t(2 df) = 9.925.
+    fn two_seeds_with_todays_spread_are_inconclusive_not_agree() {
+        // The spreads of the recorded 2D alpha 2 runs at P = 50 % (porosity sd ~0.005, ZL ~0.06):
+        // the old 99 % t-tolerance called this "within"; the 90 % interval spans +-0.016 and
+        // +-0.2, wider than the margins, so nothing can be concluded from two seeds.
         let rows = vec![
-            row("bimix", 50.0, 1, 0.12, 1.5),
-            row("bimix", 50.0, 2, 0.13, 1.5),
-            row("yade", 50.0, 1, 0.15, 1.5),
-            row("yade", 50.0, 2, 0.16, 1.75),
+            row("bimix", 50.0, 1, 0.115, 1.45),
+            row("bimix", 50.0, 2, 0.123, 1.55),
+            row("yade", 50.0, 1, 0.116, 1.50),
+            row("yade", 50.0, 2, 0.122, 1.58),
         ];
         let v = verdicts(&rows);
-        assert_eq!(v.len(), 1);
-        let tol = 9.925 * (0.01f64 / 2f64.sqrt()) * 1.0;
-        assert!((v[0].tol_porosity - tol).abs() < 1e-12, "{}", v[0].tol_porosity);
-        assert!((v[0].d_porosity - 0.03).abs() < 1e-12);
-        // ZL: bimix spread 0, yade spread 0.177 -> pooled 0.125; tol = 9.925 * 0.125 = 1.24 > 0.1 floor.
-        assert!(v[0].within);
-        // A large offset with no spread falls back to the floors and fails.
-        let rows = vec![row("bimix", 0.0, 1, 0.12, 0.0), row("bimix", 0.0, 2, 0.12, 0.0), row("liggghts", 0.0, 1, 0.13, 0.0), row("liggghts", 0.0, 2, 0.13, 0.0)];
+        assert_eq!(v.len(), 3, "porosity, ZL and Z");
+        for q in ["porosity", "zl"] {
+            let x = verdict(&v, q);
+            assert_eq!(x.verdict, crate::stats::Verdict::Inconclusive, "{q}: {x:?}");
+            assert!(x.seeds_to_decide.unwrap() > 2, "{q}: {x:?}");
+            assert!(x.lo < -x.margin || x.hi > x.margin, "{q}: the interval must cross the margin");
+        }
+        // Z is identical in all four (4.0): a zero spread decides at once.
+        assert_eq!(verdict(&v, "z").verdict, crate::stats::Verdict::Agree);
+    }
+
+    #[test]
+    fn enough_seeds_decide_agree_and_a_clear_offset_differs() {
+        // 16 seeds each, porosity spread 0.003, a difference of 0.001: the interval (+-0.0018)
+        // lies inside +-0.005.
+        let mut rows = vec![];
+        for k in 0..16u64 {
+            let e = if k % 2 == 0 { 0.003 } else { -0.003 };
+            rows.push(row("bimix", 0.0, k, 0.120 + e, 0.0));
+            rows.push(row("liggghts", 0.0, k, 0.121 - e, 0.0));
+        }
         let v = verdicts(&rows);
-        assert_eq!(v[0].tol_porosity, 0.005);
-        assert!(!v[0].within);
-        assert_eq!(student_t_99(4.0), 4.604);
-        assert_eq!(student_t_99(100.0), 2.576);
+        let x = verdict(&v, "porosity");
+        assert_eq!(x.verdict, crate::stats::Verdict::Agree, "{x:?}");
+        assert!((x.diff - 0.001).abs() < 1e-12 && x.hi < 0.005 && x.lo > -0.005, "{x:?}");
+        assert_eq!(x.seeds_to_decide, None);
+        // The same spreads 0.02 apart: the whole interval beyond the margin.
+        for r in rows.iter_mut().filter(|r| r.code == "liggghts") {
+            r.porosity += 0.019;
+        }
+        let x = verdict(&verdicts(&rows), "porosity").clone();
+        assert_eq!(x.verdict, crate::stats::Verdict::Differ, "{x:?}");
+        assert!(x.lo > 0.005, "{x:?}");
     }
 }

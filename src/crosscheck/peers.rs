@@ -26,8 +26,44 @@ pub fn locate(code: Code) -> Result<(PathBuf, PathBuf)> {
     locate_driver(code, Driver::Prepare)
 }
 
+/// The drivers, compiled in: a pip-installed bimix has no source tree to find them in.
+const DRIVERS: [(&str, &str); 7] = [
+    ("yade_scripts/prepare.py", include_str!("../../yade_scripts/prepare.py")),
+    ("yade_scripts/race.py", include_str!("../../yade_scripts/race.py")),
+    ("yade_scripts/bimix_scene.py", include_str!("../../yade_scripts/bimix_scene.py")),
+    ("liggghts_inputs/prepare.in", include_str!("../../liggghts_inputs/prepare.in")),
+    ("liggghts_inputs/race.in", include_str!("../../liggghts_inputs/race.in")),
+    ("liggghts_inputs/readback.in", include_str!("../../liggghts_inputs/readback.in")),
+    ("liggghts_inputs/setup.in", include_str!("../../liggghts_inputs/setup.in")),
+];
+
+/// Where the drivers are: the source tree this bimix was built from when it is still there (so an
+/// edited driver is the one that runs), else the compiled-in copies, written once per version and
+/// content into a folder of the temporary directory.
+fn driver_root() -> Result<PathBuf> {
+    let source = Path::new(env!("CARGO_MANIFEST_DIR"));
+    if DRIVERS.iter().all(|(f, _)| source.join(f).is_file()) {
+        return Ok(source.to_path_buf());
+    }
+    embedded_root()
+}
+
+fn embedded_root() -> Result<PathBuf> {
+    use std::hash::{Hash, Hasher};
+    let mut h = std::collections::hash_map::DefaultHasher::new();
+    DRIVERS.hash(&mut h);
+    let root = std::env::temp_dir().join(format!("bimix-drivers-{}-{:016x}", env!("CARGO_PKG_VERSION"), h.finish()));
+    for (f, text) in DRIVERS {
+        let path = root.join(f);
+        if std::fs::read_to_string(&path).ok().as_deref() != Some(text) {
+            crate::io::write_atomic(&path, text.as_bytes())?;
+        }
+    }
+    Ok(root)
+}
+
 pub fn locate_driver(code: Code, driver: Driver) -> Result<(PathBuf, PathBuf)> {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let root = driver_root()?;
     let (exe, file, env) = match (code, driver) {
         (Code::Yade, Driver::Prepare) => ("yade", "yade_scripts/prepare.py", "BIMIX_YADE_DRIVER"),
         (Code::Liggghts, Driver::Prepare) => ("liggghts", "liggghts_inputs/prepare.in", "BIMIX_LIGGGHTS_DRIVER"),
@@ -193,5 +229,23 @@ mod tests {
         assert_eq!(super::loop_time(log, 2000), Some(4.56));
         assert_eq!(super::loop_time(log, 10), Some(0.0123));
         assert_eq!(super::loop_time(log, 5), None);
+    }
+
+    #[test]
+    fn the_compiled_in_drivers_are_written_whole_for_an_installed_bimix() {
+        let root = super::embedded_root().unwrap();
+        let source = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        for (f, _) in super::DRIVERS {
+            assert_eq!(std::fs::read(root.join(f)).unwrap(), std::fs::read(source.join(f)).unwrap(), "{f}");
+        }
+        // Every driver file of the source tree is compiled in.
+        for d in ["yade_scripts", "liggghts_inputs"] {
+            for e in std::fs::read_dir(source.join(d)).unwrap() {
+                let name = format!("{d}/{}", e.unwrap().file_name().to_string_lossy());
+                if name.ends_with(".py") || name.ends_with(".in") {
+                    assert!(super::DRIVERS.iter().any(|(f, _)| *f == name), "{name} is not compiled in");
+                }
+            }
+        }
     }
 }
