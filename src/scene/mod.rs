@@ -496,10 +496,13 @@ const FIELD_DOCS: &[(&str, &str)] = &[
     ("material.wall_ks", "wall shear stiffness"),
     ("material.mass", "2D: \"disk\" (unit thickness, PFC2D) or \"sphere\" (sphere held in the plane)"),
     ("friction.ll", "friction coefficient of large-large contacts during preparation (paper: 0)"),
+    ("friction.ls", "friction coefficient of large-small contacts during preparation (paper: 0)"),
+    ("friction.ss", "friction coefficient of small-small contacts during preparation (paper: 0)"),
     ("friction.wall", "friction coefficient of particle-wall contacts (Table 3: 0)"),
     ("damping.local", "PFC local non-viscous damping (Table 3: 0.7)"),
     ("damping.viscous_ratio", "viscous contact damping, fraction of critical (0 = off)"),
     ("integration.dt_fraction", "timestep / sqrt(m_min/k_max)"),
+    ("integration.gravity", "gravitational acceleration (-y in 2D, -z in 3D); the deposition multiplies it by deposit.gravity_factor"),
     ("integration.skin_fraction", "Verlet skin / DS"),
     ("integration.check_interval", "steps between convergence checks"),
     ("deposit.unbalanced_tolerance", "deposition ends when the mean unbalanced force ratio is below this"),
@@ -605,6 +608,24 @@ pub struct Overrides {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_field_bimix_scene_prints_has_its_documentation() {
+        for (d, a) in [(2, 2.0), (3, 1.4)] {
+            let text = Scene::default_for(d, a, 50.0).to_toml();
+            let mut documented = false;
+            for line in text.lines() {
+                if line.starts_with('#') {
+                    documented = true;
+                } else if line.contains(" = ") {
+                    assert!(documented, "{d}D: `{line}` is printed without its documentation");
+                    documented = false;
+                } else {
+                    documented = false;
+                }
+            }
+        }
+    }
 
     #[test]
     fn default_scene_round_trips_through_toml() {
