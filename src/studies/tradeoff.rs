@@ -61,7 +61,7 @@ pub fn reference(s: &mut Scene) {
 /// The families of the grid (`--families` picks among these), in grid order.
 pub fn families(base: &Scene) -> Vec<&'static str> {
     let mut out: Vec<&'static str> = vec![];
-    for v in variants(base, &[]) {
+    for v in grid(base) {
         if v.family != "default" && !out.contains(&v.family) {
             out.push(v.family);
         }
@@ -69,8 +69,23 @@ pub fn families(base: &Scene) -> Vec<&'static str> {
     out
 }
 
-/// The grid. `families` empty = all; the Table 1 box only when the case has one.
+/// Opt-in: the paper's Table 1 box (100 mm at alpha 2: 6x the disks, ~10 min per sheared seed here)
+/// runs only when named in `families`; box readings belong to the deviations study.
+pub const TABLE1_BOX: &str = "table 1 box";
+
+/// The grid. `families` empty = all but the opt-in Table 1 box (only when the case has one).
 pub fn variants(base: &Scene, families: &[String]) -> Vec<Variant> {
+    let mut v = grid(base);
+    if families.is_empty() {
+        v.retain(|x| x.family != TABLE1_BOX);
+    } else {
+        v.retain(|x| x.family == "default" || families.iter().any(|f| f == x.family));
+    }
+    v
+}
+
+/// Every variant, the opt-in ones included.
+fn grid(base: &Scene) -> Vec<Variant> {
     let mut v = vec![variant("default", "default", |_| {})];
     v.push(variant("protocol", "legacy protocol (bimix 0.1)", |s| {
         more_steps(s, 3.0);
@@ -136,7 +151,7 @@ pub fn variants(base: &Scene, families: &[String]) -> Vec<Variant> {
     if base.dim == 2 {
         if let Some(mm) = crate::mixture::table1::box_mm(base.mixture.alpha) {
             if (mm - b).abs() > 0.5 {
-                v.push(variant("box", format!("B {mm} mm (Table 1)"), move |s| s.box_.width = Quantity::new(mm, "mm")));
+                v.push(variant(TABLE1_BOX, format!("B {mm} mm (Table 1)"), move |s| s.box_.width = Quantity::new(mm, "mm")));
             }
         }
         v.push(variant("mass", "sphere-in-plane mass", |s| s.material.mass = MassSpec::Sphere));
@@ -146,9 +161,6 @@ pub fn variants(base: &Scene, families: &[String]) -> Vec<Variant> {
     let mut two = variant("threads", "2 threads", |_| {});
     two.threads = 2;
     v.push(two);
-    if !families.is_empty() {
-        v.retain(|x| x.family == "default" || families.iter().any(|f| f == x.family));
-    }
     v
 }
 
