@@ -177,7 +177,7 @@ enum Cmd {
         #[arg(long, default_value_t = 5)]
         seeds: u64,
         /// Only these families (protocol, gravity, wall speed, timestep, tolerance, stiffness, damping,
-        /// skin, box, mass, threads, density scale).
+        /// skin, box, mass, threads, density scale; and "table 1 box", which runs only when named).
         #[arg(long, value_delimiter = ',')]
         families: Vec<String>,
         /// Also shear each sample with this Table 2 case and compare phi_max.
