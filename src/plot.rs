@@ -118,14 +118,17 @@ impl Chart {
         let (x0, x1) = if x0.is_finite() { (x0, x1) } else { (0.0, 1.0) };
         let (y0, y1) = if y0.is_finite() { (y0, y1) } else { (0.0, 1.0) };
         // Log axes: pad by a factor and span at least a decade, so that ticks exist.
+        // The lower end goes down to a power of ten: the log axis labels every 1-2-..-9 step from the
+        // first full decade on, so a range starting mid-decade would leave its first part unlabelled.
         let log_span = |lo: f64, hi: f64| {
             let (lo, hi) = (lo / 1.3, hi * 1.3);
-            if hi / lo >= 10.0 {
+            let (lo, hi) = if hi / lo >= 10.0 {
                 (lo, hi)
             } else {
                 let g = (lo * hi).sqrt();
                 (g / 10f64.sqrt(), g * 10f64.sqrt())
-            }
+            };
+            (10f64.powf(lo.log10().floor()), hi)
         };
         let (x0, x1) = if self.log_x {
             let pos: Vec<f64> = xs.iter().cloned().filter(|v| *v > 0.0).collect();
@@ -222,12 +225,9 @@ impl Chart {
                         .label(s.name.clone())
                         .legend(move |(x, y)| Circle::new((x + 9, y), 4, style));
                 }
-                for (x, y, text) in &self.labels {
-                    if self.log_y && *y <= 0.0 {
-                        continue;
-                    }
+                for (x, y, text) in self.placed_labels(x0, x1, y0, y1) {
                     chart
-                        .draw_series(std::iter::once(Text::new(text.clone(), (*x, *y), ("sans-serif", 11).into_font().color(&RGBColor(60, 60, 60)))))
+                        .draw_series(std::iter::once(Text::new(text, (x, y), ("sans-serif", 11).into_font().color(&RGBColor(60, 60, 60)))))
                         .map_err(|e| e.to_string())?;
                 }
                 chart
@@ -251,6 +251,35 @@ impl Chart {
     }
 
     /// Write `stem.png` and `stem.svg` (each atomically: drawn to a temporary name, then renamed).
+    /// The point labels moved apart so that none covers another: in the plot's approximate pixel
+    /// space (a 900 x 620 image), each label tries its own height, then one and two text lines
+    /// below and above, and joins a neighbour it would still cover ("a / b") as a last resort.
+    fn placed_labels(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> Vec<(f64, f64, String)> {
+        const W: f64 = 800.0;
+        const H: f64 = 520.0;
+        const LINE: f64 = 13.0;
+        let to = |v: f64, lo: f64, hi: f64, log: bool, len: f64| if log { (v.ln() - lo.ln()) / (hi.ln() - lo.ln()) * len } else { (v - lo) / (hi - lo) * len };
+        let from = |p: f64, lo: f64, hi: f64, log: bool, len: f64| if log { (lo.ln() + p / len * (hi.ln() - lo.ln())).exp() } else { lo + p / len * (hi - lo) };
+        let mut boxes: Vec<(f64, f64, f64, String, f64, f64)> = vec![]; // px, py (top), width, text, x, y
+        let mut order: Vec<&(f64, f64, String)> = self.labels.iter().filter(|l| !(self.log_y && l.1 <= 0.0) && !(self.log_x && l.0 <= 0.0)).collect();
+        order.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for (x, y, text) in order {
+            let px = to(*x, x0, x1, self.log_x, W) + 6.0;
+            let py = H - to(*y, y0, y1, self.log_y, H);
+            let w = 6.2 * text.chars().count() as f64;
+            let hits = |qy: f64, bs: &[(f64, f64, f64, String, f64, f64)]| bs.iter().position(|b| px < b.0 + b.2 && b.0 < px + w && qy < b.1 + LINE && b.1 < qy + LINE);
+            match [0.0, LINE, -LINE, 2.0 * LINE, -2.0 * LINE].iter().map(|d| py + d).find(|&qy| hits(qy, &boxes).is_none()) {
+                Some(qy) => boxes.push((px, qy, w, text.clone(), *x, from(H - qy, y0, y1, self.log_y, H))),
+                None => {
+                    let k = hits(py, &boxes).expect("a collision");
+                    boxes[k].3 = format!("{} / {text}", boxes[k].3);
+                    boxes[k].2 += w + 18.0;
+                }
+            }
+        }
+        boxes.into_iter().map(|b| (b.4, b.5, b.3)).collect()
+    }
+
     pub fn save(&self, stem: &Path) -> Result<()> {
         register();
         // Appended, not `with_extension`: a stem like `trace_3d_alpha1.4_p50` has a dot of its own.

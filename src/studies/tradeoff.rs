@@ -444,6 +444,8 @@ fn write(rows: &[TradeoffRow], o: &TradeoffOptions) -> Result<()> {
             labels,
             log_x: true,
             log_y: true,
+            x_ticks: Some(14),
+            legend_at: crate::plot::LegendAt::LowerRight,
             ..Default::default()
         }
         .save(&o.out.join(format!("tradeoff_{name}")))?;
