@@ -68,6 +68,13 @@ fn recorded_peers_agree_with_bimix_2d() {
     offline("2d_alpha2_b24", SweepSpec::new(s, vec![0.0, 50.0, 100.0], 4).unwrap());
 }
 
+/// The large recorded set: 2D alpha 2, B 40 mm (Table 6's reduced box), 8 seeds per P per code.
+#[test]
+fn recorded_peers_agree_with_bimix_2d_b40() {
+    let s = bimix::crosscheck::scene(2, 2.0, Some(40.0), None, 1).unwrap();
+    offline("2d_alpha2_b40", SweepSpec::new(s, vec![0.0, 20.0, 40.0, 60.0], 8).unwrap());
+}
+
 #[test]
 fn recorded_peers_agree_with_bimix_3d() {
     let s = bimix::crosscheck::scene(3, 1.0, Some(6.0), None, 1).unwrap();

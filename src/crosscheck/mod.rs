@@ -314,6 +314,8 @@ pub fn charts(out: &Path, rows: &[Row], dim: u32, verdicts: &[Verdict]) -> Resul
             y_label: format!("difference in {name}"),
             series,
             hlines: vec![(margin, format!("+{margin}")), (-margin, format!("-{margin}")), (0.0, String::new())],
+            // Below the lower margin at small P: where the intervals are not (P = 0 has no LL pairs).
+            legend_at: crate::plot::LegendAt::LowerLeft,
             ..Default::default()
         }
         .save(&out.join(format!("crosscheck_diff_{q}")))?;
