@@ -84,6 +84,8 @@ fn scene_values_that_cannot_mean_anything_are_refused_by_field() {
     scene_refused("measure.clearance_large_diameters", "5.5");
     scene_refused("material.kn", "\"1 N/m\"");
     scene_refused("material.kn", "\"1e30 N/m\"");
+    // Found by tests/fuzz.rs: no gravity, nothing lands, and the deposit's ratio was reported as inf.
+    scene_refused("integration.gravity", "0");
     // check_interval beyond the step limits: no check could ever happen.
     match Scene::from_toml(&scene_with("integration.check_interval", "4294967296")) {
         Ok(_) => panic!("check_interval 2^32 accepted"),

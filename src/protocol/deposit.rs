@@ -27,7 +27,12 @@ pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor
             let fl = sim.floating_fraction();
             (
                 r < tol && fl <= float_tol,
-                format!("unbalanced ratio {r:.2e} (target < {tol:.0e}), floating {:.1}%, v_max {:.2e} m/s", 100.0 * fl, sim.max_speed()),
+                if r.is_finite() {
+                    format!("unbalanced ratio {r:.2e} (target < {tol:.0e}), floating {:.1}%, v_max {:.2e} m/s", 100.0 * fl, sim.max_speed())
+                } else {
+                    // No contact force yet (the cloud is still falling): the ratio has no value.
+                    format!("no contact yet (unbalanced ratio undefined, target < {tol:.0e}), floating {:.1}%, v_max {:.2e} m/s", 100.0 * fl, sim.max_speed())
+                },
             )
         },
         "Raise deposit.max_steps or deposit.unbalanced_tolerance",

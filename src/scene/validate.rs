@@ -111,8 +111,9 @@ impl Scene {
         frac("damping.viscous_ratio", self.damping.viscous_ratio, 0.0, 1.0)?;
         pos("integration.dt_fraction", self.integration.dt_fraction)?;
         frac("integration.skin_fraction", self.integration.skin_fraction, 0.0, 2.0)?;
-        if !self.integration.gravity.value().is_finite() || self.integration.gravity.value() < 0.0 {
-            return Err(bad("integration.gravity", self.integration.gravity.text(), "must be >= 0"));
+        // The deposition is by gravity: without it nothing ever lands.
+        if !(self.integration.gravity.value().is_finite() && self.integration.gravity.value() >= 0.01 && self.integration.gravity.value() <= 1e4) {
+            return Err(bad("integration.gravity", self.integration.gravity.text(), "must lie in [0.01, 1e4] m/s^2: the deposition is by gravity"));
         }
         if self.integration.check_interval == 0 {
             return Err(bad("integration.check_interval", 0, "must be at least 1"));
