@@ -337,6 +337,21 @@ fn check_out(flag: &str, dir: &std::path::Path) -> Result<()> {
 }
 
 impl Cmd {
+    /// The sweep a `sweep` or `crosscheck` command runs (its scene validated), built once for
+    /// `run` and for `check_args` alike; `None` for the other commands and for `--rejudge`.
+    fn sweep_spec(&self) -> Result<Option<crate::sweep::SweepSpec>> {
+        Ok(Some(match self {
+            Cmd::Sweep { dim, alpha, p_list, box_mm, kn, seed, seeds, scene, .. } => {
+                let case = CaseArgs { dim: *dim, alpha: *alpha, p: p_list.first().copied(), box_mm: *box_mm, kn: *kn, seed: *seed };
+                crate::sweep::SweepSpec::new(case.scene(scene.as_ref())?, p_list.clone(), *seeds)?
+            }
+            Cmd::Crosscheck { dim, alpha, p_list, box_mm, kn, seed, seeds, rejudge: None, .. } => {
+                crate::sweep::SweepSpec::new(crate::crosscheck::scene(*dim, *alpha, *box_mm, *kn, *seed)?, p_list.clone(), *seeds)?
+            }
+            _ => return Ok(None),
+        }))
+    }
+
     /// The output folder a command writes into, with its flag.
     fn out_dir(&self) -> Option<(&'static str, &PathBuf)> {
         match self {
@@ -421,18 +436,15 @@ where
             }
             Cmd::Scene { case } => vec![case.scene(None)?],
             Cmd::Export { from: None, case, scene, .. } => vec![case.scene(scene.as_ref())?],
-            Cmd::Sweep { dim, alpha, p_list, box_mm, kn, seed, seeds, scene, jobs, threads, .. } => {
+            Cmd::Sweep { jobs, threads, .. } => {
                 crate::protocol::thread_pool(*threads, "--threads")?;
                 crate::protocol::thread_pool(*jobs, "--jobs")?;
-                let case = CaseArgs { dim: *dim, alpha: *alpha, p: p_list.first().copied(), box_mm: *box_mm, kn: *kn, seed: *seed };
-                let spec = crate::sweep::SweepSpec::new(case.scene(scene.as_ref())?, p_list.clone(), *seeds)?;
-                vec![spec.scene]
+                cmd.sweep_spec()?.into_iter().map(|spec| spec.scene).collect()
             }
             Cmd::Bench { dim, alpha, n, from: None, vs, scaling: false, .. } if vs.is_empty() => vec![crate::bench::bench_scene(*dim, *alpha, *n)?],
-            Cmd::Crosscheck { dim, alpha, p_list, box_mm, kn, seed, seeds, codes, .. } => {
+            Cmd::Crosscheck { codes, .. } => {
                 peer_codes(codes, "--codes")?;
-                let spec = crate::sweep::SweepSpec::new(crate::crosscheck::scene(*dim, *alpha, *box_mm, *kn, *seed)?, p_list.clone(), *seeds)?;
-                vec![spec.scene]
+                cmd.sweep_spec()?.into_iter().map(|spec| spec.scene).collect()
             }
             _ => vec![],
         })
@@ -482,6 +494,7 @@ fn run(cli: Cli) -> Result<()> {
     if let Some((flag, dir)) = cmd.out_dir() {
         check_out(flag, dir)?;
     }
+    let spec = cmd.sweep_spec()?;
     match cmd {
         Cmd::Demo { out } => {
             for (dim, alpha, b) in [(2u32, 2.0, Some(40.0)), (3, 1.4, None)] {
@@ -509,10 +522,9 @@ fn run(cli: Cli) -> Result<()> {
             print!("{}", std::fs::read_to_string(dir.join("crosscheck.md")).unwrap_or_default());
             println!("-> {} ({} comparisons)", dir.join("crosscheck.csv").display(), v.len());
         }
-        Cmd::Crosscheck { dim, alpha, p_list, box_mm, kn, seed, seeds, codes, jobs, out, rejudge: None } => {
+        Cmd::Crosscheck { dim, alpha, codes, jobs, out, rejudge: None, .. } => {
             let list = peer_codes(&codes, "--codes")?;
-            let s = crate::crosscheck::scene(dim, alpha, box_mm, kn, seed)?;
-            let spec = crate::sweep::SweepSpec::new(s, p_list, seeds)?;
+            let spec = spec.expect("a crosscheck has a sweep spec");
             let out = out.unwrap_or_else(|| crate::crosscheck::default_out(dim, alpha));
             let (_, v) = crate::crosscheck::run(&spec, &out, &list, jobs)?;
             print!("{}", std::fs::read_to_string(out.join("crosscheck.md")).unwrap_or_default());
@@ -566,10 +578,8 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Prepare { case, threads, out, scene, trace } => {
             prepare_case(&case.scene(scene.as_ref())?, threads, &out, trace)?;
         }
-        Cmd::Sweep { dim, alpha, p_list, box_mm, kn, seed, seeds, out, scene, plan, case_index, jobs, threads } => {
-            let case = CaseArgs { dim, alpha, p: p_list.first().copied(), box_mm, kn, seed };
-            let s = case.scene(scene.as_ref())?;
-            let spec = crate::sweep::SweepSpec::new(s, p_list, seeds)?;
+        Cmd::Sweep { out, plan, case_index, jobs, threads, .. } => {
+            let spec = spec.expect("a sweep has a sweep spec");
             let cases = spec.cases();
             if plan {
                 println!("index,p_percent,seed,folder,finished");

@@ -18,14 +18,21 @@ pub fn critical_timestep<D: Dim>(p: &Particles<D>, rule: &StiffnessRule, with_wa
         if p.inv_mass[i] == 0.0 {
             continue;
         }
-        let (kn, ks) = rule.pair(p.radius[i], r_max);
-        let mut k = kn.max(ks);
-        if with_walls {
-            let (wn, ws) = rule.wall(p.radius[i]);
-            k = k.max(wn).max(ws);
-        }
         // The inertial mass: density scaling enlarges it, and the timestep with it.
-        dt = dt.min((p.mass[i] * p.inertia_scale / k).sqrt());
+        dt = dt.min(particle_critical(p.mass[i] * p.inertia_scale, p.radius[i], r_max, rule, with_walls));
     }
     dt
+}
+
+/// sqrt(m / k) of one particle of inertial mass `m` and radius `r`, k the stiffest contact it can
+/// have: with a particle of radius `r_max` or (`with_walls`) with a wall. Also what the scene's
+/// validation estimates before any particle exists.
+pub fn particle_critical(m: f64, r: f64, r_max: f64, rule: &StiffnessRule, with_walls: bool) -> f64 {
+    let (kn, ks) = rule.pair(r, r_max);
+    let mut k = kn.max(ks);
+    if with_walls {
+        let (wn, ws) = rule.wall(r);
+        k = k.max(wn).max(ws);
+    }
+    (m / k).sqrt()
 }

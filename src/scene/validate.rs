@@ -259,7 +259,6 @@ impl Scene {
         )
     }
 
-
     /// The timestep the engine will take (its critical estimate for the smallest grain present,
     /// times integration.dt_fraction) against the step limit: the cloud's fall at the damped
     /// deposition gravity must fit in deposit.max_steps, or no deposit can finish.
@@ -271,23 +270,21 @@ impl Scene {
         let d_max = if plan.n_large > 0 { plan.d_large } else { plan.d_small } * (1.0 + m.deviation);
         let (r_min, r_max) = (0.5 * d_min, 0.5 * d_max);
         let mass = conv.mass_inertia(self.material.density.value(), r_min).0;
-        let (kn, ks) = rule.pair(r_min, r_max);
-        let (wn, ws) = rule.wall(r_min);
-        let k = kn.max(ks).max(wn).max(ws);
-        let dt = self.integration.dt_fraction * (mass / k).sqrt();
-        let (field, value) = match self.material.stiffness_rule {
-            StiffnessRuleSpec::Particle => ("material.kn", self.material.kn.text().to_string()),
-            StiffnessRuleSpec::ContactModulus => ("material.contact_modulus", self.material.contact_modulus.text().to_string()),
+        let dt = self.integration.dt_fraction * crate::engine::timestep::particle_critical(mass, r_min, r_max, &rule, true);
+        // The fields that set the pair and the wall stiffness.
+        let ((field, value), (wall_field, wall_value)) = match self.material.stiffness_rule {
+            StiffnessRuleSpec::Particle => (("material.kn", self.material.kn.text()), ("material.wall_kn", self.material.wall_kn.text())),
+            StiffnessRuleSpec::ContactModulus => {
+                let ec = ("material.contact_modulus", self.material.contact_modulus.text());
+                (ec, ec)
+            }
         };
         // Too soft: a typical contact carries about the target stress over a grain's section (per
         // metre of thickness in 2D); if even that overlap is past the guard, no compression can end.
         let r = 0.5 * plan.d_small;
         let force = self.compress.target_stress.value() * plan.d_small.powi(self.dim as i32 - 1);
         let guard = self.guard.max_overlap_fraction;
-        for (which, k, field, value) in [
-            ("particle-particle", rule.pair(r, r).0, field, value.clone()),
-            ("particle-wall", rule.wall(r).0, if self.material.stiffness_rule == StiffnessRuleSpec::Particle { "material.wall_kn" } else { field }, if self.material.stiffness_rule == StiffnessRuleSpec::Particle { self.material.wall_kn.text().to_string() } else { value.clone() }),
-        ] {
+        for (which, k, field, value) in [("particle-particle", rule.pair(r, r).0, field, value), ("particle-wall", rule.wall(r).0, wall_field, wall_value)] {
             let overlap = force / (k * r);
             if overlap >= guard {
                 return Err(bad(
@@ -307,11 +304,12 @@ impl Scene {
         }
         // The generated cloud: its solid measure spread over the column at generation_fraction.
         let d = self.dim as i32;
-        let solid = (plan.n_small as f64 * crate::mixture::mean_measure(self.dim, plan.d_small, m.deviation)
+        let cloud_height = (plan.n_small as f64 * crate::mixture::mean_measure(self.dim, plan.d_small, m.deviation)
             + plan.n_large as f64 * crate::mixture::mean_measure(self.dim, plan.d_large, m.deviation))
             / (self.box_.generation_fraction * self.box_.width.value().powi(d - 1));
-        let steps = crate::protocol::deposit::free_fall_steps(solid, self, dt);
-        if self.integration.gravity.value() > 0.0 && steps > self.deposit.max_steps {
+        // (Gravity is positive here: check_fields refuses anything below 0.01 m/s^2.)
+        let steps = crate::protocol::deposit::free_fall_steps(cloud_height, self, dt);
+        if steps > self.deposit.max_steps {
             return Err(bad(
                 field,
                 value,
