@@ -1,5 +1,6 @@
-//! Contact force passes: one force slot per candidate pair (and per particle-wall candidate),
-//! computed in parallel; the integrator gathers them per particle in a fixed order.
+//! Contact force passes: one force slot per candidate pair and per particle-wall candidate, in one
+//! array (pairs first, then walls: the gather list indexes both), computed in parallel; the
+//! integrator gathers them per particle in a fixed order.
 
 use crate::dim::{Dim, Linear};
 use crate::engine::neighbour::NeighbourList;
@@ -9,20 +10,44 @@ use crate::model::{ContactLaw, ContactModel, ContactType, PairInput, StiffnessRu
 use rayon::prelude::*;
 
 /// Force slots, one per candidate: the force on i, and (only for laws with torques) the torques
-/// on i and on j. Kept as separate arrays so a frictionless step moves half the bytes.
+/// on i and on j. Kept as separate arrays so a frictionless step moves half the bytes. The pair
+/// candidates' slots come first, then the wall candidates'.
 #[derive(Clone, Debug, Default)]
 pub struct Slots<D: Dim> {
     pub f: Vec<D::Vec>,
     pub t: Vec<(D::Spin, D::Spin)>,
+    n_pairs: usize,
+}
+
+/// One pass's share of the slots (the pairs' or the walls'); `t` is empty for laws without torques.
+pub struct SlotsMut<'a, D: Dim> {
+    pub f: &'a mut [D::Vec],
+    pub t: &'a mut [(D::Spin, D::Spin)],
 }
 
 impl<D: Dim> Slots<D> {
     /// One slot per candidate; torque slots only for laws with torques.
-    fn fit(&mut self, len: usize, torques: bool) {
+    pub fn fit(&mut self, n_pairs: usize, n_walls: usize, torques: bool) {
+        let len = n_pairs + n_walls;
         self.f.resize(len, D::Vec::ZERO);
         if torques {
             self.t.resize(len, (D::Spin::ZERO, D::Spin::ZERO));
+        } else {
+            self.t.clear();
         }
+        self.n_pairs = n_pairs;
+    }
+    pub fn pairs(&self) -> &[D::Vec] {
+        &self.f[..self.n_pairs]
+    }
+    pub fn walls(&self) -> &[D::Vec] {
+        &self.f[self.n_pairs..]
+    }
+    /// The pairs' slots and the walls' slots, to be filled by their passes.
+    pub fn split_mut(&mut self) -> (SlotsMut<'_, D>, SlotsMut<'_, D>) {
+        let (fp, fw) = self.f.split_at_mut(self.n_pairs);
+        let (tp, tw) = if self.t.is_empty() { (&mut [][..], &mut [][..]) } else { self.t.split_at_mut(self.n_pairs) };
+        (SlotsMut { f: fp, t: tp }, SlotsMut { f: fw, t: tw })
     }
 }
 
@@ -57,13 +82,13 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
     nl: &mut NeighbourList<D>,
     model: &ContactModel,
     dt: f64,
-    out: &mut Slots<D>,
+    out: SlotsMut<'_, D>,
 ) -> OverlapPeak {
     let np = nl.pairs.len();
-    out.fit(np, L::TANGENTIAL);
+    assert!(out.f.len() == np && out.t.len() == if L::TANGENTIAL { np } else { 0 }, "pair slots of another length");
     let need_v = law.needs_velocity(model.viscous_ratio);
     if !L::TANGENTIAL && !need_v && model.viscous_ratio == 0.0 {
-        return frictionless_pair_forces(p, nl, &model.stiffness, out);
+        return frictionless_pair_forces(p, nl, &model.stiffness, out.f);
     }
     let pairs = &nl.pairs;
     let compute = |k: usize, shear: &mut D::Vec, f: &mut D::Vec, t: &mut (D::Spin, D::Spin), peak: &mut OverlapPeak| {
@@ -143,15 +168,14 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
 /// the stiffness rule decided once per pass instead of per pair and without bounds checks, so the
 /// loop is short enough to keep in flight. Same operations in the same order as the generic path:
 /// the same bits (tests/invariance.rs compares them).
-fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, nl: &NeighbourList<D>, rule: &StiffnessRule, out: &mut Slots<D>) -> OverlapPeak {
+fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, nl: &NeighbourList<D>, rule: &StiffnessRule, out: &mut [D::Vec]) -> OverlapPeak {
     assert_eq!(nl.n_particles, p.len(), "neighbour lists built for another particle count");
     let (pos, radius) = (&p.pos[..], &p.radius[..]);
     let (per_particle, ec4) = match *rule {
         StiffnessRule::Particle { kn, .. } => (Some(0.5 * kn), 0.0),
         StiffnessRule::ContactModulus { ec, .. } => (None, 4.0 * ec),
     };
-    out.f
-        .par_chunks_mut(CHUNK)
+    out.par_chunks_mut(CHUNK)
         .zip(nl.pairs.par_chunks(CHUNK))
         .map(|(fs, ps)| {
             let mut peak = OverlapPeak::default();
@@ -206,10 +230,10 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
     walls: &mut [Wall<D>],
     model: &ContactModel,
     dt: f64,
-    out: &mut Slots<D>,
+    out: SlotsMut<'_, D>,
 ) -> OverlapPeak {
     let nw = nl.wall_pairs.len();
-    out.fit(nw, L::TANGENTIAL);
+    assert!(out.f.len() == nw && out.t.len() == if L::TANGENTIAL { nw } else { 0 }, "wall slots of another length");
     if L::TANGENTIAL {
         nl.wall_shear.resize(nw, D::Vec::ZERO);
     }

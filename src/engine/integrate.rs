@@ -8,9 +8,12 @@
 
 use crate::dim::{Dim, Linear};
 use crate::engine::forces::Slots;
-use crate::engine::neighbour::NeighbourList;
+use crate::engine::neighbour::{NeighbourList, SECOND};
 use crate::engine::state::Particles;
 use rayon::prelude::*;
+
+/// Factor of a gather entry's slot, by its SECOND bit.
+const SIGN: [f64; 2] = [1.0, -1.0];
 
 /// What the integration pass saw, reduced deterministically (max is order-independent).
 #[derive(Clone, Copy, Debug, Default)]
@@ -59,8 +62,7 @@ pub fn local_damping<V: Linear>(f: V, v: V, alpha: f64) -> V {
 
 pub struct Step<'a, D: Dim> {
     pub nl: &'a NeighbourList<D>,
-    pub pair_slots: &'a Slots<D>,
-    pub wall_slots: &'a Slots<D>,
+    pub slots: &'a Slots<D>,
     pub gravity: D::Vec,
     pub alpha: f64,
     pub dt: f64,
@@ -73,9 +75,11 @@ pub struct Step<'a, D: Dim> {
 pub fn advance<D: Dim>(p: &mut Particles<D>, s: &Step<'_, D>, unbalanced: Option<&mut Vec<f64>>) -> MotionStats {
     let n = p.len();
     assert_eq!(s.nl.n_particles, n, "neighbour lists built for another particle count");
-    assert!(s.pair_slots.f.len() == s.nl.pairs.len() && s.wall_slots.f.len() == s.nl.wall_pairs.len());
+    // The gather list indexes these slots unchecked: they must be this list's.
+    let slots = s.nl.pairs.len() + s.nl.wall_pairs.len();
+    assert!(s.slots.f.len() == slots && s.slots.pairs().len() == s.nl.pairs.len(), "force slots of another list");
     if s.rotations {
-        assert!(s.pair_slots.t.len() == s.nl.pairs.len() && s.wall_slots.t.len() == s.nl.wall_pairs.len());
+        assert!(s.slots.t.len() == slots, "torque slots of another list");
     }
     match (unbalanced, s.rotations) {
         (Some(ub), false) => {
@@ -91,55 +95,42 @@ pub fn advance<D: Dim>(p: &mut Particles<D>, s: &Step<'_, D>, unbalanced: Option
     }
 }
 
-/// Add the slots `run` of a contiguous run owned by the particle: forces, and (ROT) the torques
-/// on the owner.
-#[inline(always)]
-fn add_run<D: Dim, const ROT: bool>(f: &mut D::Vec, t: &mut D::Spin, fs: &[D::Vec], ts: &[(D::Spin, D::Spin)], run: std::ops::Range<usize>) {
-    for &fk in &fs[run.clone()] {
-        *f += fk;
-    }
-    if ROT {
-        for tk in &ts[run] {
-            *t += tk.0;
-        }
-    }
-}
-
 /// The pass for one combination of rotations (ROT) and unbalanced-force output (UB), so that
 /// neither test is made per particle.
 fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: &Step<'_, D>, ub: &mut [f64]) -> MotionStats {
-    let (nl, pairs, wslots) = (s.nl, s.pair_slots, s.wall_slots);
+    let nl = s.nl;
     let Particles { pos, vel, spin, mass, inv_mass, inv_inertia, .. } = p;
     let (mass, inv_mass, inv_inertia) = (&*mass, &*inv_mass, &*inv_inertia);
     let (gravity, alpha, dt) = (s.gravity, s.alpha, s.dt);
-    let (pf, pt, wf, wt) = (&pairs.f[..], &pairs.t[..], &wslots.f[..], &wslots.t[..]);
+    let (sf, st) = (&s.slots.f[..], &s.slots.t[..]);
     let chunk = |c: usize, xs: &mut [D::Vec], vs: &mut [D::Vec], ws: &mut [D::Spin], us: &mut [f64]| {
-        let mut st = MotionStats::default();
+        let mut stats = MotionStats::default();
         // The chunk's slices of every per-particle array, all of its length: indexing them by m
         // needs no bounds check.
         let (base, len) = (c * CH, xs.len());
         let range = base..base + len;
         let (masses, ims, iis, refs) = (&mass[range.clone()], &inv_mass[range.clone()], &inv_inertia[range.clone()], &nl.ref_pos[range]);
-        let (second_start, own_start, wall_start) =
-            (&nl.as_second_start[base..=base + len], &nl.pair_start[base..=base + len], &nl.wall_start[base..=base + len]);
+        let starts = &nl.gather_start[base..=base + len];
         let (vs, ws, us) = (&mut vs[..len], &mut ws[..if ROT { len } else { 0 }], &mut us[..if UB { len } else { 0 }]);
         for m in 0..len {
             let i = base + m;
-            // Gather in pair order: pairs (a, i), a < i, where i receives -F, then i's own pairs.
+            // Gather in the list's order: pairs (a, i), a < i, where i receives -F, then i's own
+            // pairs, then its walls. Adding F x (-1) is subtracting F, bit for bit, without a branch.
             let mut f = gravity * masses[m];
             let mut t = D::Spin::ZERO;
-            for &k in &nl.as_second[second_start[m] as usize..second_start[m + 1] as usize] {
-                // SAFETY: as_second holds indices of `pairs`, and the slots have its length
-                // (asserted in `advance`).
-                let k = k as usize;
-                f -= unsafe { *pf.get_unchecked(k) };
+            // SAFETY: the rebuild makes the gather ranges lie inside `gather` and its entries
+            // index pairs.len() + wall_pairs.len() slots, which is the slots' length (asserted in
+            // `advance`).
+            let entries = unsafe { nl.gather.get_unchecked(starts[m] as usize..starts[m + 1] as usize) };
+            for &e in entries {
+                let second = e >> 31;
+                let k = (e & !SECOND) as usize;
+                f += unsafe { *sf.get_unchecked(k) } * SIGN[second as usize];
                 if ROT {
-                    t += unsafe { pt.get_unchecked(k) }.1;
+                    let tk = unsafe { st.get_unchecked(k) };
+                    t += if second != 0 { tk.1 } else { tk.0 };
                 }
             }
-            // Then i's own pairs, then its walls: contiguous runs whose slots act on i as they are.
-            add_run::<D, ROT>(&mut f, &mut t, pf, pt, own_start[m] as usize..own_start[m + 1] as usize);
-            add_run::<D, ROT>(&mut f, &mut t, wf, wt, wall_start[m] as usize..wall_start[m + 1] as usize);
             let im = ims[m];
             if UB {
                 us[m] = if im > 0.0 { f.norm() } else { 0.0 };
@@ -157,16 +148,17 @@ fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: 
             }
             let disp = (*x - refs[m]).norm_sq();
             let speed = v.norm_sq();
-            if !(x.all_finite() && v.all_finite()) && st.non_finite.is_none() {
-                st.non_finite = Some(i);
+            // A non-finite coordinate or velocity makes one of the two squares non-finite.
+            if !(disp + speed).is_finite() && stats.non_finite.is_none() {
+                stats.non_finite = Some(i);
             }
-            st.max_disp = st.max_disp.max(disp);
-            if speed > st.max_speed {
-                st.max_speed = speed;
-                st.fastest = i;
+            stats.max_disp = stats.max_disp.max(disp);
+            if speed > stats.max_speed {
+                stats.max_speed = speed;
+                stats.fastest = i;
             }
         }
-        st
+        stats
     };
     const CH: usize = 512;
     let stats = if UB {

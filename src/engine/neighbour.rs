@@ -7,13 +7,18 @@
 //! over the box its reach covers, so each pair is found once, by its larger member.
 //!
 //! Determinism: pairs are sorted by (i, j). Particle i's forces are gathered in pair order: first
-//! the pairs (a, i) with a < i, where i is the second member (listed in `as_second`), then its own
-//! pairs (i, b), which are the contiguous run `pair_start[i]..pair_start[i + 1]` of the sorted list;
-//! the sum is the same whatever the thread count.
+//! the pairs (a, i) with a < i, where i is the second member, then its own pairs (i, b), which are
+//! the contiguous run `pair_start[i]..pair_start[i + 1]` of the sorted list, then its walls; the
+//! sum is the same whatever the thread count. The three runs are merged into one list per particle
+//! (`gather`), so that the integrator walks one short loop per particle, not three: each loop's
+//! exit is a mispredicted branch, and those were a third of the gather's cost.
 
 use crate::dim::{Dim, Linear};
 use crate::engine::walls::Wall;
 use rayon::prelude::*;
+
+/// Flag of a [`NeighbourList::gather`] entry: the particle is the pair's second member.
+pub const SECOND: u32 = 1 << 31;
 
 #[derive(Clone, Debug)]
 struct Level {
@@ -45,10 +50,11 @@ pub struct NeighbourList<D: Dim> {
     pub shear: Vec<D::Vec>,
     /// Pairs with i as first member: pairs[pair_start[i]..pair_start[i + 1]] (sorted by j).
     pub pair_start: Vec<u32>,
-    /// Pairs with i as second member: as_second[as_second_start[i]..as_second_start[i + 1]] are their
-    /// indices in `pairs` (increasing).
-    pub as_second_start: Vec<u32>,
-    pub as_second: Vec<u32>,
+    /// Every force slot acting on particle i, in gather order: gather[gather_start[i]..gather_start[i + 1]].
+    /// An entry is a slot index (pair k, or `pairs.len()` + wall candidate k) with [`SECOND`] set
+    /// when i is the pair's second member (the slot holds the force on the first: i takes minus it).
+    pub gather_start: Vec<u32>,
+    pub gather: Vec<u32>,
     /// Particle count at the last rebuild: the pair indices are valid for exactly this many.
     pub n_particles: usize,
     /// Particle-wall candidates (particle, wall), sorted by particle then wall.
@@ -97,8 +103,8 @@ impl<D: Dim> NeighbourList<D> {
             pairs: vec![],
             shear: vec![],
             pair_start: vec![0; radius.len() + 1],
-            as_second_start: vec![0; radius.len() + 1],
-            as_second: vec![],
+            gather_start: vec![0; radius.len() + 1],
+            gather: vec![],
             n_particles: 0,
             wall_pairs: vec![],
             wall_shear: vec![],
@@ -122,7 +128,7 @@ impl<D: Dim> NeighbourList<D> {
         let v = std::mem::size_of::<D::Vec>();
         self.pairs.capacity() * 8
             + self.shear.capacity() * v
-            + (self.pair_start.capacity() + self.as_second_start.capacity() + self.as_second.capacity()) * 4
+            + (self.pair_start.capacity() + self.gather_start.capacity() + self.gather.capacity()) * 4
             + self.wall_pairs.capacity() * 8
             + self.wall_shear.capacity() * v
             + self.wall_start.capacity() * 4
@@ -196,12 +202,22 @@ impl<D: Dim> NeighbourList<D> {
         } else {
             Vec::new()
         };
+        assert!(pairs.len() + wall_pairs.len() < SECOND as usize, "more than 2^31 contact candidates");
+        let mut gather_start = vec![0u32; n + 1];
+        let mut gather = Vec::with_capacity(2 * pairs.len() + wall_pairs.len());
+        let np = pairs.len() as u32;
+        for i in 0..n {
+            gather.extend(as_second[as_second_start[i] as usize..as_second_start[i + 1] as usize].iter().map(|&k| k | SECOND));
+            gather.extend(pair_start[i]..pair_start[i + 1]);
+            gather.extend(wall_start[i] + np..wall_start[i + 1] + np);
+            gather_start[i + 1] = gather.len() as u32;
+        }
 
         self.pairs = pairs;
         self.shear = shear;
         self.pair_start = pair_start;
-        self.as_second_start = as_second_start;
-        self.as_second = as_second;
+        self.gather_start = gather_start;
+        self.gather = gather;
         self.n_particles = n;
         self.wall_pairs = wall_pairs;
         self.wall_shear = wall_shear;
@@ -405,15 +421,22 @@ mod tests {
             let mut nl = NeighbourList::<D2>::new(&r, skin);
             nl.rebuild(&pos, &r, &[], false);
             assert_eq!(nl.pairs, brute(&pos, &r, skin), "alpha {alpha}");
-            // Every pair is once some particle's own and once some particle's as second member.
-            assert_eq!(nl.as_second.len(), nl.pairs.len());
+            // Every pair is once some particle's own and once some particle's as second member,
+            // and a particle's gather list holds its pairs as second member (in pair order), then
+            // its own.
+            assert_eq!(nl.gather.len(), 2 * nl.pairs.len());
             for i in 0..pos.len() {
                 for k in nl.pair_start[i]..nl.pair_start[i + 1] {
                     assert_eq!(nl.pairs[k as usize].0 as usize, i);
                 }
-                for &k in &nl.as_second[nl.as_second_start[i] as usize..nl.as_second_start[i + 1] as usize] {
-                    assert_eq!(nl.pairs[k as usize].1 as usize, i);
+                let list = &nl.gather[nl.gather_start[i] as usize..nl.gather_start[i + 1] as usize];
+                let (second, own): (Vec<u32>, Vec<u32>) = list.iter().partition(|&&e| e & SECOND != 0);
+                assert!(list.starts_with(&second) && list.ends_with(&own));
+                assert!(second.windows(2).all(|w| w[0] < w[1]));
+                for &e in &second {
+                    assert_eq!(nl.pairs[(e & !SECOND) as usize].1 as usize, i);
                 }
+                assert_eq!(own, (nl.pair_start[i]..nl.pair_start[i + 1]).collect::<Vec<_>>());
             }
         }
     }

@@ -14,7 +14,7 @@ use crate::dim::{Dim, Linear};
 use crate::engine::forces::{pair_forces, wall_forces, OverlapPeak, Slots};
 use crate::engine::guard::Guard;
 use crate::engine::integrate::{advance, ordered_sum, MotionStats, Step};
-use crate::engine::neighbour::NeighbourList;
+use crate::engine::neighbour::{NeighbourList, SECOND};
 use crate::engine::state::Particles;
 use crate::engine::timestep::critical_timestep;
 use crate::engine::walls::{Servo, ServoWatch, Wall};
@@ -35,8 +35,7 @@ pub struct Simulation<D: Dim> {
     servo_watch: ServoWatch,
     pub guard: Guard,
     pub neighbours: NeighbourList<D>,
-    pair_slots: Slots<D>,
-    wall_slots: Slots<D>,
+    slots: Slots<D>,
     unbalanced: Vec<f64>,
     last_motion: MotionStats,
     /// Largest overlap / smaller radius seen at any step since it was last reset (walls
@@ -71,8 +70,7 @@ impl<D: Dim> Simulation<D> {
             servo_watch: ServoWatch::default(),
             guard: Guard::default(),
             neighbours,
-            pair_slots: Slots::default(),
-            wall_slots: Slots::default(),
+            slots: Slots::default(),
             unbalanced: vec![],
             last_motion: MotionStats::default(),
             overlap_high_water: 0.0,
@@ -129,23 +127,11 @@ impl<D: Dim> Simulation<D> {
             self.neighbours.rebuild(&self.particles.pos, &self.particles.radius, &self.walls, L::TANGENTIAL);
             self.last_motion.max_disp = 0.0;
         }
-        // 2. particle contacts
-        let peak = pair_forces(law, &self.particles, &mut self.neighbours, &self.model, self.dt, &mut self.pair_slots);
-        // 3. wall contacts
-        let wpeak = wall_forces(
-            law,
-            &self.particles,
-            &mut self.neighbours,
-            &mut self.walls,
-            &self.model,
-            self.dt,
-            &mut self.wall_slots,
-        );
+        let (peak, wpeak) = self.contact_forces(law);
         // 4. law of motion
         let s = Step {
             nl: &self.neighbours,
-            pair_slots: &self.pair_slots,
-            wall_slots: &self.wall_slots,
+            slots: &self.slots,
             gravity: self.gravity,
             alpha: self.local_damping,
             dt: self.dt,
@@ -188,6 +174,16 @@ impl<D: Dim> Simulation<D> {
         self.guard.check_step(self.step, peak, wpeak, motion)
     }
 
+    /// Engines 2 and 3: particle contacts, then wall contacts and the walls' totals, into the slots.
+    fn contact_forces<L: ContactLaw<D>>(&mut self, law: &L) -> (OverlapPeak, OverlapPeak) {
+        let nl = &mut self.neighbours;
+        self.slots.fit(nl.pairs.len(), nl.wall_pairs.len(), L::TANGENTIAL);
+        let (pair_slots, wall_slots) = self.slots.split_mut();
+        let peak = pair_forces(law, &self.particles, nl, &self.model, self.dt, pair_slots);
+        let wpeak = wall_forces(law, &self.particles, nl, &mut self.walls, &self.model, self.dt, wall_slots);
+        (peak, wpeak)
+    }
+
     /// Find contacts and compute their forces for the current positions without moving anything
     /// (to measure a state read from a file, e.g. a peer code's result).
     pub fn evaluate_forces(&mut self) {
@@ -195,11 +191,9 @@ impl<D: Dim> Simulation<D> {
         self.neighbours.rebuild(&self.particles.pos, &self.particles.radius, &self.walls, tangential);
         self.last_motion.max_disp = 0.0;
         if tangential {
-            pair_forces(&LinearCoulomb, &self.particles, &mut self.neighbours, &self.model, self.dt, &mut self.pair_slots);
-            wall_forces(&LinearCoulomb, &self.particles, &mut self.neighbours, &mut self.walls, &self.model, self.dt, &mut self.wall_slots);
+            self.contact_forces(&LinearCoulomb);
         } else {
-            pair_forces(&NormalOnly, &self.particles, &mut self.neighbours, &self.model, self.dt, &mut self.pair_slots);
-            wall_forces(&NormalOnly, &self.particles, &mut self.neighbours, &mut self.walls, &self.model, self.dt, &mut self.wall_slots);
+            self.contact_forces(&NormalOnly);
         }
     }
 
@@ -220,10 +214,9 @@ impl<D: Dim> Simulation<D> {
         let mobile = self.particles.inv_mass.iter().filter(|&&m| m > 0.0).count().max(1);
         let mean_ub = ordered_sum(&self.unbalanced) / mobile as f64;
         let mags: Vec<f64> = self
-            .pair_slots
+            .slots
             .f
             .iter()
-            .chain(self.wall_slots.f.iter())
             .map(|f| f.norm())
             .filter(|&m| m > 0.0)
             .collect();
@@ -246,12 +239,9 @@ impl<D: Dim> Simulation<D> {
                 continue;
             }
             mobile += 1;
-            let nonzero = |k: usize| self.pair_slots.f.get(k).is_some_and(|f| *f != D::Vec::ZERO);
-            let touching = nl.as_second[nl.as_second_start[i] as usize..nl.as_second_start[i + 1] as usize]
+            let touching = nl.gather[nl.gather_start[i] as usize..nl.gather_start[i + 1] as usize]
                 .iter()
-                .any(|&k| nonzero(k as usize))
-                || (nl.pair_start[i]..nl.pair_start[i + 1]).any(|k| nonzero(k as usize))
-                || (nl.wall_start[i]..nl.wall_start[i + 1]).any(|k| self.wall_slots.f.get(k as usize).is_some_and(|f| *f != D::Vec::ZERO));
+                .any(|&e| self.slots.f.get((e & !SECOND) as usize).is_some_and(|f| *f != D::Vec::ZERO));
             if !touching {
                 floating += 1;
             }
@@ -272,8 +262,8 @@ impl<D: Dim> Simulation<D> {
             + p.spin.capacity() * w
             + (p.radius.capacity() + p.mass.capacity() + p.inv_mass.capacity() + p.inv_inertia.capacity()) * 8
             + p.kind.capacity();
-        let slots = |s: &Slots<D>| s.f.capacity() * v + s.t.capacity() * 2 * w;
-        per + slots(&self.pair_slots) + slots(&self.wall_slots) + self.unbalanced.capacity() * 8 + self.neighbours.heap_bytes()
+        let slots = self.slots.f.capacity() * v + self.slots.t.capacity() * 2 * w;
+        per + slots + self.unbalanced.capacity() * 8 + self.neighbours.heap_bytes()
     }
 
     pub fn max_speed(&self) -> f64 {
@@ -291,7 +281,7 @@ impl<D: Dim> Simulation<D> {
             let overlap = p.radius[i] + p.radius[j] - d;
             if overlap > 0.0 {
                 let n = dx * (1.0 / d);
-                let f = self.pair_slots.f.get(k).copied().unwrap_or(D::Vec::ZERO);
+                let f = self.slots.pairs().get(k).copied().unwrap_or(D::Vec::ZERO);
                 let fn_ = -D::dot(f, n);
                 let ft = (f + n * fn_).norm();
                 out.push(ContactRecord { i, j, kind: ContactType::of(p.kind[i], p.kind[j]), overlap, fn_, ft });
@@ -301,7 +291,7 @@ impl<D: Dim> Simulation<D> {
             let (i, w) = (i as usize, w as usize);
             let wall = &self.walls[w];
             if let Some((n, overlap, _)) = wall.touch(p.pos[i], p.radius[i]) {
-                let f = self.wall_slots.f.get(k).copied().unwrap_or(D::Vec::ZERO);
+                let f = self.slots.walls().get(k).copied().unwrap_or(D::Vec::ZERO);
                 let fn_ = D::dot(f, n);
                 let ft = (f - n * fn_).norm();
                 out.push(ContactRecord { i, j: w, kind: ContactType::PW, overlap, fn_, ft });
