@@ -13,13 +13,42 @@ use std::time::Duration;
 #[derive(Parser)]
 #[command(name = "bimix", version, about = "DEM and cross-code validation for binary granular mixtures")]
 struct Cli {
-    /// Without a command: the embedded default job (`bimix demo`).
+    /// Without a command: the embedded default job, the reviewer's report (`bimix reproduce`:
+    /// reduced scale, 3 seeds, into out/report).
     #[command(subcommand)]
     cmd: Option<Cmd>,
 }
 
 #[derive(Subcommand)]
 enum Cmd {
+    /// The reviewer's report: every table and figure of the paper bimix regenerates, side by side
+    /// with the paper's values and a verdict per threshold (OUT/REPORT.md, OUT/report.html).
+    /// Resumable: finished cases are reused.
+    Reproduce {
+        #[arg(long, value_enum, default_value = "reduced")]
+        scale: crate::analysis::tables::Scale,
+        /// Seeds per point of Tables 6 and 7.
+        #[arg(long, default_value_t = 3)]
+        seeds: u64,
+        /// A TOML plan (alphas, P grid, boxes, shear subset, Fig. 11 levels) instead of the
+        /// scale's default; --scale and --seeds are then taken from it.
+        #[arg(long)]
+        plan: Option<PathBuf>,
+        /// Cases run at a time.
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        #[arg(long, default_value = "out/report")]
+        out: PathBuf,
+    },
+    /// Picture of a prepared folder (the paper's Fig. 11): particles by kind, large-large force
+    /// chains; a section at mid-depth for 3D. Writes OUT.png and OUT.svg.
+    Render {
+        #[arg(long)]
+        from: PathBuf,
+        /// Output stem (default: FROM/render).
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// The embedded default: a small reproduction (2D alpha 2 and 3D alpha 1.4, P = 50 %).
     Demo {
         #[arg(long, default_value = "out/demo")]
@@ -356,6 +385,7 @@ impl Cmd {
     fn out_dir(&self) -> Option<(&'static str, &PathBuf)> {
         match self {
             Cmd::Demo { out } | Cmd::Prepare { out, .. } | Cmd::Sweep { out, .. } | Cmd::Export { out, .. } => Some(("--out", out)),
+            Cmd::Reproduce { out, .. } => Some(("--out", out)),
             Cmd::Tradeoff { out, .. } | Cmd::Methods { out, .. } | Cmd::Equivalence { out, .. } => Some(("--out", out)),
             Cmd::Steps { out, .. } | Cmd::Stability { out } => Some(("--out", out)),
             Cmd::Shear { out: Some(out), .. } | Cmd::Tables { out: Some(out), .. } | Cmd::Crosscheck { out: Some(out), .. } => Some(("--out", out)),
@@ -363,6 +393,11 @@ impl Cmd {
             _ => None,
         }
     }
+}
+
+/// What `bimix` without a command runs.
+fn default_job() -> Cmd {
+    Cmd::Reproduce { scale: crate::analysis::tables::Scale::Reduced, seeds: 3, plan: None, jobs: 2, out: PathBuf::from("out/report") }
 }
 
 /// The peer codes named in a list (bimix itself always runs, so it is accepted and skipped).
@@ -424,7 +459,7 @@ where
     T: Into<std::ffi::OsString> + Clone,
 {
     let cli = command().try_get_matches_from(args).and_then(|m| Cli::from_arg_matches(&m)).map_err(|e| e.to_string())?;
-    let cmd = cli.cmd.unwrap_or(Cmd::Demo { out: PathBuf::from("out/demo") });
+    let cmd = cli.cmd.unwrap_or_else(default_job);
     let check = || -> Result<Vec<Scene>> {
         if let Some((flag, dir)) = cmd.out_dir() {
             check_out(flag, dir)?;
@@ -490,12 +525,34 @@ where
 }
 
 fn run(cli: Cli) -> Result<()> {
-    let cmd = cli.cmd.unwrap_or(Cmd::Demo { out: PathBuf::from("out/demo") });
+    let cmd = cli.cmd.unwrap_or_else(default_job);
     if let Some((flag, dir)) = cmd.out_dir() {
         check_out(flag, dir)?;
     }
     let spec = cmd.sweep_spec()?;
     match cmd {
+        Cmd::Reproduce { scale, seeds, plan, jobs, out } => {
+            crate::protocol::thread_pool(jobs, "--jobs")?;
+            let plan = match plan {
+                Some(path) => crate::report::ReportPlan::from_toml(&crate::io::read_text(&path)?, &path)?,
+                None => crate::report::ReportPlan::for_scale(scale, seeds),
+            };
+            let r = crate::report::reproduce(&plan, &out, jobs)?;
+            let reproduced = r.judgements.iter().filter(|j| j.verdict.starts_with("reproduced")).count();
+            println!(
+                "report: {} of {} paper thresholds reproduced inside bimix's seed interval; {:.0} s -> {}",
+                reproduced,
+                r.judgements.len(),
+                r.wall_seconds,
+                out.join("REPORT.md").display()
+            );
+            println!("        the same page with its images inline: {}", out.join("report.html").display());
+        }
+        Cmd::Render { from, out } => {
+            let stem = out.unwrap_or_else(|| from.join("render"));
+            crate::report::render::render(&from, &stem)?;
+            println!("-> {}.png, {}.svg", stem.display(), stem.display());
+        }
         Cmd::Demo { out } => {
             for (dim, alpha, b) in [(2u32, 2.0, Some(40.0)), (3, 1.4, None)] {
                 let case = CaseArgs { dim: Some(dim), alpha: Some(alpha), p: Some(50.0), box_mm: b, kn: None, seed: None };
@@ -615,12 +672,14 @@ fn run(cli: Cli) -> Result<()> {
                 }
                 // Tables 4-6 share the 2D assemblies: Table 6's folder by default.
                 let out = out.unwrap_or_else(|| PathBuf::from(format!("out/table6_{scale_name}")));
-                let r = crate::analysis::shear_tables::run_shear_tables(table, scale, alphas.as_deref(), &out, jobs)?;
+                let plan = crate::analysis::tables::TablePlan::new(6, scale, 1, alphas.as_deref())?;
+                let r = crate::analysis::shear_tables::run_shear_tables(table, &plan, None, &out, jobs)?;
                 println!("-> {}", out.join(format!("table{table}.md")).display());
                 r
             } else {
                 let out = out.unwrap_or_else(|| PathBuf::from(format!("out/table{table}_{scale_name}")));
-                let r = crate::analysis::tables::run_table(table, scale, seeds, alphas.as_deref(), &out, jobs)?;
+                let plan = crate::analysis::tables::TablePlan::new(table, scale, seeds, alphas.as_deref())?;
+                let r = crate::analysis::tables::run_table(table, &plan, &out, jobs)?;
                 println!("-> {}", out.join(format!("table{table}.md")).display());
                 r
             };

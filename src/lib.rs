@@ -28,6 +28,7 @@ pub mod model;
 pub mod paper;
 pub mod plot;
 pub mod protocol;
+pub mod report;
 pub mod scene;
 pub mod stats;
 pub mod studies;

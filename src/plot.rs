@@ -10,7 +10,7 @@ use std::sync::Once;
 static FONT: &[u8] = include_bytes!("../assets/DejaVuSans.ttf");
 static REGISTER: Once = Once::new();
 
-fn register() {
+pub(crate) fn register() {
     REGISTER.call_once(|| {
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
     });
@@ -33,6 +33,9 @@ pub struct Chart {
     pub x_label: String,
     pub y_label: String,
     pub series: Vec<Series>,
+    /// Curves drawn as lines without markers (a model or a fit sampled finely), in the legend
+    /// as a line segment.
+    pub curves: Vec<Series>,
     /// Horizontal reference lines (y, label).
     pub hlines: Vec<(f64, String)>,
     /// Vertical reference lines (x, label).
@@ -103,10 +106,11 @@ fn err<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> BimixError + '_ {
 
 impl Chart {
     fn bounds(&self) -> (f64, f64, f64, f64) {
-        let mut xs: Vec<f64> = self.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)).collect();
+        let mut xs: Vec<f64> = self.series.iter().chain(&self.curves).flat_map(|s| s.points.iter().map(|p| p.0)).collect();
         let mut ys: Vec<f64> = self
             .series
             .iter()
+            .chain(&self.curves)
             .flat_map(|s| s.points.iter().flat_map(|p| [p.1 - p.2, p.1 + p.2]))
             .collect();
         xs.extend(self.vlines.iter().map(|v| v.0));
@@ -170,6 +174,7 @@ impl Chart {
                     mesh.x_labels(n);
                 }
                 mesh
+                    .light_line_style(RGBColor(238, 238, 238))
                     .x_label_formatter(&|v| tick(snap(*v, xspan)))
                     .y_label_formatter(&|v| tick(snap(*v, yspan)))
                     .x_desc(self.x_label.as_str())
@@ -192,6 +197,17 @@ impl Chart {
                         .map_err(|e| e.to_string())?
                         .label(label.clone())
                         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], grey));
+                }
+                for (k, s) in self.curves.iter().enumerate() {
+                    // Curves take the palette from its end, so that they do not repeat the first series' colours.
+                    let c = COLORS[COLORS.len() - 1 - k % COLORS.len()];
+                    let pts: Vec<(f64, f64)> = s.points.iter().filter(|p| !self.log_y || p.1 > 0.0).map(|p| (p.0, p.1)).collect();
+                    let style = if s.hollow { c.stroke_width(1) } else { c.stroke_width(2) };
+                    chart
+                        .draw_series(LineSeries::new(pts, style))
+                        .map_err(|e| e.to_string())?
+                        .label(s.name.clone())
+                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
                 }
                 for (k, s) in self.series.iter().enumerate() {
                     let c = COLORS[k % COLORS.len()];

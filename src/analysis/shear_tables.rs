@@ -6,7 +6,7 @@
 //! one preparation per case); each is sheared four times, resumably (`shear_caseK/summary.json`
 //! marks a finished test).
 
-use super::tables::{alphas, sweep_spec, Scale, TableResult, TableRow};
+use super::tables::{TablePlan, TableResult, TableRow};
 use crate::error::{BimixError, Result};
 use crate::io::{read_shear_summary, write_atomic, write_shear};
 use crate::plot::{Chart, Series};
@@ -104,23 +104,23 @@ pub struct Table4Row {
     pub wall_seconds: f64,
 }
 
-/// Run (or reuse) the preparations and the four shear tests per case, then write table4.{md,csv},
+/// Run (or reuse) the preparations of Table 6's plan and the four shear tests of each seed-1 case
+/// whose P is in `shear_p` (all of the plan's when None), then write table4.{md,csv},
 /// table5.{md,csv} and the Fig. 4-5 charts. `table` (4 or 5) picks the Markdown returned.
-pub fn run_shear_tables(table: u32, scale: Scale, only: Option<&[f64]>, out: &Path, jobs: usize) -> Result<TableResult> {
+pub fn run_shear_tables(table: u32, plan: &TablePlan, shear_p: Option<&[f64]>, out: &Path, jobs: usize) -> Result<TableResult> {
     let t0 = Instant::now();
-    let list: Vec<f64> = alphas(6).iter().cloned().filter(|a| only.map_or(true, |o| o.contains(a))).collect();
-    if list.is_empty() {
-        return Err(BimixError::invalid("--alphas", format!("{only:?}"), &format!("Tables 4 and 5 cover alpha {:?}", alphas(6))));
-    }
+    let scale = plan.scale;
+    let list = plan.alphas.clone();
     let t4 = paper_table4()?;
     let t5 = paper_table5()?;
     let mut all: Vec<Table4Row> = vec![];
     let mut failures: Vec<String> = vec![];
     for &alpha in &list {
-        let spec = sweep_spec(6, alpha, scale, 1)?;
-        let dir = out.join("sweeps").join(format!("2d_alpha{alpha}"));
+        let spec = plan.sweep_spec(6, alpha)?;
+        let dir = TablePlan::sweep_dir(out, 2, alpha);
         spec.run(&dir, jobs, 1, &format!("prepare alpha {alpha}"))?;
-        let cases = spec.cases();
+        // One assembly per case, as the paper: seed 1.
+        let cases: Vec<_> = spec.cases().into_iter().filter(|c| c.seed == 1 && shear_p.map_or(true, |ps| ps.contains(&c.p_percent))).collect();
         let tasks: Vec<(usize, u32)> = (0..cases.len()).flat_map(|c| (1..=4).map(move |k| (c, k))).collect();
         let template = format!("shear alpha {alpha} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}} tests (eta {{eta}})");
         let results: Vec<Result<ShearSummary>> = run_jobs(&tasks, jobs, &template, |&(c, k)| {
@@ -165,7 +165,7 @@ pub fn run_shear_tables(table: u32, scale: Scale, only: Option<&[f64]>, out: &Pa
     let cost: f64 = all.iter().map(|r| r.wall_seconds).sum();
 
     // Table 4 as Markdown: per alpha, one line per case, "bimix (paper)" per P.
-    let ps: Vec<f64> = (0..=10).map(|k| 10.0 * k as f64).collect();
+    let ps: Vec<f64> = shear_p.map(|p| p.to_vec()).unwrap_or_else(|| plan.p_percent.clone());
     let mut md4 = String::new();
     let _ = writeln!(md4, "# Table 4 (2D): peak friction angle phi_max (deg), bimix (paper), {scale:?} scale\n");
     let _ = writeln!(md4, "Boxes as Table 6 at this scale; shear displacement {}; a `*` marks a peak at the end of the run.\n", "shear.displacement_fraction x B (default 6 %)");
@@ -207,7 +207,8 @@ pub fn run_shear_tables(table: u32, scale: Scale, only: Option<&[f64]>, out: &Pa
     let _ = writeln!(md5, "# Table 5 (2D): threshold ranges from the angle differences, {scale:?} scale\n");
     let _ = writeln!(md5, "dPS = phi2 - phi1 (Eq. 1), dPL = phi3 - phi4 (Eq. 2); a range is [last P with d < {ONSET_DEG} deg, first P with d >= {ONSET_DEG} deg),");
     let _ = writeln!(md5, "the rule that turns the paper's Table 4 into its Table 5 exactly.\n");
-    let _ = writeln!(md5, "| threshold | alpha | paper | bimix | d (deg) at P = 0, 10, ..., 100 |");
+    let grid: Vec<String> = ps.iter().map(|p| format!("{p}")).collect();
+    let _ = writeln!(md5, "| threshold | alpha | paper | bimix | d (deg) at P = {} |", grid.join(", "));
     let _ = writeln!(md5, "|---|---|---|---|---|");
     let mut rows5: Vec<TableRow> = vec![];
     let mut fig4 = vec![];

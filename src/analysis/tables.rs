@@ -13,7 +13,8 @@ use std::fmt::Write as _;
 use std::path::Path;
 use std::time::Instant;
 
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
 pub enum Scale {
     /// Smaller boxes: minutes.
     Reduced,
@@ -52,13 +53,54 @@ pub fn geometry(table: u32, alpha: f64, scale: Scale) -> (f64, f64) {
     }
 }
 
-pub fn sweep_spec(table: u32, alpha: f64, scale: Scale, seeds: u64) -> Result<SweepSpec> {
-    let dim = if table == 6 { 2 } else { 3 };
-    let mut s = Scene::default_for(dim, alpha, 0.0);
-    let (b, clearance) = geometry(table, alpha, scale);
-    s.box_.width = Quantity::new(b, "mm");
-    s.measure.clearance_large_diameters = clearance;
-    SweepSpec::new(s, (0..=10).map(|k| 10.0 * k as f64).collect(), seeds)
+/// What a table run covers: the scale's boxes, the seeds, the alphas and the P grid; a plan may
+/// replace the scale's boxes by one box for every alpha (small test plans).
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
+pub struct TablePlan {
+    pub scale: Scale,
+    pub seeds: u64,
+    pub alphas: Vec<f64>,
+    /// P values (% by mass); the paper's grid is 0, 10, ..., 100.
+    pub p_percent: Vec<f64>,
+    /// One box side (mm) for every alpha instead of the scale's, with its circle clearance (DL).
+    pub box_mm: Option<f64>,
+    pub clearance_large_diameters: Option<f64>,
+}
+
+impl TablePlan {
+    /// The table's alphas (or `only` of them) on the paper's P grid at a scale.
+    pub fn new(table: u32, scale: Scale, seeds: u64, only: Option<&[f64]>) -> Result<TablePlan> {
+        let list: Vec<f64> = alphas(table).iter().cloned().filter(|a| only.map_or(true, |o| o.contains(a))).collect();
+        if list.is_empty() {
+            return Err(BimixError::invalid("--alphas", format!("{only:?}"), &format!("Table {table} covers alpha {:?}", alphas(table))));
+        }
+        Ok(TablePlan { scale, seeds, alphas: list, p_percent: paper_p_grid(), box_mm: None, clearance_large_diameters: None })
+    }
+
+    /// Box side (mm) and clearance (DL) of an alpha's sweep.
+    pub fn geometry(&self, table: u32, alpha: f64) -> (f64, f64) {
+        let (b, c) = geometry(table, alpha, self.scale);
+        (self.box_mm.unwrap_or(b), self.clearance_large_diameters.unwrap_or(c))
+    }
+
+    pub fn sweep_spec(&self, table: u32, alpha: f64) -> Result<SweepSpec> {
+        let dim = if table == 6 { 2 } else { 3 };
+        let mut s = Scene::default_for(dim, alpha, 0.0);
+        let (b, clearance) = self.geometry(table, alpha);
+        s.box_.width = Quantity::new(b, "mm");
+        s.measure.clearance_large_diameters = clearance;
+        SweepSpec::new(s, self.p_percent.clone(), self.seeds)
+    }
+
+    /// Where an alpha's sweep lives under a table's output folder.
+    pub fn sweep_dir(out: &Path, dim: u32, alpha: f64) -> std::path::PathBuf {
+        out.join("sweeps").join(format!("{dim}d_alpha{alpha}"))
+    }
+}
+
+/// The paper's P grid: 0, 10, ..., 100 %.
+pub fn paper_p_grid() -> Vec<f64> {
+    (0..=10).map(|k| 10.0 * k as f64).collect()
 }
 
 #[derive(Clone, Debug, Serialize)]
@@ -112,10 +154,11 @@ fn row(quantity: &str, alpha: f64, paper: Option<f64>, ours: Option<f64>, seeds:
 }
 
 /// Run (or reuse) the sweeps of Table 6 or 7 and write `table{N}.md`, `table{N}.csv` and charts.
-pub fn run_table(table: u32, scale: Scale, seeds: u64, only: Option<&[f64]>, out: &Path, jobs: usize) -> Result<TableResult> {
+pub fn run_table(table: u32, plan: &TablePlan, out: &Path, jobs: usize) -> Result<TableResult> {
     if table != 6 && table != 7 {
         return Err(BimixError::invalid("--table", table, "run_table regenerates Tables 6 and 7 (Tables 4 and 5: analysis::shear_tables)"));
     }
+    let (scale, seeds) = (plan.scale, plan.seeds);
     let t0 = Instant::now();
     let dim = if table == 6 { 2 } else { 3 };
     let (lv_l, lv_s) = zl_levels(dim);
@@ -123,13 +166,10 @@ pub fn run_table(table: u32, scale: Scale, seeds: u64, only: Option<&[f64]>, out
     let mut curves: Vec<(f64, Vec<CurvePoint>)> = Vec::new();
     let mut ours_pl = Vec::new();
     let mut ours_ps = Vec::new();
-    let list: Vec<f64> = alphas(table).iter().cloned().filter(|a| only.map_or(true, |o| o.contains(a))).collect();
-    if list.is_empty() {
-        return Err(BimixError::invalid("--alphas", format!("{only:?}"), &format!("Table {table} covers alpha {:?}", alphas(table))));
-    }
+    let list = plan.alphas.clone();
     for &alpha in &list {
-        let spec = sweep_spec(table, alpha, scale, seeds)?;
-        let dir = out.join("sweeps").join(format!("{dim}d_alpha{alpha}"));
+        let spec = plan.sweep_spec(table, alpha)?;
+        let dir = TablePlan::sweep_dir(out, dim, alpha);
         let summaries = spec.run(&dir, jobs, 1, &format!("alpha {alpha}"))?;
         let mean = mean_curve(&summaries);
         let p: Vec<f64> = mean.iter().map(|c| c.p_percent).collect();
@@ -174,13 +214,14 @@ pub fn run_table(table: u32, scale: Scale, seeds: u64, only: Option<&[f64]>, out
     let geo: Vec<String> = list
         .iter()
         .map(|&a| {
-            let (b, c) = geometry(table, a, scale);
+            let (b, c) = plan.geometry(table, a);
             format!("alpha {a}: B = {b} mm, circle {c} DL from the walls")
         })
         .collect();
     let _ = writeln!(md, "Boxes: {}.\n", geo.join("; "));
     let _ = writeln!(md, "Thresholds read as the paper does: linear interpolation between the two points of the mean ZL(P) curve");
-    let _ = writeln!(md, "that bracket the level (P = 0, 10, ..., 100 %). Spread: standard deviation over seeds of the per-seed value.\n");
+    let grid: Vec<String> = plan.p_percent.iter().map(|p| format!("{p}")).collect();
+    let _ = writeln!(md, "that bracket the level (P = {} %). Spread: standard deviation over seeds of the per-seed value.\n", grid.join(", "));
     let _ = writeln!(md, "| quantity | alpha | paper (%) | bimix (%) | bimix - paper | seed std |");
     let _ = writeln!(md, "|---|---|---|---|---|---|");
     let f = |v: Option<f64>| v.map(|x| format!("{x:.1}")).unwrap_or_else(|| "-".into());

@@ -66,6 +66,12 @@ pub struct Summary {
     /// Gravity during the deposition / integration.gravity, as resolved (deposit.gravity_factor).
     #[serde(default = "crate::scene::one")]
     pub deposit_gravity_factor: f64,
+    /// Coordination of the whole sample at the end of the deposition, before the pressure (the
+    /// paper's Fig. 13 measures ZL there): ZL, and Z. Absent in older files.
+    #[serde(default)]
+    pub zl_deposit: Option<f64>,
+    #[serde(default)]
+    pub z_deposit: Option<f64>,
     pub dt_s: f64,
     pub dt_critical_s: f64,
     pub unbalanced_ratio: f64,
@@ -140,6 +146,10 @@ fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Resul
     let cloud_height = pile_top(&sim);
     let steps_deposit = deposit(&mut sim, s, monitor)?;
     let deposit_overlap = sim.overlap_high_water;
+    // Counted from the current positions (the Verlet lists hold every touching pair), without
+    // touching the state: the run continues bit for bit as without this measurement.
+    let min_c = if s.measure.rattler_min_contacts == 0 { D::D as u32 + 1 } else { s.measure.rattler_min_contacts };
+    let at_deposit = coordination(&sim.particles.kind, &sim.contacts(), min_c);
     let steps_compress = compress(&mut sim, s, monitor)?;
     // The force slots hold the last pass, made before the last position update: recompute them
     // at the final positions so reported forces, normals and wall stress belong to one state.
@@ -152,6 +162,8 @@ fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Resul
     summary.steps_free_fall = free_fall_steps(cloud_height, s, sim.dt);
     summary.deposit_max_overlap_fraction = deposit_overlap;
     summary.deposit_gravity_factor = s.deposit_gravity();
+    summary.zl_deposit = Some(at_deposit.zl);
+    summary.z_deposit = Some(at_deposit.z);
     Ok(Prepared { scene: s.clone(), summary, assembly })
 }
 
@@ -249,6 +261,8 @@ pub fn measure<D: Dim>(
         steps_free_fall: 0,
         deposit_max_overlap_fraction: 0.0,
         deposit_gravity_factor: 1.0,
+        zl_deposit: None,
+        z_deposit: None,
         dt_s: sim.dt,
         dt_critical_s: sim.critical_timestep(),
         unbalanced_ratio: sim.unbalanced_ratio(),
