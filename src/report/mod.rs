@@ -128,6 +128,31 @@ pub struct Judgement {
     pub interval_lo: Option<f64>,
     pub interval_hi: Option<f64>,
     pub verdict: String,
+    /// A measured cause of the difference, where one is known.
+    pub cause: String,
+}
+
+/// At alpha = 1 the large particles are the small ones relabelled, so ZL = Z x_L with x_L = P:
+/// the P at a ZL level is level / Z. The paper's P then implies a mean Z, to set against the Z
+/// bimix measures (the same for every P at alpha 1).
+fn alpha1_cause(j: &Judgement, runs: &[AlphaRun], dim: u32) -> Option<String> {
+    if j.alpha != 1.0 || j.quantity.contains("Eq.") || j.quantity.contains("min porosity") {
+        return None;
+    }
+    let level: f64 = j.quantity.rsplit("ZL = ").next()?.trim().parse().ok()?;
+    let run = runs.iter().find(|r| r.alpha == 1.0 && r.dim == dim)?;
+    let z: Vec<f64> = run.summaries.iter().filter(|s| s.p_percent > 0.0 && s.p_percent < 100.0).map(|s| s.z).collect();
+    let cases = z.len();
+    let (z, sd) = crate::stats::mean_std(&z);
+    let implied = level / (j.paper_percent? / 100.0);
+    z.is_finite().then(|| {
+        format!(
+            "alpha 1: ZL = Z x P, so P = {level} / Z. The paper's {:.0} % implies Z = {implied:.2}; bimix measures Z = {z:.2} +- {sd:.2} \
+             ({cases} cases, 0 < P < 100), which puts the level at {:.1} %",
+            j.paper_percent.unwrap_or(f64::NAN),
+            100.0 * level / z
+        )
+    })
 }
 
 fn judge(table: u32, r: &TableRow) -> Judgement {
@@ -158,6 +183,7 @@ fn judge(table: u32, r: &TableRow) -> Judgement {
         interval_lo: interval.map(|x| x.0),
         interval_hi: interval.map(|x| x.1),
         verdict,
+        cause: String::new(),
     }
 }
 
@@ -236,7 +262,12 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
     let mut judgements: Vec<Judgement> = vec![];
     for (table, t) in [(6, &t6), (7, &t7)] {
         if let Some(t) = t {
-            judgements.extend(t.rows.iter().filter(|r| r.paper_percent.is_some()).map(|r| judge(table, r)));
+            let (dim, runs) = if table == 6 { (2, &runs6) } else { (3, &runs7) };
+            judgements.extend(t.rows.iter().filter(|r| r.paper_percent.is_some()).map(|r| {
+                let mut j = judge(table, r);
+                j.cause = alpha1_cause(&j, runs, dim).unwrap_or_default();
+                j
+            }));
         }
     }
     let wall_seconds = t0.elapsed().as_secs_f64();
@@ -258,6 +289,32 @@ fn read(path: &Path) -> String {
 /// A table run's Markdown without its own title (the report gives the section title).
 fn body(md: &str) -> String {
     md.lines().skip_while(|l| !l.starts_with('#')).skip(1).collect::<Vec<_>>().join("\n")
+}
+
+/// The peers' thresholds where reference/crosscheck holds a recorded set at one of the report's
+/// alphas and boxes (read off their mean ZL curves as bimix's are).
+fn peers_section(md: &mut String, runs: &[AlphaRun]) {
+    let mut lines = vec![];
+    for run in runs {
+        let (lv_l, lv_s) = crate::sweep::curves::zl_levels(run.dim);
+        for (code, pts) in figures::recorded_peers(run.dim, run.alpha, run.box_mm, "zl") {
+            let p: Vec<f64> = pts.iter().map(|x| x.0).collect();
+            let zl: Vec<f64> = pts.iter().map(|x| x.1).collect();
+            let at = |lv: f64| crate::analysis::thresholds::crossing(&p, &zl, lv).map(|x| format!("{x:.1}")).unwrap_or_else(|| format!("not reached by P {} %", p.last().copied().unwrap_or(0.0)));
+            let n = pts.len();
+            lines.push(format!("| {code} | {} | {} | {} | {} | P {:?} % ({n} points) |", run.alpha, run.box_mm, at(lv_l), at(lv_s), p));
+        }
+    }
+    if lines.is_empty() {
+        return;
+    }
+    let _ = writeln!(md, "The recorded peer runs at the same box (reference/crosscheck/, 8 seeds per P per code), read the same way:\n");
+    let _ = writeln!(md, "| code | alpha | box (mm) | P at ZL = 2 (%) | P at ZL = 1 (%) | recorded |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|");
+    for l in lines {
+        let _ = writeln!(md, "{l}");
+    }
+    let _ = writeln!(md);
 }
 
 fn f1(v: Option<f64>) -> String {
@@ -293,14 +350,25 @@ fn markdown(
          `reproduced` when it lies inside bimix's 90 % prediction interval for one run (mean +- t s sqrt(1 + 1/n) over \
          n seeds), `differs` with the size of the difference otherwise. With one seed there is no interval.\n"
     );
-    let _ = writeln!(md, "| table | quantity | alpha | paper (%) | bimix (%) | 90 % interval of one run | seeds | verdict |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "| table | quantity | alpha | paper (%) | bimix (%) | 90 % interval of one run | seeds | verdict | measured cause |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
     for j in judgements {
         let iv = match (j.interval_lo, j.interval_hi) {
             (Some(a), Some(b)) => format!("[{a:.1}, {b:.1}]"),
             _ => "-".into(),
         };
-        let _ = writeln!(md, "| {} | {} | {} | {} | {} | {iv} | {} | {} |", j.table, j.quantity, j.alpha, f1(j.paper_percent), f1(j.bimix_percent), j.seeds, j.verdict);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {iv} | {} | {} | {} |",
+            j.table,
+            j.quantity,
+            j.alpha,
+            f1(j.paper_percent),
+            f1(j.bimix_percent),
+            j.seeds,
+            j.verdict,
+            if j.cause.is_empty() { "-" } else { &j.cause }
+        );
     }
     let reproduced = judgements.iter().filter(|j| j.verdict.starts_with("reproduced")).count();
     let differs = judgements.iter().filter(|j| j.verdict.starts_with("differs")).count();
@@ -351,6 +419,7 @@ fn markdown(
         fig(&mut md, "fig8_porosity_vs_p", "Fig. 8");
         let _ = writeln!(md, "![Fig. 9](table6/zl_vs_porosity.png)\n");
         let _ = writeln!(md, "## Table 6 (2D)\n{}\n", body(&t.markdown));
+        peers_section(&mut md, runs6);
         let _ = writeln!(md, "## Fig. 10: thresholds against alpha\n");
         fig(&mut md, "fig10_thresholds_vs_alpha", "Fig. 10");
     }
