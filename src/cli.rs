@@ -400,20 +400,6 @@ fn default_job() -> Cmd {
     Cmd::Reproduce { scale: crate::analysis::tables::Scale::Reduced, seeds: 3, plan: None, jobs: 2, out: PathBuf::from("out/report") }
 }
 
-/// The peer codes named in a list (bimix itself always runs, so it is accepted and skipped).
-pub fn peer_codes(names: &[String], field: &str) -> Result<Vec<crate::export::Code>> {
-    let mut list = vec![];
-    for c in names {
-        match c.as_str() {
-            "bimix" => {}
-            "yade" => list.push(crate::export::Code::Yade),
-            "liggghts" => list.push(crate::export::Code::Liggghts),
-            other => return Err(BimixError::invalid(field, other, "known codes: bimix, yade, liggghts")),
-        }
-    }
-    Ok(list)
-}
-
 /// indicatif spinner: stage name, steps, and the stage's convergence message.
 struct Bar(ProgressBar);
 
@@ -478,7 +464,7 @@ where
             }
             Cmd::Bench { dim, alpha, n, from: None, vs, scaling: false, .. } if vs.is_empty() => vec![crate::bench::bench_scene(*dim, *alpha, *n)?],
             Cmd::Crosscheck { codes, .. } => {
-                peer_codes(codes, "--codes")?;
+                crate::export::Code::peers(codes, "--codes")?;
                 cmd.sweep_spec()?.into_iter().map(|spec| spec.scene).collect()
             }
             _ => vec![],
@@ -580,7 +566,7 @@ fn run(cli: Cli) -> Result<()> {
             println!("-> {} ({} comparisons)", dir.join("crosscheck.csv").display(), v.len());
         }
         Cmd::Crosscheck { dim, alpha, codes, jobs, out, rejudge: None, .. } => {
-            let list = peer_codes(&codes, "--codes")?;
+            let list = crate::export::Code::peers(&codes, "--codes")?;
             let spec = spec.expect("a crosscheck has a sweep spec");
             let out = out.unwrap_or_else(|| crate::crosscheck::default_out(dim, alpha));
             let (_, v) = crate::crosscheck::run(&spec, &out, &list, jobs)?;
@@ -702,7 +688,7 @@ fn run(cli: Cli) -> Result<()> {
             if let Some(c) = shear_case {
                 crate::protocol::shear::table2_case(c)?;
             }
-            let opts = crate::studies::tradeoff::TradeoffOptions { base, seeds, families, shear_case, peers: peer_codes(&peers, "--peers")?, out: out.clone() };
+            let opts = crate::studies::tradeoff::TradeoffOptions { base, seeds, families, shear_case, peers: crate::export::Code::peers(&peers, "--peers")?, out: out.clone() };
             let bar = Bar::new();
             let res = crate::studies::tradeoff::tradeoff(&opts, &bar);
             bar.0.finish_and_clear();
@@ -726,7 +712,7 @@ fn run(cli: Cli) -> Result<()> {
             println!("-> {}/tradeoff.csv, tradeoff_zl.png, tradeoff_porosity.png", out.display());
         }
         Cmd::Methods { out, peers } => {
-            let peers = peer_codes(&peers, "--peers")?;
+            let peers = crate::export::Code::peers(&peers, "--peers")?;
             let bar = Bar::new();
             let res = (|| -> Result<()> {
                 crate::studies::stability::stability_map(&out.join("stability"), &bar)?;
@@ -798,7 +784,7 @@ fn run(cli: Cli) -> Result<()> {
                 return Ok(());
             }
             if !vs.is_empty() {
-                let peers = peer_codes(&vs, "--vs")?;
+                let peers = crate::export::Code::peers(&vs, "--vs")?;
                 let scenes = if single { vec![crate::bench::race::RaceScene::new(dim, alpha, n)] } else { crate::bench::race::default_scenes() };
                 let opts = crate::bench::race::RaceOptions { scenes, peers, threads, steps, out: bench_dir.clone() };
                 let bar = Bar::new();

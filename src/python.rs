@@ -333,7 +333,7 @@ fn crosscheck(
     jobs: usize,
     out: Option<PathBuf>,
 ) -> PyResult<Py<PyAny>> {
-    let list = crate::cli::peer_codes(&codes, "codes").map_err(to_py)?;
+    let list = crate::export::Code::peers(&codes, "codes").map_err(to_py)?;
     let s = crate::crosscheck::scene(dim, alpha, box_mm, kn, seed).map_err(to_py)?;
     let spec = SweepSpec::new(s, p, seeds).map_err(to_py)?;
     let out = out.unwrap_or_else(|| crate::crosscheck::default_out(dim, alpha));

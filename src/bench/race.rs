@@ -77,13 +77,6 @@ pub struct RaceOptions {
     pub out: PathBuf,
 }
 
-fn code_name(c: Code) -> &'static str {
-    match c {
-        Code::Yade => "yade",
-        Code::Liggghts => "liggghts",
-    }
-}
-
 /// The settled scene's `prepare` folder, made (on 2 threads) unless a matching one is there.
 pub fn settled_scene(rs: &RaceScene, out: &Path, monitor: &dyn Monitor) -> Result<PathBuf> {
     crate::studies::prepared(&rs.scene()?, &out.join("scenes").join(&rs.name), monitor)
@@ -162,7 +155,7 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
             save(&mut rows)?;
         }
         for &code in &o.peers {
-            let cname = code_name(code);
+            let cname = code.name();
             let export = o.out.join("runs").join(&rs.name).join(cname).join("export");
             export_prepared_for_race(&dir, code, &export)?;
             for &t in &o.threads {

@@ -65,13 +65,6 @@ impl Row {
     }
 }
 
-fn code_name(c: Code) -> &'static str {
-    match c {
-        Code::Yade => "yade",
-        Code::Liggghts => "liggghts",
-    }
-}
-
 /// Run one case in one code (reusing a finished result), returning bimix's measurement of it.
 pub fn run_case(spec: &SweepSpec, out: &Path, case: &crate::sweep::Case, code: Option<Code>) -> Result<Summary> {
     run_case_with(spec, out, case, code, &Silent)
@@ -93,14 +86,14 @@ pub fn run_case_with(spec: &SweepSpec, out: &Path, case: &crate::sweep::Case, co
             Ok(p.summary)
         }
         Some(c) => {
-            let dir = base.join(code_name(c));
+            let dir = base.join(c.name());
             let res = dir.join("result");
             if res.join("summary.json").exists() {
                 return read_summary(&res.join("summary.json"));
             }
             let export = dir.join("export");
             export_scene(&scene, c, &export)?;
-            peers::run(c, &export, &res, &dir.join(format!("{}.log", code_name(c))))?;
+            peers::run(c, &export, &res, &dir.join(format!("{}.log", c.name())))?;
             let m = measure_peer(&res)?;
             write_atomic(&res.join("summary.json"), serde_json::to_string_pretty(&m).expect("serialises").as_bytes())?;
             Ok(m)
@@ -351,7 +344,7 @@ pub fn run_with(spec: &SweepSpec, out: &Path, codes: &[Code], jobs: usize, monit
         run_case_with(spec, out, &cases[k], code, monitor).map(|s| Row::of(k, &s)).map_err(|e| match e {
             e @ BimixError::Interrupted { .. } => e,
             e => BimixError::Input {
-                what: format!("case {k} (P = {}%, seed {}) in {}", cases[k].p_percent, cases[k].seed, code.map_or("bimix", code_name)),
+                what: format!("case {k} (P = {}%, seed {}) in {}", cases[k].p_percent, cases[k].seed, code.map_or("bimix", Code::name)),
                 detail: e.to_string(),
             },
         })

@@ -26,6 +26,31 @@ pub enum Code {
     Liggghts,
 }
 
+impl Code {
+    /// The code's name as the CLI, the output folders and the result rows spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Code::Yade => "yade",
+            Code::Liggghts => "liggghts",
+        }
+    }
+
+    /// The peer codes named in a list, as the CLI and Python take them (bimix itself always runs,
+    /// so its name is accepted and skipped); an unknown name is an error naming `field`.
+    pub fn peers(names: &[String], field: &str) -> crate::error::Result<Vec<Code>> {
+        let mut list = vec![];
+        for c in names {
+            match c.as_str() {
+                "bimix" => {}
+                "yade" => list.push(Code::Yade),
+                "liggghts" => list.push(Code::Liggghts),
+                other => return Err(crate::error::BimixError::invalid(field, other, "known codes: bimix, yade, liggghts")),
+            }
+        }
+        Ok(list)
+    }
+}
+
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct WallSpec {
     pub name: String,

@@ -354,8 +354,7 @@ pub fn tradeoff(o: &TradeoffOptions, monitor: &dyn Monitor) -> Result<Vec<Tradeo
                 let m = crate::crosscheck::run_case_with(&spec, &o.out.join("peers"), &case, Some(code), monitor)?;
                 samples.push(Sample { wall: m.wall_seconds, steps: m.steps as f64, porosity: m.porosity, zl: m.zl, phi: f64::NAN });
             }
-            let name = format!("{code:?}").to_lowercase();
-            rows.push(row_of("peer", &format!("{name} (same case, default settings)"), 1, &samples));
+            rows.push(row_of("peer", &format!("{} (same case, default settings)", code.name()), 1, &samples));
         }
     }
     errors(&mut rows);
