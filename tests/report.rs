@@ -158,3 +158,19 @@ fn report_html_opens_in_a_headless_browser_with_every_image() {
     assert!(bytes.starts_with(b"\x89PNG") && bytes.len() > 20_000, "screenshot of {} bytes", bytes.len());
     eprintln!("screenshot of the report: {}", shot.display());
 }
+
+#[test]
+fn render_draws_a_3d_section_and_refuses_a_folder_without_a_case() {
+    let case = tiny().join("table7/sweeps/3d_alpha1.4/cases/p050.0_s1");
+    let stem = tiny().join("render_3d");
+    bimix::report::render::render(&case, &stem).unwrap();
+    let png = std::fs::read(stem.with_extension("png")).unwrap();
+    assert!(png.starts_with(b"\x89PNG") && png.len() > 5_000);
+    let svg = std::fs::read_to_string(stem.with_extension("svg")).unwrap();
+    // Spheres the mid-plane cuts are drawn as their sections: some, not all, of the 3D sample.
+    let circles = svg.matches("<circle").count() / 2; // a fill and an outline per section
+    let rows = std::fs::read_to_string(case.join("particles.csv")).unwrap().lines().count() - 1;
+    assert!(circles > 5 && circles < rows, "{circles} sections of {rows} spheres");
+    let e = bimix::report::render::render(&tiny().join("figures"), &stem).unwrap_err().to_string();
+    assert!(e.contains("scene.toml"), "{e}");
+}
