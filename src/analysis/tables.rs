@@ -1,6 +1,7 @@
 //! Tables 6 (2D) and 7 (3D) regenerated side by side with the paper's values.
 
-use super::thresholds::{argmin, crossing, fit_power_law, mean_std};
+use super::thresholds::{argmin, crossing, fit_power_law};
+use crate::stats::mean_std;
 use crate::error::{BimixError, Result};
 use crate::io::write_atomic;
 use crate::paper;

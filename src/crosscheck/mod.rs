@@ -11,7 +11,7 @@
 
 pub mod peers;
 
-use crate::analysis::thresholds::mean_std;
+use crate::stats::mean_std;
 use crate::error::{BimixError, Result};
 use crate::export::{export_scene, Code};
 use crate::io::{read_summary, write_atomic, write_prepared};

@@ -258,7 +258,7 @@ fn sample(s: &Scene, dir: &Path, threads: usize, shear_case: Option<u32>, monito
 }
 
 fn row_of(family: &str, label: &str, threads: usize, samples: &[Sample]) -> TradeoffRow {
-    let col = |f: &dyn Fn(&Sample) -> f64| crate::analysis::thresholds::mean_std(&samples.iter().map(f).collect::<Vec<_>>());
+    let col = |f: &dyn Fn(&Sample) -> f64| crate::stats::mean_std(&samples.iter().map(f).collect::<Vec<_>>());
     let (wall, _) = col(&|x| x.wall);
     let (steps, _) = col(&|x| x.steps);
     let (porosity, porosity_sd) = col(&|x| x.porosity);

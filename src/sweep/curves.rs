@@ -1,6 +1,6 @@
 //! Curves over P: per-case rows, per-P means with seed spread, and their charts.
 
-use crate::analysis::thresholds::mean_std;
+use crate::stats::mean_std;
 use crate::error::{BimixError, Result};
 use crate::io::write_atomic;
 use crate::paper;
