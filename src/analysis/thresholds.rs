@@ -77,7 +77,6 @@ pub fn fit_power_law(alpha: &[f64], p: &[f64], a: Option<f64>) -> Option<(f64, f
     Some((a, b, c, (e / n).sqrt()))
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;
