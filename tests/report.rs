@@ -51,11 +51,15 @@ fn tiny_report_holds_every_table_and_figure_with_the_papers_values() {
         assert!(md.contains(cell), "REPORT.md lacks `{cell}`");
     }
     // One verdict per paper number of Tables 6 (3 per alpha) and 7 (4 per alpha), and with one
-    // seed none of them may claim `reproduced`: there is no interval to be inside.
+    // seed none of them may claim `reproduced`: there is no interval to be inside. Table 5: PS and
+    // PL of the sheared alpha, each a range from one assembly per case (the paper's design).
     let csv = std::fs::read_to_string(dir.join("verdicts.csv")).unwrap();
     let rows: Vec<&str> = csv.lines().skip(1).collect();
-    assert_eq!(rows.len(), 2 * 3 + 2 * 4, "{csv}");
-    assert!(rows.iter().all(|r| !r.contains("reproduced")), "{csv}");
+    assert_eq!(rows.len(), 2 * 3 + 2 * 4 + 2, "{csv}");
+    assert!(rows.iter().filter(|r| !r.starts_with("5,")).all(|r| !r.contains("reproduced")), "{csv}");
+    assert_eq!(rows.iter().filter(|r| r.starts_with("5,2.0,") || r.starts_with("5,2,")).count(), 2, "{csv}");
+    // Sheared at P = 0 and 100 only, a range can contain the paper's but never be it.
+    assert!(rows.iter().filter(|r| r.starts_with("5,")).all(|r| r.contains("consistent") || r.contains("differs") || r.contains("no onset")), "{csv}");
     // Every image the page shows exists, is a PNG, and is big enough to be a drawn chart.
     let imgs = images(&md);
     assert!(imgs.len() >= 12, "{imgs:?}");

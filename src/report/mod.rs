@@ -187,6 +187,34 @@ fn judge(table: u32, r: &TableRow) -> Judgement {
     }
 }
 
+/// A Table 5 range (one seed, the paper's design) against the paper's: bimix's range is the two
+/// sheared P that bracket the onset, so on a coarser P grid than the paper's it is wider.
+fn judge_range(r: &TableRow, paper: &crate::analysis::shear_tables::PaperTable5, grid: &[f64]) -> Judgement {
+    let name = if r.quantity.starts_with("PS") { "PS" } else { "PL" };
+    let theirs = paper.row.iter().find(|x| x.alpha == r.alpha).map(|x| if name == "PS" { x.ps } else { x.pl });
+    let ours = r.ours_percent.and_then(|m| grid.windows(2).find(|w| 0.5 * (w[0] + w[1]) == m).map(|w| (w[0], w[1])));
+    let verdict = match (theirs, ours) {
+        (None, _) => "no paper value".to_string(),
+        (Some(_), None) => "no onset in the sheared P".to_string(),
+        (Some(t), Some((lo, hi))) if t.lo == lo && t.hi == hi => format!("reproduced (the same range, {lo} <= P < {hi})"),
+        // A coarser sheared grid gives a wider range: containing the paper's is all it can say.
+        (Some(t), Some((lo, hi))) if t.lo >= lo && t.hi <= hi => format!("consistent (the paper's {} <= P < {} lies in bimix's coarser {lo} <= P < {hi})", t.lo, t.hi),
+        (Some(t), Some((lo, hi))) => format!("differs: the paper's {} <= P < {}, bimix's {lo} <= P < {hi}", t.lo, t.hi),
+    };
+    Judgement {
+        table: 5,
+        quantity: format!("{name} range (dphi onset at {} deg)", crate::analysis::shear_tables::ONSET_DEG),
+        alpha: r.alpha,
+        paper_percent: r.paper_percent,
+        bimix_percent: r.ours_percent,
+        seeds: 1,
+        interval_lo: ours.map(|x| x.0),
+        interval_hi: ours.map(|x| x.1),
+        verdict,
+        cause: String::new(),
+    }
+}
+
 /// What a finished report holds (also for the tests).
 pub struct Report {
     pub judgements: Vec<Judgement>,
@@ -231,8 +259,7 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
         None
     } else {
         let sp = TablePlan { alphas: plan.shear_alphas.clone(), ..p6.clone() };
-        run_shear_tables(5, &sp, Some(&plan.shear_p), &dir6, jobs)?;
-        Some(sp)
+        Some(run_shear_tables(5, &sp, Some(&plan.shear_p), &dir6, jobs)?)
     };
     let runs6: Vec<AlphaRun> = p6.alphas.iter().map(|&a| alpha_run(&p6, 6, &dir6, a)).collect::<Result<_>>()?;
     let runs7: Vec<AlphaRun> = p7.alphas.iter().map(|&a| alpha_run(&p7, 7, &dir7, a)).collect::<Result<_>>()?;
@@ -269,6 +296,10 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
                 j
             }));
         }
+    }
+    if let Some(t5) = &shear {
+        let paper5 = crate::analysis::shear_tables::paper_table5()?;
+        judgements.extend(t5.rows.iter().map(|r| judge_range(r, &paper5, &plan.shear_p)));
     }
     let wall_seconds = t0.elapsed().as_secs_f64();
     let md = markdown(plan, out, &judgements, (&t6, &t7), shear.is_some(), &runs6, &runs7, fig13, &pictures, wall_seconds)?;
@@ -352,12 +383,15 @@ fn markdown(
         cases.len(),
         case_seconds
     );
-    let _ = writeln!(md, "## Verdicts: Tables 6 and 7, number by number\n");
+    let _ = writeln!(md, "## Verdicts: Tables 5, 6 and 7, number by number\n");
     let _ = writeln!(
         md,
         "A paper value is one run (one seed) of the paper's code, so it is compared with the spread of one bimix run: \
          `reproduced` when it lies inside bimix's 90 % prediction interval for one run (mean +- t s sqrt(1 + 1/n) over \
-         n seeds), `differs` with the size of the difference otherwise. With one seed there is no interval.\n"
+         n seeds), `differs` with the size of the difference otherwise. With one seed there is no interval. Table 5's \
+         ranges (one assembly per case, as the paper) are `reproduced` when bimix's range (the two sheared P that \
+         bracket the onset) is the paper's, `consistent` when a coarser sheared P grid gives a range that contains the \
+         paper's; the columns then give range midpoints and bimix's range.\n"
     );
     let _ = writeln!(md, "| table | quantity | alpha | paper (%) | bimix (%) | 90 % interval of one run | seeds | verdict | measured cause |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
@@ -381,11 +415,12 @@ fn markdown(
     }
     let reproduced = judgements.iter().filter(|j| j.verdict.starts_with("reproduced")).count();
     let differs = judgements.iter().filter(|j| j.verdict.starts_with("differs")).count();
+    let consistent = judgements.iter().filter(|j| j.verdict.starts_with("consistent")).count();
     let _ = writeln!(
         md,
-        "\n{reproduced} reproduced, {differs} differ, {} without a verdict. A measured cause is given where one is known \
+        "\n{reproduced} reproduced, {consistent} consistent, {differs} differ, {} without a verdict. A measured cause is given where one is known \
          (alpha 1, where ZL = Z x P); this report measures, it does not tune anything to the paper.\n",
-        judgements.len() - reproduced - differs
+        judgements.len() - reproduced - consistent - differs
     );
 
     // Table 1.
