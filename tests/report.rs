@@ -57,7 +57,7 @@ fn tiny_report_holds_every_table_and_figure_with_the_papers_values() {
     let rows: Vec<&str> = csv.lines().skip(1).collect();
     assert_eq!(rows.len(), 2 * 3 + 2 * 4 + 2, "{csv}");
     assert!(rows.iter().filter(|r| !r.starts_with("5,")).all(|r| !r.contains("reproduced")), "{csv}");
-    assert_eq!(rows.iter().filter(|r| r.starts_with("5,2.0,") || r.starts_with("5,2,")).count(), 2, "{csv}");
+    assert_eq!(rows.iter().filter(|r| r.starts_with("5,P") && r.contains(" deg),2.0,")).count(), 2, "{csv}");
     // Sheared at P = 0 and 100 only, a range can contain the paper's but never be it.
     assert!(rows.iter().filter(|r| r.starts_with("5,")).all(|r| r.contains("consistent") || r.contains("differs") || r.contains("no onset")), "{csv}");
     // Every image the page shows exists, is a PNG, and is big enough to be a drawn chart.
