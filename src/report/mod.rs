@@ -7,18 +7,18 @@
 
 pub mod figures;
 pub mod html;
+mod page;
 pub mod render;
+pub mod verdict;
 
 use crate::analysis::shear_tables::run_shear_tables;
-use crate::analysis::tables::{paper_p_grid, run_table, Scale, TablePlan, TableResult, TableRow};
+use crate::analysis::tables::{paper_p_grid, run_table, Scale, TablePlan, TableRow};
 use crate::error::{BimixError, Result};
 use crate::io::write_atomic;
-use crate::paper;
-use crate::scene::Scene;
-use crate::stats::student_t;
 use figures::{AlphaRun, Thresholds};
 use serde::{Deserialize, Serialize};
-use std::fmt::Write as _;
+pub use verdict::Judgement;
+use verdict::{alpha1_cause, judge, judge_range};
 use std::path::Path;
 use std::time::Instant;
 
@@ -114,106 +114,6 @@ impl ReportPlan {
     }
 }
 
-/// One number of Tables 5-7 judged against bimix's seed spread.
-#[derive(Clone, Debug, Serialize)]
-pub struct Judgement {
-    pub table: u32,
-    pub quantity: String,
-    pub alpha: f64,
-    pub paper_percent: Option<f64>,
-    pub bimix_percent: Option<f64>,
-    pub seeds: usize,
-    /// 90 % prediction interval of one run (the paper's single run is one draw): mean +-
-    /// t(0.95, n - 1) s sqrt(1 + 1/n).
-    pub interval_lo: Option<f64>,
-    pub interval_hi: Option<f64>,
-    pub verdict: String,
-    /// A measured cause of the difference, where one is known.
-    pub cause: String,
-}
-
-/// At alpha = 1 the large particles are the small ones relabelled, so ZL = Z x_L with x_L = P:
-/// the P at a ZL level is level / Z. The paper's P then implies a mean Z, to set against the Z
-/// bimix measures (the same for every P at alpha 1).
-fn alpha1_cause(j: &Judgement, runs: &[AlphaRun], dim: u32) -> Option<String> {
-    if j.alpha != 1.0 || j.quantity.contains("Eq.") || j.quantity.contains("min porosity") {
-        return None;
-    }
-    let level: f64 = j.quantity.rsplit("ZL = ").next()?.trim().parse().ok()?;
-    let run = runs.iter().find(|r| r.alpha == 1.0 && r.dim == dim)?;
-    let z: Vec<f64> = run.summaries.iter().filter(|s| s.p_percent > 0.0 && s.p_percent < 100.0).map(|s| s.z).collect();
-    let cases = z.len();
-    let (z, sd) = crate::stats::mean_std(&z);
-    let implied = level / (j.paper_percent? / 100.0);
-    z.is_finite().then(|| {
-        format!(
-            "alpha 1: ZL = Z x P, so P = {level} / Z. The paper's {:.0} % implies Z = {implied:.2}; bimix measures Z = {z:.2} +- {sd:.2} \
-             ({cases} cases, 0 < P < 100), which puts the level at {:.1} %",
-            j.paper_percent.unwrap_or(f64::NAN),
-            100.0 * level / z
-        )
-    })
-}
-
-fn judge(table: u32, r: &TableRow) -> Judgement {
-    let n = r.seeds;
-    let interval = match (r.ours_percent, r.seed_std_points) {
-        (Some(m), Some(s)) if n >= 2 => {
-            let h = student_t(0.95, n as f64 - 1.0) * s * (1.0 + 1.0 / n as f64).sqrt();
-            Some((m - h, m + h))
-        }
-        _ => None,
-    };
-    let verdict = match (r.paper_percent, r.ours_percent, interval) {
-        (None, _, _) => "no paper value".to_string(),
-        // One size at alpha 1: porosity has no minimum in P to read (the paper's Eq. 4 gives 0).
-        (Some(_), None, _) if r.quantity.contains("min porosity") && r.alpha == 1.0 => "not measured (one size at alpha 1)".to_string(),
-        (Some(_), None, _) => "not reached (the curve does not cross the level)".to_string(),
-        (Some(p), Some(m), Some((lo, hi))) if (lo..=hi).contains(&p) => format!("reproduced ({:+.1} points, inside the interval)", m - p),
-        (Some(p), Some(m), Some(_)) => format!("differs by {:+.1} points", m - p),
-        (Some(p), Some(m), None) => format!("{:+.1} points (one seed: no interval)", m - p),
-    };
-    Judgement {
-        table,
-        quantity: r.quantity.clone(),
-        alpha: r.alpha,
-        paper_percent: r.paper_percent,
-        bimix_percent: r.ours_percent,
-        seeds: n,
-        interval_lo: interval.map(|x| x.0),
-        interval_hi: interval.map(|x| x.1),
-        verdict,
-        cause: String::new(),
-    }
-}
-
-/// A Table 5 range (one seed, the paper's design) against the paper's: bimix's range is the two
-/// sheared P that bracket the onset, so on a coarser P grid than the paper's it is wider.
-fn judge_range(r: &TableRow, paper: &crate::analysis::shear_tables::PaperTable5, grid: &[f64]) -> Judgement {
-    let name = if r.quantity.starts_with("PS") { "PS" } else { "PL" };
-    let theirs = paper.row.iter().find(|x| x.alpha == r.alpha).map(|x| if name == "PS" { x.ps } else { x.pl });
-    let ours = r.ours_percent.and_then(|m| grid.windows(2).find(|w| 0.5 * (w[0] + w[1]) == m).map(|w| (w[0], w[1])));
-    let verdict = match (theirs, ours) {
-        (None, _) => "no paper value".to_string(),
-        (Some(_), None) => "no onset in the sheared P".to_string(),
-        (Some(t), Some((lo, hi))) if t.lo == lo && t.hi == hi => format!("reproduced (the same range, {lo} <= P < {hi})"),
-        // A coarser sheared grid gives a wider range: containing the paper's is all it can say.
-        (Some(t), Some((lo, hi))) if t.lo >= lo && t.hi <= hi => format!("consistent (the paper's {} <= P < {} lies in bimix's coarser {lo} <= P < {hi})", t.lo, t.hi),
-        (Some(t), Some((lo, hi))) => format!("differs: the paper's {} <= P < {}, bimix's {lo} <= P < {hi}", t.lo, t.hi),
-    };
-    Judgement {
-        table: 5,
-        quantity: format!("{name} range (dphi onset at {} deg)", crate::analysis::shear_tables::ONSET_DEG),
-        alpha: r.alpha,
-        paper_percent: r.paper_percent,
-        bimix_percent: r.ours_percent,
-        seeds: 1,
-        interval_lo: ours.map(|x| x.0),
-        interval_hi: ours.map(|x| x.1),
-        verdict,
-        cause: String::new(),
-    }
-}
 
 /// What a finished report holds (also for the tests).
 pub struct Report {
@@ -302,7 +202,7 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
         judgements.extend(t5.rows.iter().map(|r| judge_range(r, &paper5, &plan.shear_p)));
     }
     let wall_seconds = t0.elapsed().as_secs_f64();
-    let md = markdown(plan, out, &judgements, (&t6, &t7), shear.is_some(), &runs6, &runs7, fig13, &pictures, wall_seconds)?;
+    let md = page::markdown(plan, out, &judgements, (&t6, &t7), shear.is_some(), &runs6, &runs7, fig13, &pictures, wall_seconds)?;
     write_atomic(&out.join("REPORT.md"), md.as_bytes())?;
     write_atomic(&out.join("report.html"), html::to_html(&md, out, "bimix: the paper regenerated")?.as_bytes())?;
     let mut w = csv::Writer::from_writer(Vec::new());
@@ -313,224 +213,3 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
     Ok(Report { judgements, markdown: md, wall_seconds })
 }
 
-fn read(path: &Path) -> String {
-    std::fs::read_to_string(path).unwrap_or_default()
-}
-
-/// A table run's Markdown without its own title (the report gives the section title).
-fn body(md: &str) -> String {
-    md.lines().skip_while(|l| !l.starts_with('#')).skip(1).collect::<Vec<_>>().join("\n")
-}
-
-/// The peers' thresholds where reference/crosscheck holds a recorded set at one of the report's
-/// alphas and boxes (read off their mean ZL curves as bimix's are).
-fn peers_section(md: &mut String, runs: &[AlphaRun]) {
-    let mut lines = vec![];
-    for run in runs {
-        let (lv_l, lv_s) = crate::sweep::curves::zl_levels(run.dim);
-        for (code, pts) in figures::recorded_peers(run.dim, run.alpha, run.box_mm, "zl") {
-            let p: Vec<f64> = pts.iter().map(|x| x.0).collect();
-            let zl: Vec<f64> = pts.iter().map(|x| x.1).collect();
-            let at = |lv: f64| crate::analysis::thresholds::crossing(&p, &zl, lv).map(|x| format!("{x:.1}")).unwrap_or_else(|| format!("not reached by P {} %", p.last().copied().unwrap_or(0.0)));
-            let n = pts.len();
-            lines.push(format!("| {code} | {} | {} | {} | {} | P {:?} % ({n} points) |", run.alpha, run.box_mm, at(lv_l), at(lv_s), p));
-        }
-    }
-    if lines.is_empty() {
-        return;
-    }
-    let _ = writeln!(md, "The recorded peer runs at the same box (reference/crosscheck/, 8 seeds per P per code), read the same way:\n");
-    let _ = writeln!(md, "| code | alpha | box (mm) | P at ZL = 2 (%) | P at ZL = 1 (%) | recorded |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|");
-    for l in lines {
-        let _ = writeln!(md, "{l}");
-    }
-    let _ = writeln!(md);
-}
-
-fn f1(v: Option<f64>) -> String {
-    v.map(|x| format!("{x:.1}")).unwrap_or_else(|| "-".into())
-}
-
-#[allow(clippy::too_many_arguments)]
-fn markdown(
-    plan: &ReportPlan,
-    out: &Path,
-    judgements: &[Judgement],
-    tables: (&Option<TableResult>, &Option<TableResult>),
-    sheared: bool,
-    runs6: &[AlphaRun],
-    runs7: &[AlphaRun],
-    fig13: bool,
-    pictures: &[(f64, f64, std::path::PathBuf)],
-    wall_seconds: f64,
-) -> Result<String> {
-    let mut md = String::new();
-    let rel = |p: &Path| p.strip_prefix(out).unwrap_or(p).display().to_string();
-    let _ = writeln!(md, "# The paper regenerated by bimix {}\n", env!("CARGO_PKG_VERSION"));
-    let cases: Vec<&crate::protocol::prepare::Summary> = runs6.iter().chain(runs7).flat_map(|r| &r.summaries).collect();
-    let case_seconds: f64 = cases.iter().map(|s| s.wall_seconds).sum();
-    let _ = writeln!(
-        md,
-        "Scale **{:?}**, {} seed(s) per point of Tables 6 and 7, P = {:?} %. The plan is in `plan.toml`; rerunning \
-         `bimix reproduce` with the same plan and folder reuses every finished case. Time for this run: **{:.0} s** \
-         (finished cases reused from an earlier run count as zero); the {} prepared cases' own times add up to {:.0} s \
-         (cases run `--jobs` at a time; the shear tests come on top).\n",
-        plan.scale,
-        plan.seeds,
-        plan.p_percent,
-        wall_seconds,
-        cases.len(),
-        case_seconds
-    );
-    let _ = writeln!(md, "## Verdicts: Tables 5, 6 and 7, number by number\n");
-    let _ = writeln!(
-        md,
-        "A paper value is one run (one seed) of the paper's code, so it is compared with the spread of one bimix run: \
-         `reproduced` when it lies inside bimix's 90 % prediction interval for one run (mean +- t s sqrt(1 + 1/n) over \
-         n seeds), `differs` with the size of the difference otherwise. With one seed there is no interval. Table 5's \
-         ranges (one assembly per case, as the paper) are `reproduced` when bimix's range (the two sheared P that \
-         bracket the onset) is the paper's, `consistent` when a coarser sheared P grid gives a range that contains the \
-         paper's; the columns then give range midpoints and bimix's range.\n"
-    );
-    let _ = writeln!(md, "| table | quantity | alpha | paper (%) | bimix (%) | 90 % interval of one run | seeds | verdict | measured cause |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
-    for j in judgements {
-        let iv = match (j.interval_lo, j.interval_hi) {
-            (Some(a), Some(b)) => format!("[{a:.1}, {b:.1}]"),
-            _ => "-".into(),
-        };
-        let _ = writeln!(
-            md,
-            "| {} | {} | {} | {} | {} | {iv} | {} | {} | {} |",
-            j.table,
-            j.quantity,
-            j.alpha,
-            f1(j.paper_percent),
-            f1(j.bimix_percent),
-            j.seeds,
-            j.verdict,
-            if j.cause.is_empty() { "-" } else { &j.cause }
-        );
-    }
-    let reproduced = judgements.iter().filter(|j| j.verdict.starts_with("reproduced")).count();
-    let differs = judgements.iter().filter(|j| j.verdict.starts_with("differs")).count();
-    let consistent = judgements.iter().filter(|j| j.verdict.starts_with("consistent")).count();
-    let _ = writeln!(
-        md,
-        "\n{reproduced} reproduced, {consistent} consistent, {differs} differ, {} without a verdict. A measured cause is given where one is known \
-         (alpha 1, where ZL = Z x P); this report measures, it does not tune anything to the paper.\n",
-        judgements.len() - reproduced - consistent - differs
-    );
-
-    // Table 1.
-    let _ = writeln!(md, "## Table 1: samples\n");
-    let _ = writeln!(md, "Particle counts: the paper's (Table 1's box) and bimix's in this report's box (seed 1).\n");
-    let t1 = paper::table1()?;
-    let _ = writeln!(md, "| alpha | paper box (mm) | bimix box (mm) | P (%) | paper count | bimix count |");
-    let _ = writeln!(md, "|---|---|---|---|---|---|");
-    for run in runs6 {
-        let row = t1.row.iter().find(|r| r.alpha == run.alpha);
-        for s in run.summaries.iter().filter(|s| s.seed == 1) {
-            let k = t1.p_percent.iter().position(|&p| p == s.p_percent);
-            let paper = row.zip(k).map(|(r, k)| r.n_total[k].to_string()).unwrap_or_else(|| "-".into());
-            let _ = writeln!(md, "| {} | {} | {} | {} | {paper} | {} |", run.alpha, row.map(|r| r.box_mm.to_string()).unwrap_or("-".into()), run.box_mm, s.p_percent, s.n_small + s.n_large);
-        }
-    }
-
-    // Table 3.
-    let _ = writeln!(md, "\n## Table 3: parameters as read\n");
-    let s2 = Scene::default_for(2, 2.0, 50.0);
-    let s3 = Scene::default_for(3, 1.4, 50.0);
-    let _ = writeln!(md, "| parameter | paper (as printed) | bimix reads | bimix 2D default | bimix 3D default |");
-    let _ = writeln!(md, "|---|---|---|---|---|");
-    let _ = writeln!(md, "| density | 2650 kg/m^3 | kg/m^3 | {} | {} |", s2.material.density, s3.material.density);
-    let _ = writeln!(md, "| local damping | 0.7 | 0.7 | {} | {} |", s2.damping.local, s3.damping.local);
-    let _ = writeln!(md, "| particle kn, ks | 1.5e7 kN/m | N/m (the header is read as a misprint: Table 3's note) | {}, {} | 4 Ec R, Ec = {} |", s2.material.kn, s2.material.ks, s3.material.contact_modulus);
-    let _ = writeln!(md, "| wall kn, ks | 1.3e9 kN/m | N/m | {}, {} | {}, {} |", s2.material.wall_kn, s2.material.wall_ks, s3.material.wall_kn, s3.material.wall_ks);
-    let _ = writeln!(md, "| friction during preparation | 0 | 0 | {} | {} |", s2.friction.ll, s3.friction.ll);
-    let _ = writeln!(md, "| diameter deviation | +-12.5 % | uniform +-12.5 % | {} | {} |", s2.mixture.deviation, s3.mixture.deviation);
-
-    // Figures of the preparation.
-    let fig = |md: &mut String, stem: &str, caption: &str| {
-        let _ = writeln!(md, "![{caption}](figures/{stem}.png)\n");
-    };
-    let _ = writeln!(md, "\n## Fig. 2: size distributions as generated\n");
-    fig(&mut md, "fig2_size_distributions", "Fig. 2");
-    if let Some(t) = tables.0 {
-        let _ = writeln!(md, "## Figs. 6, 8, 9: 2D packings after 100 kPa\n");
-        fig(&mut md, "fig6_zl_vs_p", "Fig. 6");
-        fig(&mut md, "fig8_porosity_vs_p", "Fig. 8");
-        let _ = writeln!(md, "![Fig. 9](table6/zl_vs_porosity.png)\n");
-        let _ = writeln!(md, "## Table 6 (2D)\n{}\n", body(&t.markdown));
-        peers_section(&mut md, runs6);
-        let _ = writeln!(md, "## Fig. 10: thresholds against alpha\n");
-        fig(&mut md, "fig10_thresholds_vs_alpha", "Fig. 10");
-    }
-    if !pictures.is_empty() {
-        let _ = writeln!(md, "## Fig. 11: alpha = {} assemblies after the pressure (seed 1)\n", pictures[0].1);
-        for (p, _, stem) in pictures {
-            let _ = writeln!(md, "![P = {p} %]({}.png)\n", rel(stem));
-        }
-    }
-    if let Some(t) = tables.1 {
-        if fig13 {
-            let _ = writeln!(md, "## Fig. 13: 3D ZL after deposition, before the pressure\n");
-            fig(&mut md, "fig13_zl_after_deposition", "Fig. 13");
-            let _ = writeln!(
-                md,
-                "Read with care: \"after deposition\" is where bimix's deposit stage stops, at its end criterion \
-                 (deposit.unbalanced_tolerance, at most deposit.max_floating_fraction of the grains in free flight), which is \
-                 looser than a settled pile because the servo stage re-equilibrates to 1e-3 anyway; the paper measures a \
-                 deposit at equilibrium. The hollow markers are the same samples after 100 kPa.\n"
-            );
-        }
-        let _ = writeln!(md, "## Fig. 14 and Table 7 (3D)\n");
-        fig(&mut md, "fig14_zl_vs_p", "Fig. 14");
-        let _ = writeln!(md, "{}\n", body(&t.markdown));
-    }
-    if sheared {
-        let _ = writeln!(
-            md,
-            "## Tables 4 and 5, Figs. 4 and 5: direct shear (subset: alpha {:?}, P {:?} %, seed 1)\n",
-            plan.shear_alphas, plan.shear_p
-        );
-        let _ = writeln!(md, "{}\n", body(&read(&out.join("table6").join("table4.md"))));
-        let _ = writeln!(md, "{}\n", body(&read(&out.join("table6").join("table5.md"))));
-        let _ = writeln!(md, "![Fig. 4](table6/fig4_dps.png)\n\n![Fig. 5](table6/fig5_dpl.png)\n");
-    }
-    Ok(md)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn row(paper: f64, ours: f64, sd: Option<f64>, seeds: usize) -> TableRow {
-        TableRow {
-            quantity: "PLm: P at ZL = 2".into(),
-            alpha: 2.0,
-            paper_percent: Some(paper),
-            ours_percent: Some(ours),
-            diff_points: Some(ours - paper),
-            seed_std_points: sd,
-            seeds,
-        }
-    }
-
-    #[test]
-    fn a_paper_value_inside_the_prediction_interval_is_reproduced_and_outside_differs() {
-        // 3 seeds, s = 2 points: half-width t(0.95, 2) 2 sqrt(4/3) = 2.920 x 2.309 = 6.74 points.
-        let j = judge(6, &row(55.0, 60.0, Some(2.0), 3));
-        assert!(j.verdict.starts_with("reproduced"), "{}", j.verdict);
-        assert!((j.interval_hi.unwrap() - 60.0 - 6.743).abs() < 0.01, "{:?}", j.interval_hi);
-        let j = judge(6, &row(50.0, 60.0, Some(2.0), 3));
-        assert_eq!(j.verdict, "differs by +10.0 points");
-        // One seed: no interval, no verdict either way.
-        let j = judge(6, &row(55.0, 60.0, None, 1));
-        assert!(j.interval_lo.is_none() && j.verdict.contains("one seed"), "{}", j.verdict);
-        // More seeds with the same spread narrow the interval: 12 seeds decide what 3 could not.
-        let j = judge(6, &row(53.0, 60.0, Some(2.0), 12));
-        assert!(j.verdict.starts_with("differs"), "{}", j.verdict);
-    }
-}

@@ -1,0 +1,142 @@
+//! Verdicts: each number of Tables 5-7 against bimix's seed spread, and the measured cause of a
+//! difference where one is known.
+
+use super::figures::AlphaRun;
+use crate::analysis::tables::TableRow;
+use crate::stats::student_t;
+use serde::Serialize;
+
+/// One number of Tables 5-7 judged against bimix's seed spread.
+#[derive(Clone, Debug, Serialize)]
+pub struct Judgement {
+    pub table: u32,
+    pub quantity: String,
+    pub alpha: f64,
+    pub paper_percent: Option<f64>,
+    pub bimix_percent: Option<f64>,
+    pub seeds: usize,
+    /// 90 % prediction interval of one run (the paper's single run is one draw): mean +-
+    /// t(0.95, n - 1) s sqrt(1 + 1/n).
+    pub interval_lo: Option<f64>,
+    pub interval_hi: Option<f64>,
+    pub verdict: String,
+    /// A measured cause of the difference, where one is known.
+    pub cause: String,
+}
+
+/// At alpha = 1 the large particles are the small ones relabelled, so ZL = Z x_L with x_L = P:
+/// the P at a ZL level is level / Z. The paper's P then implies a mean Z, to set against the Z
+/// bimix measures (the same for every P at alpha 1).
+pub(super) fn alpha1_cause(j: &Judgement, runs: &[AlphaRun], dim: u32) -> Option<String> {
+    if j.alpha != 1.0 || j.quantity.contains("Eq.") || j.quantity.contains("min porosity") {
+        return None;
+    }
+    let level: f64 = j.quantity.rsplit("ZL = ").next()?.trim().parse().ok()?;
+    let run = runs.iter().find(|r| r.alpha == 1.0 && r.dim == dim)?;
+    let z: Vec<f64> = run.summaries.iter().filter(|s| s.p_percent > 0.0 && s.p_percent < 100.0).map(|s| s.z).collect();
+    let cases = z.len();
+    let (z, sd) = crate::stats::mean_std(&z);
+    let implied = level / (j.paper_percent? / 100.0);
+    z.is_finite().then(|| {
+        format!(
+            "alpha 1: ZL = Z x P, so P = {level} / Z. The paper's {:.0} % implies Z = {implied:.2}; bimix measures Z = {z:.2} +- {sd:.2} \
+             ({cases} cases, 0 < P < 100), which puts the level at {:.1} %",
+            j.paper_percent.unwrap_or(f64::NAN),
+            100.0 * level / z
+        )
+    })
+}
+
+pub(super) fn judge(table: u32, r: &TableRow) -> Judgement {
+    let n = r.seeds;
+    let interval = match (r.ours_percent, r.seed_std_points) {
+        (Some(m), Some(s)) if n >= 2 => {
+            let h = student_t(0.95, n as f64 - 1.0) * s * (1.0 + 1.0 / n as f64).sqrt();
+            Some((m - h, m + h))
+        }
+        _ => None,
+    };
+    let verdict = match (r.paper_percent, r.ours_percent, interval) {
+        (None, _, _) => "no paper value".to_string(),
+        // One size at alpha 1: porosity has no minimum in P to read (the paper's Eq. 4 gives 0).
+        (Some(_), None, _) if r.quantity.contains("min porosity") && r.alpha == 1.0 => "not measured (one size at alpha 1)".to_string(),
+        (Some(_), None, _) => "not reached (the curve does not cross the level)".to_string(),
+        (Some(p), Some(m), Some((lo, hi))) if (lo..=hi).contains(&p) => format!("reproduced ({:+.1} points, inside the interval)", m - p),
+        (Some(p), Some(m), Some(_)) => format!("differs by {:+.1} points", m - p),
+        (Some(p), Some(m), None) => format!("{:+.1} points (one seed: no interval)", m - p),
+    };
+    Judgement {
+        table,
+        quantity: r.quantity.clone(),
+        alpha: r.alpha,
+        paper_percent: r.paper_percent,
+        bimix_percent: r.ours_percent,
+        seeds: n,
+        interval_lo: interval.map(|x| x.0),
+        interval_hi: interval.map(|x| x.1),
+        verdict,
+        cause: String::new(),
+    }
+}
+
+/// A Table 5 range (one seed, the paper's design) against the paper's: bimix's range is the two
+/// sheared P that bracket the onset, so on a coarser P grid than the paper's it is wider.
+pub(super) fn judge_range(r: &TableRow, paper: &crate::analysis::shear_tables::PaperTable5, grid: &[f64]) -> Judgement {
+    let name = if r.quantity.starts_with("PS") { "PS" } else { "PL" };
+    let theirs = paper.row.iter().find(|x| x.alpha == r.alpha).map(|x| if name == "PS" { x.ps } else { x.pl });
+    let ours = r.ours_percent.and_then(|m| grid.windows(2).find(|w| 0.5 * (w[0] + w[1]) == m).map(|w| (w[0], w[1])));
+    let verdict = match (theirs, ours) {
+        (None, _) => "no paper value".to_string(),
+        (Some(_), None) => "no onset in the sheared P".to_string(),
+        (Some(t), Some((lo, hi))) if t.lo == lo && t.hi == hi => format!("reproduced (the same range, {lo} <= P < {hi})"),
+        // A coarser sheared grid gives a wider range: containing the paper's is all it can say.
+        (Some(t), Some((lo, hi))) if t.lo >= lo && t.hi <= hi => format!("consistent (the paper's {} <= P < {} lies in bimix's coarser {lo} <= P < {hi})", t.lo, t.hi),
+        (Some(t), Some((lo, hi))) => format!("differs: the paper's {} <= P < {}, bimix's {lo} <= P < {hi}", t.lo, t.hi),
+    };
+    Judgement {
+        table: 5,
+        quantity: format!("{name} range (dphi onset at {} deg)", crate::analysis::shear_tables::ONSET_DEG),
+        alpha: r.alpha,
+        paper_percent: r.paper_percent,
+        bimix_percent: r.ours_percent,
+        seeds: 1,
+        interval_lo: ours.map(|x| x.0),
+        interval_hi: ours.map(|x| x.1),
+        verdict,
+        cause: String::new(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::tables::TableRow;
+
+    fn row(paper: f64, ours: f64, sd: Option<f64>, seeds: usize) -> TableRow {
+        TableRow {
+            quantity: "PLm: P at ZL = 2".into(),
+            alpha: 2.0,
+            paper_percent: Some(paper),
+            ours_percent: Some(ours),
+            diff_points: Some(ours - paper),
+            seed_std_points: sd,
+            seeds,
+        }
+    }
+
+    #[test]
+    fn a_paper_value_inside_the_prediction_interval_is_reproduced_and_outside_differs() {
+        // 3 seeds, s = 2 points: half-width t(0.95, 2) 2 sqrt(4/3) = 2.920 x 2.309 = 6.74 points.
+        let j = judge(6, &row(55.0, 60.0, Some(2.0), 3));
+        assert!(j.verdict.starts_with("reproduced"), "{}", j.verdict);
+        assert!((j.interval_hi.unwrap() - 60.0 - 6.743).abs() < 0.01, "{:?}", j.interval_hi);
+        let j = judge(6, &row(50.0, 60.0, Some(2.0), 3));
+        assert_eq!(j.verdict, "differs by +10.0 points");
+        // One seed: no interval, no verdict either way.
+        let j = judge(6, &row(55.0, 60.0, None, 1));
+        assert!(j.interval_lo.is_none() && j.verdict.contains("one seed"), "{}", j.verdict);
+        // More seeds with the same spread narrow the interval: 12 seeds decide what 3 could not.
+        let j = judge(6, &row(53.0, 60.0, Some(2.0), 12));
+        assert!(j.verdict.starts_with("differs"), "{}", j.verdict);
+    }
+}
