@@ -100,8 +100,40 @@ fn tick(v: f64) -> String {
     }
 }
 
-fn err<E: std::fmt::Display>(path: &Path) -> impl Fn(E) -> BimixError + '_ {
-    move |e| BimixError::Input { what: format!("chart {}", path.display()), detail: e.to_string() }
+/// Something drawn on any plotters backend and saved as PNG and SVG: a chart, or a picture of an
+/// assembly (`report::render`).
+pub(crate) trait Drawing {
+    /// What the error messages call it ("chart", "picture").
+    const KIND: &'static str;
+    fn size(&self) -> (u32, u32);
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> std::result::Result<(), String>
+    where
+        DB::ErrorType: 'static;
+}
+
+/// Write `stem.png` and `stem.svg` (each atomically: drawn to a temporary name, then renamed).
+pub(crate) fn save_drawing<T: Drawing>(d: &T, stem: &Path) -> Result<()> {
+    register();
+    // Appended, not `with_extension`: a stem like `trace_3d_alpha1.4_p50` has a dot of its own.
+    let with = |ext: &str| {
+        let mut name = stem.as_os_str().to_owned();
+        name.push(ext);
+        std::path::PathBuf::from(name)
+    };
+    let (png, svg) = (with(".png"), with(".svg"));
+    if let Some(dir) = stem.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| BimixError::io(dir, e))?;
+    }
+    let err = |path: &Path| {
+        let what = format!("{} {}", T::KIND, path.display());
+        move |e: String| BimixError::Input { what, detail: e }
+    };
+    let tmp_png = with(".tmp.png"); // the encoder picks the format from the extension
+    d.draw(BitMapBackend::new(&tmp_png, d.size()).into_drawing_area()).map_err(err(&png))?;
+    std::fs::rename(&tmp_png, &png).map_err(|e| BimixError::io(&png, e))?;
+    let mut text = String::new();
+    d.draw(SVGBackend::with_string(&mut text, d.size()).into_drawing_area()).map_err(err(&svg))?;
+    crate::io::write_atomic(&svg, text.as_bytes())
 }
 
 impl Chart {
@@ -154,7 +186,7 @@ impl Chart {
         (x0, x1, y0 - py, y1 + py)
     }
 
-    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> std::result::Result<(), String>
+    fn draw_chart<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> std::result::Result<(), String>
     where
         DB::ErrorType: 'static,
     {
@@ -266,7 +298,6 @@ impl Chart {
         Ok(())
     }
 
-    /// Write `stem.png` and `stem.svg` (each atomically: drawn to a temporary name, then renamed).
     /// The point labels moved apart so that none covers another: in the plot's approximate pixel
     /// space (a 900 x 620 image), each label tries its own height, then one and two text lines
     /// below and above, and joins a neighbour it would still cover ("a / b") as a last resort.
@@ -296,24 +327,21 @@ impl Chart {
         boxes.into_iter().map(|b| (b.4, b.5, b.3)).collect()
     }
 
+    /// Write `stem.png` and `stem.svg` (each atomically: drawn to a temporary name, then renamed).
     pub fn save(&self, stem: &Path) -> Result<()> {
-        register();
-        // Appended, not `with_extension`: a stem like `trace_3d_alpha1.4_p50` has a dot of its own.
-        let with = |ext: &str| {
-            let mut name = stem.as_os_str().to_owned();
-            name.push(ext);
-            std::path::PathBuf::from(name)
-        };
-        let (png, svg) = (with(".png"), with(".svg"));
-        if let Some(d) = stem.parent() {
-            std::fs::create_dir_all(d).map_err(|e| BimixError::io(d, e))?;
-        }
-        let tmp_png = with(".tmp.png"); // the encoder picks the format from the extension
-        self.draw(BitMapBackend::new(&tmp_png, (900, 620)).into_drawing_area()).map_err(err(&png))?;
-        std::fs::rename(&tmp_png, &png).map_err(|e| BimixError::io(&png, e))?;
-        let mut text = String::new();
-        self.draw(SVGBackend::with_string(&mut text, (900, 620)).into_drawing_area()).map_err(err(&svg))?;
-        crate::io::write_atomic(&svg, text.as_bytes())?;
-        Ok(())
+        save_drawing(self, stem)
+    }
+}
+
+impl Drawing for Chart {
+    const KIND: &'static str = "chart";
+    fn size(&self) -> (u32, u32) {
+        (900, 620)
+    }
+    fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> std::result::Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        self.draw_chart(root)
     }
 }

@@ -148,8 +148,7 @@ fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Resul
     let deposit_overlap = sim.overlap_high_water;
     // Counted from the current positions (the Verlet lists hold every touching pair), without
     // touching the state: the run continues bit for bit as without this measurement.
-    let min_c = if s.measure.rattler_min_contacts == 0 { D::D as u32 + 1 } else { s.measure.rattler_min_contacts };
-    let at_deposit = coordination(&sim.particles.kind, &sim.contacts(), min_c);
+    let at_deposit = coordination(&sim.particles.kind, &sim.contacts(), rattler_min_contacts(s, D::D));
     let steps_compress = compress(&mut sim, s, monitor)?;
     // The force slots hold the last pass, made before the last position update: recompute them
     // at the final positions so reported forces, normals and wall stress belong to one state.
@@ -165,6 +164,15 @@ fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Resul
     summary.zl_deposit = Some(at_deposit.zl);
     summary.z_deposit = Some(at_deposit.z);
     Ok(Prepared { scene: s.clone(), summary, assembly })
+}
+
+/// Contacts a particle needs not to count as a rattler: measure.rattler_min_contacts, or d + 1 when 0.
+fn rattler_min_contacts(s: &Scene, dim: usize) -> u32 {
+    if s.measure.rattler_min_contacts == 0 {
+        dim as u32 + 1
+    } else {
+        s.measure.rattler_min_contacts
+    }
 }
 
 /// Height of the highest particle top.
@@ -214,8 +222,7 @@ pub fn measure<D: Dim>(
     let solid: f64 = p.radius.iter().map(|&r| D::ball_measure(r)).sum();
     let porosity_bulk = 1.0 - solid / (width.powi(v as i32) * height);
     let contacts = sim.contacts();
-    let min_c = if s.measure.rattler_min_contacts == 0 { D::D as u32 + 1 } else { s.measure.rattler_min_contacts };
-    let c = coordination(&p.kind, &contacts, min_c);
+    let c = coordination(&p.kind, &contacts, rattler_min_contacts(s, D::D));
     let stress = sim.walls[TOP].normal_stress(top_area(width, D::D));
     let steps = steps_deposit + steps_compress;
     let n = p.len();

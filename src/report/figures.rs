@@ -23,6 +23,20 @@ pub struct AlphaRun {
     pub seed1: Vec<(f64, std::path::PathBuf)>,
 }
 
+/// Mean and seed spread per P of (P, value) rows, in increasing P.
+fn per_p(rows: &[(f64, f64)]) -> Vec<(f64, f64, f64)> {
+    let mut ps: Vec<f64> = rows.iter().map(|r| r.0).collect();
+    ps.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    ps.dedup();
+    ps.iter()
+        .map(|&p| {
+            let v: Vec<f64> = rows.iter().filter(|r| r.0 == p).map(|r| r.1).collect();
+            let (m, s) = mean_std(&v);
+            (p, m, s)
+        })
+        .collect()
+}
+
 /// Fig. 2: mass passing against diameter, as generated (seed 1), for the paper's two panels
 /// (2D alpha 2 and 9.5; any 2D alpha the plan has when it has neither) at P = 20, 50, 80 % (or
 /// the plan's P strictly between 0 and 100, when it has none of those).
@@ -79,17 +93,7 @@ pub fn recorded_peers(dim: u32, alpha: f64, box_mm: f64, quantity: &str) -> Vec<
         .collect();
     let mut out = vec![];
     for code in ["yade", "liggghts"] {
-        let mut ps: Vec<f64> = rows.iter().filter(|r| r.0 == code).map(|r| r.1).collect();
-        ps.sort_by(|a, b| a.partial_cmp(b).unwrap());
-        ps.dedup();
-        let pts: Vec<(f64, f64, f64)> = ps
-            .iter()
-            .map(|&p| {
-                let v: Vec<f64> = rows.iter().filter(|r| r.0 == code && r.1 == p).map(|r| r.2).collect();
-                let (m, s) = mean_std(&v);
-                (p, m, s)
-            })
-            .collect();
+        let pts = per_p(&rows.iter().filter(|r| r.0 == code).map(|r| (r.1, r.2)).collect::<Vec<_>>());
         if !pts.is_empty() {
             out.push((code.to_string(), pts));
         }
@@ -136,22 +140,10 @@ pub fn against_p(runs: &[AlphaRun], quantity: &str, title: &str, stem: &Path) ->
 
 /// Fig. 13: ZL of the whole sample at the end of the deposition (before the pressure), against P.
 /// False when no summary carries the post-deposition measurement.
-pub fn after_deposition(runs: &[AlphaRun], stem: &Path) -> Result<bool> {
+pub fn after_deposition(runs: &[&AlphaRun], stem: &Path) -> Result<bool> {
     let mut series = vec![];
     for run in runs {
-        let mut ps: Vec<f64> = run.summaries.iter().map(|s| s.p_percent).collect();
-        ps.sort_by(|a, b| a.partial_cmp(b).unwrap());
-        ps.dedup();
-        let pts: Vec<(f64, f64, f64)> = ps
-            .iter()
-            .filter_map(|&p| {
-                let v: Vec<f64> = run.summaries.iter().filter(|s| s.p_percent == p).filter_map(|s| s.zl_deposit).collect();
-                (!v.is_empty()).then(|| {
-                    let (m, s) = mean_std(&v);
-                    (p, m, s)
-                })
-            })
-            .collect();
+        let pts = per_p(&run.summaries.iter().filter_map(|s| Some((s.p_percent, s.zl_deposit?))).collect::<Vec<_>>());
         if !pts.is_empty() {
             series.push(Series { name: format!("after deposition, alpha {}", run.alpha), points: pts, line: true, hollow: false });
         }

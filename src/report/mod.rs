@@ -165,13 +165,11 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
     let runs7: Vec<AlphaRun> = p7.alphas.iter().map(|&a| alpha_run(&p7, 7, &dir7, a)).collect::<Result<_>>()?;
 
     // Figures.
-    let all: Vec<&AlphaRun> = runs6.iter().chain(&runs7).collect();
-    let all_owned: Vec<AlphaRun> = all.iter().map(|r| AlphaRun { dim: r.dim, alpha: r.alpha, box_mm: r.box_mm, summaries: vec![], seed1: r.seed1.clone() }).collect();
-    figures::size_distributions(&all_owned, &figs.join("fig2_size_distributions"))?;
+    figures::size_distributions(&runs6, &figs.join("fig2_size_distributions"))?;
     figures::against_p(&runs6, "zl", "Fig. 6: 2D ZL against P (paper thresholds as hollow markers)", &figs.join("fig6_zl_vs_p"))?;
     figures::against_p(&runs6, "porosity", "Fig. 8: 2D porosity against P", &figs.join("fig8_porosity_vs_p"))?;
     figures::against_p(&runs7, "zl", "Fig. 14: 3D ZL against P after 100 kPa", &figs.join("fig14_zl_vs_p"))?;
-    let fig13_runs: Vec<AlphaRun> = runs7.iter().filter(|r| r.alpha > 1.0).map(|r| AlphaRun { summaries: r.summaries.clone(), seed1: vec![], ..*r }).collect();
+    let fig13_runs: Vec<&AlphaRun> = runs7.iter().filter(|r| r.alpha > 1.0).collect();
     let fig13 = figures::after_deposition(&fig13_runs, &figs.join("fig13_zl_after_deposition"))?;
     let rows6: Vec<TableRow> = t6.as_ref().map(|t| t.rows.clone()).unwrap_or_default();
     figures::thresholds_against_alpha(&thresholds(&rows6, "PLm: P at ZL"), &thresholds(&rows6, "PSm"), &figs.join("fig10_thresholds_vs_alpha"))?;
@@ -189,10 +187,10 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
     let mut judgements: Vec<Judgement> = vec![];
     for (table, t) in [(6, &t6), (7, &t7)] {
         if let Some(t) = t {
-            let (dim, runs) = if table == 6 { (2, &runs6) } else { (3, &runs7) };
+            let runs = if table == 6 { &runs6 } else { &runs7 };
             judgements.extend(t.rows.iter().filter(|r| r.paper_percent.is_some()).map(|r| {
                 let mut j = judge(table, r);
-                j.cause = alpha1_cause(&j, runs, dim).unwrap_or_default();
+                j.cause = alpha1_cause(&j, runs).unwrap_or_default();
                 j
             }));
         }

@@ -6,6 +6,7 @@
 use crate::error::{BimixError, Result};
 use crate::io::{read_contacts, read_particles, read_summary};
 use crate::model::ContactType;
+use crate::plot::Drawing;
 use crate::scene::Scene;
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -77,41 +78,13 @@ impl Picture {
 
     /// Write STEM.png and STEM.svg.
     pub fn save(&self, stem: &Path) -> Result<()> {
-        crate::plot::register();
-        let with = |ext: &str| {
-            let mut name = stem.as_os_str().to_owned();
-            name.push(ext);
-            std::path::PathBuf::from(name)
-        };
-        if let Some(d) = stem.parent() {
-            std::fs::create_dir_all(d).map_err(|e| BimixError::io(d, e))?;
-        }
-        let size = self.size();
-        let err = |p: &Path| {
-            let p = p.display().to_string();
-            move |e: String| BimixError::Input { what: format!("picture {p}"), detail: e }
-        };
-        let (png, tmp_png, svg) = (with(".png"), with(".tmp.png"), with(".svg"));
-        self.draw(BitMapBackend::new(&tmp_png, size).into_drawing_area()).map_err(err(&png))?;
-        std::fs::rename(&tmp_png, &png).map_err(|e| BimixError::io(&png, e))?;
-        let mut text = String::new();
-        self.draw(SVGBackend::with_string(&mut text, size).into_drawing_area()).map_err(err(&svg))?;
-        crate::io::write_atomic(&svg, text.as_bytes())
+        crate::plot::save_drawing(self, stem)
     }
 
     fn scale(&self) -> f64 {
         (SIDE as f64 - 2.0 * MARGIN) / self.width
     }
 
-    fn size(&self) -> (u32, u32) {
-        let h = (self.height * self.scale() + 2.0 * MARGIN + TITLE).ceil() as u32;
-        (SIDE, h.max(200))
-    }
-
-    fn draw<DB: DrawingBackend>(&self, area: DrawingArea<DB, Shift>) -> std::result::Result<(), String> {
-        self.draw_on(&area).map_err(|e| e.to_string())?;
-        area.present().map_err(|e| e.to_string())
-    }
 
     fn draw_on<DB: DrawingBackend>(&self, area: &DrawingArea<DB, Shift>) -> std::result::Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
         area.fill(&WHITE)?;
@@ -142,6 +115,21 @@ impl Picture {
             ("sans-serif", 13).into_font(),
         ))?;
         Ok(())
+    }
+}
+
+impl Drawing for Picture {
+    const KIND: &'static str = "picture";
+    fn size(&self) -> (u32, u32) {
+        let h = (self.height * self.scale() + 2.0 * MARGIN + TITLE).ceil() as u32;
+        (SIDE, h.max(200))
+    }
+    fn draw<DB: DrawingBackend>(&self, area: DrawingArea<DB, Shift>) -> std::result::Result<(), String>
+    where
+        DB::ErrorType: 'static,
+    {
+        self.draw_on(&area).map_err(|e| e.to_string())?;
+        area.present().map_err(|e| e.to_string())
     }
 }
 

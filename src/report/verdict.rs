@@ -26,13 +26,13 @@ pub struct Judgement {
 
 /// At alpha = 1 the large particles are the small ones relabelled, so ZL = Z x_L with x_L = P:
 /// the P at a ZL level is level / Z. The paper's P then implies a mean Z, to set against the Z
-/// bimix measures (the same for every P at alpha 1).
-pub(super) fn alpha1_cause(j: &Judgement, runs: &[AlphaRun], dim: u32) -> Option<String> {
+/// bimix measures (the same for every P at alpha 1). `runs` are the judged table's.
+pub(super) fn alpha1_cause(j: &Judgement, runs: &[AlphaRun]) -> Option<String> {
     if j.alpha != 1.0 || j.quantity.contains("Eq.") || j.quantity.contains("min porosity") {
         return None;
     }
     let level: f64 = j.quantity.rsplit("ZL = ").next()?.trim().parse().ok()?;
-    let run = runs.iter().find(|r| r.alpha == 1.0 && r.dim == dim)?;
+    let run = runs.iter().find(|r| r.alpha == 1.0)?;
     let z: Vec<f64> = run.summaries.iter().filter(|s| s.p_percent > 0.0 && s.p_percent < 100.0).map(|s| s.z).collect();
     let cases = z.len();
     let (z, sd) = crate::stats::mean_std(&z);
