@@ -11,10 +11,11 @@ use crate::error::{BimixError, Result};
 use crate::io::{read_shear_summary, write_atomic, write_shear};
 use crate::plot::{Chart, Series};
 use crate::protocol::shear::{shear_prepared_on_current_pool, ShearSummary};
-use crate::protocol::{run_jobs, Silent};
+use crate::protocol::{longest_first, run_jobs_in_order, Silent};
+use crate::sweep::{run_sweeps, Case, SweepSpec};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 /// The paper's Table 4 (reference/paper/table4.toml).
@@ -115,50 +116,57 @@ pub fn run_shear_tables(table: u32, plan: &TablePlan, shear_p: Option<&[f64]>, o
     let t5 = paper_table5()?;
     let mut all: Vec<Table4Row> = vec![];
     let mut failures: Vec<String> = vec![];
-    for &alpha in &list {
-        let spec = plan.sweep_spec(6, alpha)?;
-        let dir = TablePlan::sweep_dir(out, 2, alpha);
-        spec.run(&dir, jobs, 1, &format!("prepare alpha {alpha}"))?;
-        // One assembly per case, as the paper: seed 1.
-        let cases: Vec<_> = spec.cases().into_iter().filter(|c| c.seed == 1 && shear_p.map_or(true, |ps| ps.contains(&c.p_percent))).collect();
-        let tasks: Vec<(usize, u32)> = (0..cases.len()).flat_map(|c| (1..=4).map(move |k| (c, k))).collect();
-        let template = format!("shear alpha {alpha} [{{elapsed_precise}}] {{bar:30}} {{pos}}/{{len}} tests (eta {{eta}})");
-        let results: Vec<Result<ShearSummary>> = run_jobs(&tasks, jobs, &template, |&(c, k)| {
-            let case_dir = spec.case_dir(&dir, &cases[c]);
-            let sdir = case_dir.join(format!("shear_case{k}"));
-            match read_shear_summary(&sdir.join("summary.json")) {
-                Ok(s) => Ok(s),
-                Err(_) => shear_prepared_on_current_pool(&case_dir, k, None, &Silent).and_then(|o| write_shear(&sdir, &o).map(|_| o.summary)),
-            }
-        })?;
-        let paper_row = t4.row.iter().find(|r| r.alpha == alpha);
-        for (&(c, k), r) in tasks.iter().zip(results) {
-            let what = format!("alpha {alpha}, P = {}%, case {k}", cases[c].p_percent);
-            let s = match r {
-                Ok(s) => s,
-                // A test the guard stopped is a result too: its cell says so, the table goes on.
-                Err(e @ BimixError::Unstable { .. }) => {
-                    failures.push(format!("{what}: {e}"));
-                    continue;
-                }
-                Err(e) => return Err(BimixError::Input { what, detail: e.to_string() }),
-            };
-            let paper = paper_row.and_then(|r| {
-                let k = t4.meta.p_percent.iter().position(|&p| p == s.p_percent)?;
-                r.case(s.case).get(k).copied()
-            });
-            all.push(Table4Row {
-                alpha,
-                case: s.case,
-                p_percent: s.p_percent,
-                paper_deg: paper,
-                bimix_deg: s.phi_max_deg,
-                diff_deg: paper.map(|p| s.phi_max_deg - p),
-                peak_at_end: s.peak_at_end,
-                displacement_at_peak_mm: s.displacement_at_peak_m * 1e3,
-                wall_seconds: s.wall_seconds,
-            });
+    // Every alpha's preparations in one queue, then every shear test in one queue, the most
+    // expensive first (both cores busy to the end).
+    let specs: Vec<SweepSpec> = list.iter().map(|&a| plan.sweep_spec(6, a)).collect::<Result<_>>()?;
+    let dirs: Vec<PathBuf> = list.iter().map(|&a| TablePlan::sweep_dir(out, 2, a)).collect();
+    let sweeps: Vec<(&SweepSpec, &Path)> = specs.iter().zip(&dirs).map(|(s, d)| (s, d.as_path())).collect();
+    run_sweeps(&sweeps, jobs, 1, "prepare", &Silent)?;
+    // One assembly per case, as the paper: seed 1.
+    let mut tasks: Vec<(usize, Case, u32)> = vec![];
+    for (a, spec) in specs.iter().enumerate() {
+        for c in spec.cases().into_iter().filter(|c| c.seed == 1 && shear_p.map_or(true, |ps| ps.contains(&c.p_percent))) {
+            tasks.extend((1..=4).map(|k| (a, c.clone(), k)));
         }
+    }
+    let cost: Vec<f64> = tasks.iter().map(|(a, c, _)| specs[*a].case_scene(c).estimated_cost()).collect();
+    let template = "shear [{elapsed_precise}] {bar:30} {pos}/{len} tests (eta {eta})";
+    let results: Vec<Result<ShearSummary>> = run_jobs_in_order(&tasks, &longest_first(&cost), jobs, template, |(a, c, k)| {
+        let case_dir = specs[*a].case_dir(&dirs[*a], c);
+        let sdir = case_dir.join(format!("shear_case{k}"));
+        match read_shear_summary(&sdir.join("summary.json")) {
+            Ok(s) => Ok(s),
+            Err(_) => shear_prepared_on_current_pool(&case_dir, *k, None, &Silent).and_then(|o| write_shear(&sdir, &o).map(|_| o.summary)),
+        }
+    })?;
+    for ((a, c, k), r) in tasks.iter().zip(results) {
+        let alpha = list[*a];
+        let paper_row = t4.row.iter().find(|r| r.alpha == alpha);
+        let what = format!("alpha {alpha}, P = {}%, case {k}", c.p_percent);
+        let s = match r {
+            Ok(s) => s,
+            // A test the guard stopped is a result too: its cell says so, the table goes on.
+            Err(e @ BimixError::Unstable { .. }) => {
+                failures.push(format!("{what}: {e}"));
+                continue;
+            }
+            Err(e) => return Err(BimixError::Input { what, detail: e.to_string() }),
+        };
+        let paper = paper_row.and_then(|r| {
+            let k = t4.meta.p_percent.iter().position(|&p| p == s.p_percent)?;
+            r.case(s.case).get(k).copied()
+        });
+        all.push(Table4Row {
+            alpha,
+            case: s.case,
+            p_percent: s.p_percent,
+            paper_deg: paper,
+            bimix_deg: s.phi_max_deg,
+            diff_deg: paper.map(|p| s.phi_max_deg - p),
+            peak_at_end: s.peak_at_end,
+            displacement_at_peak_mm: s.displacement_at_peak_m * 1e3,
+            wall_seconds: s.wall_seconds,
+        });
     }
     all.sort_by(|a, b| (a.alpha, a.case, a.p_percent).partial_cmp(&(b.alpha, b.case, b.p_percent)).unwrap());
     let wall_seconds = t0.elapsed().as_secs_f64();

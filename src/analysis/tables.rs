@@ -8,10 +8,11 @@ use crate::paper;
 use crate::protocol::prepare::Summary;
 use crate::scene::{units::Quantity, Scene};
 use crate::sweep::curves::{charts, mean_curve, zl_levels, CurvePoint};
-use crate::sweep::SweepSpec;
+use crate::sweep::{run_sweeps, SweepSpec};
+use crate::protocol::Silent;
 use serde::Serialize;
 use std::fmt::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum, Serialize, serde::Deserialize)]
@@ -168,10 +169,13 @@ pub fn run_table(table: u32, plan: &TablePlan, out: &Path, jobs: usize) -> Resul
     let mut ours_pl = Vec::new();
     let mut ours_ps = Vec::new();
     let list = plan.alphas.clone();
-    for &alpha in &list {
-        let spec = plan.sweep_spec(table, alpha)?;
-        let dir = TablePlan::sweep_dir(out, dim, alpha);
-        let summaries = spec.run(&dir, jobs, 1, &format!("alpha {alpha}"))?;
+    // Every alpha's cases in one queue, the slowest first: alpha 9.5's long deposits start at
+    // once instead of each sweep's last case holding a core alone.
+    let specs: Vec<SweepSpec> = list.iter().map(|&a| plan.sweep_spec(table, a)).collect::<Result<_>>()?;
+    let dirs: Vec<PathBuf> = list.iter().map(|&a| TablePlan::sweep_dir(out, dim, a)).collect();
+    let sweeps: Vec<(&SweepSpec, &Path)> = specs.iter().zip(&dirs).map(|(s, d)| (s, d.as_path())).collect();
+    let all = run_sweeps(&sweeps, jobs, 1, &format!("Table {table}"), &Silent)?;
+    for (&alpha, summaries) in list.iter().zip(all) {
         let mean = mean_curve(&summaries);
         let p: Vec<f64> = mean.iter().map(|c| c.p_percent).collect();
         let zl: Vec<f64> = mean.iter().map(|c| c.zl).collect();

@@ -27,24 +27,55 @@ pub fn thread_pool(threads: usize, field: &str) -> Result<rayon::ThreadPool> {
 /// Run independent `tasks` (cases, tests, peer runs) `jobs` at a time, one task per worker, with
 /// a progress bar drawn from `template` (indicatif); results come back in the order of `tasks`.
 pub fn run_jobs<T: Sync, R: Send>(tasks: &[T], jobs: usize, template: &str, f: impl Fn(&T) -> R + Sync) -> Result<Vec<R>> {
+    let order: Vec<usize> = (0..tasks.len()).collect();
+    run_jobs_in_order(tasks, &order, jobs, template, f)
+}
+
+/// [`run_jobs`], the tasks started in `order` ([`run_queue`]).
+pub fn run_jobs_in_order<T: Sync, R: Send>(tasks: &[T], order: &[usize], jobs: usize, template: &str, f: impl Fn(&T) -> R + Sync) -> Result<Vec<R>> {
     use indicatif::{ProgressBar, ProgressStyle};
-    use rayon::prelude::*;
     let bar = ProgressBar::new(tasks.len() as u64);
     bar.set_style(ProgressStyle::with_template(template).expect("a valid progress template"));
-    let pool = thread_pool(jobs.max(1), "--jobs")?;
-    let out = pool.install(|| {
-        tasks
-            .par_iter()
-            .with_max_len(1)
-            .map(|t| {
-                let r = f(t);
-                bar.inc(1);
-                r
-            })
-            .collect()
-    });
+    let out = run_queue(tasks, order, jobs, |t| {
+        let r = f(t);
+        bar.inc(1);
+        r
+    })?;
     bar.finish_and_clear();
     Ok(out)
+}
+
+/// The indices of `costs`, largest first (ties in their given order): a queue order for
+/// [`run_queue`].
+pub fn longest_first(costs: &[f64]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..costs.len()).collect();
+    order.sort_by(|&a, &b| costs[b].total_cmp(&costs[a]));
+    order
+}
+
+/// Run `tasks` on `jobs` workers that each take the next task in `order` when they are free
+/// (a list sorted longest first keeps both cores busy to the end: a long case started last
+/// would leave one core idle for its whole length). Results come back in the order of `tasks`,
+/// whatever the schedule; each task's own result does not depend on it.
+pub fn run_queue<T: Sync, R: Send>(tasks: &[T], order: &[usize], jobs: usize, f: impl Fn(&T) -> R + Sync) -> Result<Vec<R>> {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    use std::sync::Mutex;
+    assert!(order.len() == tasks.len() && order.iter().all(|&i| i < tasks.len()), "order is a permutation of the tasks");
+    let jobs = jobs.max(1);
+    let pool = thread_pool(jobs, "--jobs")?;
+    let next = AtomicUsize::new(0);
+    let slots: Mutex<Vec<Option<R>>> = Mutex::new((0..tasks.len()).map(|_| None).collect());
+    pool.scope(|scope| {
+        for _ in 0..jobs.min(tasks.len()) {
+            scope.spawn(|_| loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&i) = order.get(k) else { break };
+                let r = f(&tasks[i]);
+                slots.lock().expect("no worker panicked holding the results")[i] = Some(r);
+            });
+        }
+    });
+    Ok(slots.into_inner().expect("no worker panicked").into_iter().map(|r| r.expect("every task ran")).collect())
 }
 
 /// Where long runs report progress (a terminal bar in the CLI, nothing in tests).
@@ -203,4 +234,38 @@ pub fn run_until<D: Dim>(
         last = msg;
     }
     Err(BimixError::NotConverged { stage: name.into(), steps: max_steps, detail: last, advice: advice.into() })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_queue_starts_its_tasks_in_the_order_given_and_returns_them_in_task_order() {
+        let costs = [1.0, 5.0, 3.0, 5.0, 0.0];
+        let order = longest_first(&costs);
+        assert_eq!(order, [1, 3, 2, 0, 4], "largest first, ties in their given order");
+        // One worker: the start order is observable; the results still come back by task.
+        let started = std::sync::Mutex::new(vec![]);
+        let out = run_queue(&costs, &order, 1, |c| {
+            started.lock().unwrap().push(*c);
+            2.0 * c
+        })
+        .unwrap();
+        assert_eq!(*started.lock().unwrap(), [5.0, 5.0, 3.0, 1.0, 0.0]);
+        assert_eq!(out, [2.0, 10.0, 6.0, 10.0, 0.0]);
+        // Two workers and more workers than tasks: the same results.
+        assert_eq!(run_queue(&costs, &order, 2, |c| 2.0 * c).unwrap(), out);
+        assert_eq!(run_queue(&costs, &order, 8, |c| 2.0 * c).unwrap(), out);
+    }
+
+    #[test]
+    fn the_estimated_cost_ranks_a_table_s_slow_mixtures_first() {
+        use crate::scene::Scene;
+        let cost = |a: f64, p: f64| Scene::default_for(2, a, p).estimated_cost();
+        // alpha 9.5 at small P (thousands of small disks at gravity x1) above alpha 1 (gravity x56).
+        assert!(cost(9.5, 10.0) > cost(9.5, 90.0));
+        assert!(cost(9.5, 10.0) > cost(1.0, 50.0));
+        assert!(cost(9.5, 10.0).is_finite() && cost(1.0, 50.0) > 0.0);
+    }
 }

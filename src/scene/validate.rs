@@ -259,10 +259,11 @@ impl Scene {
         )
     }
 
-    /// The timestep the engine will take (its critical estimate for the smallest grain present,
-    /// times integration.dt_fraction) against the step limit: the cloud's fall at the damped
-    /// deposition gravity must fit in deposit.max_steps, or no deposit can finish.
-    fn check_timestep(&self, plan: &MixturePlan) -> Result<()> {
+    /// Before anything is built: the timestep the engine will take (its critical estimate for
+    /// the smallest grain present, times integration.dt_fraction), the height of the generated
+    /// cloud (its solid measure spread over the column at box.generation_fraction) and the steps
+    /// its fall takes at the damped deposition gravity.
+    pub(crate) fn fall_estimate(&self, plan: &MixturePlan) -> (f64, f64, u64) {
         let m = &self.mixture;
         let conv = crate::protocol::build::mass_convention(self);
         let rule = crate::protocol::build::contact_model(self).stiffness;
@@ -271,6 +272,30 @@ impl Scene {
         let (r_min, r_max) = (0.5 * d_min, 0.5 * d_max);
         let mass = conv.mass_inertia(self.material.density.value(), r_min).0;
         let dt = self.integration.dt_fraction * crate::engine::timestep::particle_critical(mass, r_min, r_max, &rule, true);
+        let d = self.dim as i32;
+        let cloud_height = (plan.n_small as f64 * crate::mixture::mean_measure(self.dim, plan.d_small, m.deviation)
+            + plan.n_large as f64 * crate::mixture::mean_measure(self.dim, plan.d_large, m.deviation))
+            / (self.box_.generation_fraction * self.box_.width.value().powi(d - 1));
+        // (Gravity is positive here: check_fields refuses anything below 0.01 m/s^2.)
+        let steps = crate::protocol::deposit::free_fall_steps(cloud_height, self, dt);
+        (dt, cloud_height, steps)
+    }
+
+    /// A relative cost of preparing this scene, particles x the cloud's fall in steps: what a
+    /// scheduler needs to start the longest cases first (not a time; 0 for a scene that does
+    /// not validate).
+    pub fn estimated_cost(&self) -> f64 {
+        let Ok(plan) = MixturePlan::from_scene(self) else { return 0.0 };
+        let (_, _, steps) = self.fall_estimate(&plan);
+        (plan.n_small + plan.n_large) as f64 * steps as f64
+    }
+
+    /// The timestep the engine will take (its critical estimate for the smallest grain present,
+    /// times integration.dt_fraction) against the step limit: the cloud's fall at the damped
+    /// deposition gravity must fit in deposit.max_steps, or no deposit can finish.
+    fn check_timestep(&self, plan: &MixturePlan) -> Result<()> {
+        let rule = crate::protocol::build::contact_model(self).stiffness;
+        let (dt, _, steps) = self.fall_estimate(plan);
         // The fields that set the pair and the wall stiffness.
         let ((field, value), (wall_field, wall_value)) = match self.material.stiffness_rule {
             StiffnessRuleSpec::Particle => (("material.kn", self.material.kn.text()), ("material.wall_kn", self.material.wall_kn.text())),
@@ -302,13 +327,6 @@ impl Scene {
         if !(dt.is_finite() && dt > 0.0) {
             return Err(bad(field, value, "leaves no positive timestep (sqrt(m/k) underflows): lower it"));
         }
-        // The generated cloud: its solid measure spread over the column at generation_fraction.
-        let d = self.dim as i32;
-        let cloud_height = (plan.n_small as f64 * crate::mixture::mean_measure(self.dim, plan.d_small, m.deviation)
-            + plan.n_large as f64 * crate::mixture::mean_measure(self.dim, plan.d_large, m.deviation))
-            / (self.box_.generation_fraction * self.box_.width.value().powi(d - 1));
-        // (Gravity is positive here: check_fields refuses anything below 0.01 m/s^2.)
-        let steps = crate::protocol::deposit::free_fall_steps(cloud_height, self, dt);
         if steps > self.deposit.max_steps {
             return Err(bad(
                 field,

@@ -15,7 +15,6 @@ use crate::protocol::prepare::{prepare, prepare_on_current_pool, Summary};
 use crate::protocol::{Monitor, Silent};
 use crate::scene::Scene;
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -174,41 +173,54 @@ impl SweepSpec {
 
     /// `run` with a monitor for cancellation: finished cases stay on disk, so a rerun resumes.
     pub fn run_with(&self, out: &Path, jobs: usize, threads: usize, label: &str, monitor: &dyn Monitor) -> Result<Vec<Summary>> {
-        self.claim(out)?;
-        let cases = self.cases();
-        let done = cases.iter().filter(|c| self.finished(out, c).ok().flatten().is_some()).count();
-        if done > 0 {
-            eprintln!("{label}: reusing {done} of {} cases already finished in {}", cases.len(), out.display());
-        }
-        let bar = ProgressBar::new(cases.len() as u64);
-        bar.set_style(
-            ProgressStyle::with_template("{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} cases (eta {eta}) {msg}").unwrap(),
-        );
-        bar.set_prefix(label.to_string());
-        bar.set_position(done as u64);
-        let pool = crate::protocol::thread_pool(jobs.max(1), "--jobs")?;
-        let results: Vec<Result<Summary>> = pool.install(|| {
-            cases
-                .par_iter()
-                .with_max_len(1)
-                .map(|c| {
-                    let was_done = self.finished(out, c).ok().flatten().is_some();
-                    let r = if monitor.cancelled() {
-                        Err(BimixError::Interrupted { stage: format!("{label} case {}", c.index), step: 0 })
-                    } else {
-                        self.run_case_with(out, c, threads, monitor)
-                    };
-                    if !was_done {
-                        bar.inc(1);
-                        bar.set_message(format!("P {}% seed {}", c.p_percent, c.seed));
-                    }
-                    r
-                })
-                .collect()
-        });
-        bar.finish_and_clear();
-        let summaries: Vec<Summary> = results.into_iter().collect::<Result<_>>()?;
-        curves::write_curves(out, &summaries)?;
-        Ok(summaries)
+        Ok(run_sweeps(&[(self, out)], jobs, threads, label, monitor)?.remove(0))
     }
+}
+
+/// Run several sweeps as one queue: every unfinished case of every sweep, `jobs` at a time, the
+/// most expensive first ([`Scene::estimated_cost`]), so that a table's slow mixtures start at
+/// once and the cheap ones fill the cores at the end. Returns each sweep's summaries in its own
+/// case order and writes its curves; the results do not depend on the schedule.
+pub fn run_sweeps(sweeps: &[(&SweepSpec, &Path)], jobs: usize, threads: usize, label: &str, monitor: &dyn Monitor) -> Result<Vec<Vec<Summary>>> {
+    let mut tasks: Vec<(usize, Case)> = vec![];
+    for (k, (spec, out)) in sweeps.iter().enumerate() {
+        spec.claim(out)?;
+        tasks.extend(spec.cases().into_iter().map(|c| (k, c)));
+    }
+    let done: Vec<bool> = tasks.iter().map(|(k, c)| sweeps[*k].0.finished(sweeps[*k].1, c).ok().flatten().is_some()).collect();
+    let n_done = done.iter().filter(|d| **d).count();
+    if n_done > 0 {
+        let folders: Vec<String> = sweeps.iter().map(|(_, o)| o.display().to_string()).collect();
+        eprintln!("{label}: reusing {n_done} of {} cases already finished in {}", tasks.len(), folders.join(", "));
+    }
+    let cost: Vec<f64> =
+        tasks.iter().zip(&done).map(|((k, c), &d)| if d { 0.0 } else { sweeps[*k].0.case_scene(c).estimated_cost() }).collect();
+    let order = crate::protocol::longest_first(&cost);
+    let bar = ProgressBar::new(tasks.len() as u64);
+    bar.set_style(ProgressStyle::with_template("{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} cases (eta {eta}) {msg}").unwrap());
+    bar.set_prefix(label.to_string());
+    bar.set_position(n_done as u64);
+    let results: Vec<Result<Summary>> = crate::protocol::run_queue(&tasks, &order, jobs, |(k, c)| {
+        let (spec, out) = sweeps[*k];
+        let was_done = spec.finished(out, c).ok().flatten().is_some();
+        let r = if monitor.cancelled() {
+            Err(BimixError::Interrupted { stage: format!("{label} case {}", c.index), step: 0 })
+        } else {
+            spec.run_case_with(out, c, threads, monitor)
+        };
+        if !was_done {
+            bar.inc(1);
+            bar.set_message(format!("P {}% seed {}", c.p_percent, c.seed));
+        }
+        r
+    })?;
+    bar.finish_and_clear();
+    let mut per_sweep: Vec<Vec<Summary>> = sweeps.iter().map(|_| vec![]).collect();
+    for ((k, _), r) in tasks.iter().zip(results) {
+        per_sweep[*k].push(r?);
+    }
+    for ((_, out), summaries) in sweeps.iter().zip(&per_sweep) {
+        curves::write_curves(out, summaries)?;
+    }
+    Ok(per_sweep)
 }
