@@ -142,8 +142,12 @@ pub struct IntegrationSpec {
 pub struct DepositSpec {
     /// Settled when the mean unbalanced force ratio falls below this ...
     pub unbalanced_tolerance: f64,
-    /// ... and at most this fraction of the particles touches nothing (is still falling).
-    /// (Defaults to 0 in scene files written before it existed.)
+    /// ... and at most this fraction of the particles touches nothing. 2D default 0.3: the stage
+    /// ends once the pile has formed, while small disks still rattle in the large disks' pores
+    /// (they land under the servo, which re-equilibrates to 1e-3): the same prepared state as 0.01
+    /// over 32 paired seeds at alpha 9.5 in 0.54x the steps, 0.70x at alpha 5. 3D default 0.01:
+    /// there 0.3 saved no deposit steps and cost 7 % more compression steps (README, "Where the
+    /// steps go"). (Defaults to 0 in scene files written before it existed.)
     #[serde(default)]
     pub max_floating_fraction: f64,
     pub max_steps: u64,
@@ -344,7 +348,7 @@ impl Scene {
             // prepared state does not move (README, "Where the steps go").
             deposit: DepositSpec {
                 unbalanced_tolerance: 0.1,
-                max_floating_fraction: 0.01,
+                max_floating_fraction: if three { 0.01 } else { 0.3 },
                 max_steps: 2_000_000,
                 gravity_factor: GravityFactor::Auto,
                 impact_overlap: impact_overlap(),
@@ -506,7 +510,7 @@ const FIELD_DOCS: &[(&str, &str)] = &[
     ("integration.skin_fraction", "Verlet skin / DS"),
     ("integration.check_interval", "steps between convergence checks"),
     ("deposit.unbalanced_tolerance", "deposition ends when the mean unbalanced force ratio is below this"),
-    ("deposit.max_floating_fraction", "... and at most this fraction of particles touches nothing (still falling)"),
+    ("deposit.max_floating_fraction", "... and at most this fraction of particles touches nothing (still falling, or rattling in a pore: they land under the servo)"),
     ("deposit.max_steps", "step budget of the deposition; past it the stage stops with what it reached"),
     ("deposit.gravity_factor", "gravity during deposition / integration.gravity, or \"auto\": the same rigid-grain fall in 1/sqrt(factor) of the steps, impacts sqrt(factor) deeper"),
     ("deposit.impact_overlap", "\"auto\": the largest factor whose estimated impact overlap (fraction of the small radius) stays at this"),
