@@ -68,10 +68,22 @@ fn recorded_peers_agree_with_bimix_2d() {
     offline("2d_alpha2_b24", SweepSpec::new(s, vec![0.0, 50.0, 100.0], 4).unwrap());
 }
 
+/// The scene fields the recorded peers ran with where they differ from today's defaults
+/// (recorded.toml, `protocol_patch`): a comparison runs one protocol in all three codes.
+fn recorded_protocol(name: &str, s: bimix::scene::Scene) -> bimix::scene::Scene {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("reference/crosscheck").join(name).join("recorded.toml");
+    let rec: toml::Value = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    match rec.get("protocol_patch").and_then(|v| v.as_str()) {
+        Some(p) => s.patched(&bimix::scene::patch::parse_list(p).unwrap()).unwrap(),
+        None => s,
+    }
+}
+
 /// The large recorded set: 2D alpha 2, B 40 mm (Table 6's reduced box), 8 seeds per P per code.
 #[test]
 fn recorded_peers_agree_with_bimix_2d_b40() {
-    let s = bimix::crosscheck::scene(2, 2.0, Some(40.0), None, 1).unwrap();
+    let s = recorded_protocol("2d_alpha2_b40", bimix::crosscheck::scene(2, 2.0, Some(40.0), None, 1).unwrap());
+    assert_eq!(s.deposit.max_floating_fraction, 0.01, "the peers of this set ended their deposits at 1 % floating");
     offline("2d_alpha2_b40", SweepSpec::new(s, vec![0.0, 20.0, 40.0, 60.0], 8).unwrap());
 }
 

@@ -159,16 +159,19 @@ fn cases_that_differ_on_absent_contacts_give_identical_tests() {
     }
 }
 
-/// The CI gate: 2D alpha 2, B = 24 mm, P = 50 %, three seeds, cases 2 and 4 at the default
-/// displacement; the seed-mean phi_max must stay within the tolerance of the recorded one.
+/// The CI gate: 2D alpha 2, B = 24 mm, P = 50 %, the recorded seeds (16), cases 2 and 4 at the
+/// default displacement; the seed-mean phi_max must stay within 3 sqrt(2/n) recorded spreads of the
+/// recorded one (reference/regression/shear_2d_alpha2_b24.toml says what shift it is sure to catch).
 #[test]
 fn reduced_shear_matches_the_recorded_peak_angles() {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/reference/regression/shear_2d_alpha2_b24.toml");
     let rec: toml::Value = toml::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    let n = rec["case2"]["phi_max_deg"].as_array().unwrap().len();
+    assert!(n >= 16, "the gate is sized for at least 16 seeds, the record has {n}");
     let mut report = String::new();
     let mut failed = false;
     let mut phis = [vec![], vec![]];
-    for seed in 1..=3 {
+    for seed in 1..=n as u64 {
         let dir = prepared_dir(seed);
         for (k, case) in [2u32, 4].iter().enumerate() {
             phis[k].push(shear_prepared(dir.path(), *case, None, 2, &Silent).unwrap().summary.phi_max_deg);
@@ -177,11 +180,11 @@ fn reduced_shear_matches_the_recorded_peak_angles() {
     for (k, case) in [2u32, 4].iter().enumerate() {
         let t = &rec[&format!("case{case}")];
         let (mean_rec, std_rec) = (t["phi_max_mean_deg"].as_float().unwrap(), t["phi_max_std_deg"].as_float().unwrap());
-        let mean = phis[k].iter().sum::<f64>() / 3.0;
-        let tol = (3.0 * (2.0f64 / 3.0).sqrt() * std_rec).max(1.0);
+        let mean = phis[k].iter().sum::<f64>() / n as f64;
+        let tol = (3.0 * (2.0 / n as f64).sqrt() * std_rec).max(1.0);
         let ok = (mean - mean_rec).abs() <= tol;
         failed |= !ok;
-        report += &format!("case {case}: now {mean:.2} ({:?}) recorded {mean_rec:.2} tol {tol:.2} {}\n", phis[k], if ok { "ok" } else { "FAIL" });
+        report += &format!("case {case}: now {mean:.2} over {n} seeds, recorded {mean_rec:.2} +- {std_rec:.2}, tol {tol:.2} {}\n", if ok { "ok" } else { "FAIL" });
     }
     eprintln!("{report}");
     assert!(!failed, "the shear physics moved:\n{report}");
