@@ -266,6 +266,13 @@ impl<D: Dim> Simulation<D> {
         per + slots + self.unbalanced.capacity() * 8 + self.neighbours.heap_bytes()
     }
 
+    /// Height of the highest particle top (along the vertical axis, the last one).
+    pub fn pile_top(&self) -> f64 {
+        let p = &self.particles;
+        let v = D::D - 1;
+        (0..p.len()).map(|i| p.pos[i].comp(v) + p.radius[i]).fold(f64::NEG_INFINITY, f64::max)
+    }
+
     pub fn max_speed(&self) -> f64 {
         self.last_motion.max_speed
     }

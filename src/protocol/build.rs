@@ -4,40 +4,11 @@ use crate::dim::{Dim, Linear};
 use crate::engine::{Guard, Particles, Simulation, Wall};
 use crate::error::Result;
 use crate::mixture::{random_cloud, MixturePlan};
-use crate::model::{ContactModel, FrictionTable, MassConvention, StiffnessRule};
-use crate::scene::{MassSpec, Scene, StiffnessRuleSpec};
+use crate::scene::Scene;
 
 /// Wall indices of the box, as written in contacts.csv (`j` of `PW` rows).
 pub const BOTTOM: usize = 0;
 pub const TOP: usize = 1;
-
-pub fn contact_model(s: &Scene) -> ContactModel {
-    let m = &s.material;
-    let stiffness = match m.stiffness_rule {
-        StiffnessRuleSpec::Particle => StiffnessRule::Particle {
-            kn: m.kn.value(),
-            ks: m.ks.value(),
-            wall_kn: m.wall_kn.value(),
-            wall_ks: m.wall_ks.value(),
-        },
-        StiffnessRuleSpec::ContactModulus => {
-            StiffnessRule::ContactModulus { ec: m.contact_modulus.value(), kn_ks_ratio: m.kn_ks_ratio }
-        }
-    };
-    let f = &s.friction;
-    ContactModel {
-        stiffness,
-        friction: FrictionTable { ll: f.ll, ls: f.ls, ss: f.ss, wall: f.wall },
-        viscous_ratio: s.damping.viscous_ratio,
-    }
-}
-
-pub fn mass_convention(s: &Scene) -> MassConvention {
-    match s.material.mass {
-        MassSpec::Disk => MassConvention::Disk,
-        MassSpec::Sphere => MassConvention::Sphere,
-    }
-}
 
 pub fn guard(s: &Scene) -> Guard {
     Guard {
@@ -79,7 +50,7 @@ pub fn build<D: Dim>(s: &Scene) -> Result<Simulation<D>> {
         k
     };
     order.sort_by_cached_key(|&i| (key(i), i));
-    let conv = mass_convention(s);
+    let conv = s.mass_convention();
     let mut p = Particles::<D>::new();
     for &i in &order {
         p.push(sizes[i].0, sizes[i].1, pos[i], s.material.density.value(), conv);
@@ -87,7 +58,7 @@ pub fn build<D: Dim>(s: &Scene) -> Result<Simulation<D>> {
     let r_max = radii.iter().cloned().fold(0.0, f64::max);
     let walls = box_walls::<D>(width, height + r_max);
     let skin = s.integration.skin_fraction * plan.d_small;
-    let mut sim = Simulation::new(p, walls, contact_model(s), skin);
+    let mut sim = Simulation::new(p, walls, s.contact_model(), skin);
     sim.gravity = D::unit(D::D - 1) * -s.integration.gravity.value();
     sim.local_damping = s.damping.local;
     sim.guard = guard(s);

@@ -18,7 +18,7 @@ pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monito
     let width = s.box_.width.value();
     let v = D::D - 1;
     // Bring the lid down to just above the pile before the servo takes over (no contact is made).
-    let top = super::prepare::pile_top(sim);
+    let top = sim.pile_top();
     let gap = 0.05 * s.mixture.d_small.value();
     *sim.walls[TOP].origin.comp_mut(v) = top + gap;
     let area = top_area(width, D::D);

@@ -1,7 +1,7 @@
 //! Rebuild a simulation from a `prepare` output folder (scene.toml + particles.csv + summary.json):
 //! the starting point of later stages (shear, export, benchmarks).
 
-use super::build::{box_walls, contact_model, guard, mass_convention, TOP};
+use super::build::{box_walls, guard, TOP};
 use super::compress::top_area;
 use crate::dim::Dim;
 use crate::engine::{Particles, Servo, Simulation};
@@ -110,7 +110,7 @@ fn check_rows(path: &Path, s: &Scene, rows: &[crate::io::ParticleRow], height: f
 /// The particles `rows` in a box `width` wide (square in 3D) with its top wall at `height`, with
 /// the scene's model and the servo holding its target stress.
 pub fn simulation_from_rows<D: Dim>(s: &Scene, rows: &[crate::io::ParticleRow], width: f64, height: f64) -> Result<Simulation<D>> {
-    let conv = mass_convention(s);
+    let conv = s.mass_convention();
     let mut p = Particles::<D>::new();
     for r in rows {
         let c = [r.x, r.y, r.z.unwrap_or(0.0)];
@@ -121,7 +121,7 @@ pub fn simulation_from_rows<D: Dim>(s: &Scene, rows: &[crate::io::ParticleRow], 
     }
     let walls = box_walls::<D>(width, height);
     let skin = s.integration.skin_fraction * s.mixture.d_small.value();
-    let mut sim = Simulation::new(p, walls, contact_model(s), skin);
+    let mut sim = Simulation::new(p, walls, s.contact_model(), skin);
     sim.gravity = D::unit(D::D - 1) * -s.integration.gravity.value();
     sim.local_damping = s.damping.local;
     sim.guard = guard(s);

@@ -146,7 +146,7 @@ impl Probe {
             floating_fraction: sim.floating_fraction(),
             max_speed_m_s: sim.max_speed(),
             kinetic_energy_j: p.kinetic_energy(),
-            pile_top_m: prepare::pile_top(sim),
+            pile_top_m: sim.pile_top(),
             wall_stress_pa,
             wall_position_m,
         }

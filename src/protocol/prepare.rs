@@ -143,7 +143,7 @@ pub fn prepare_on_current_pool(scene: &Scene, monitor: &dyn Monitor) -> Result<P
 fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Result<Prepared> {
     let t0 = Instant::now();
     let mut sim = build::<D>(s)?;
-    let cloud_height = pile_top(&sim);
+    let cloud_height = sim.pile_top();
     let steps_deposit = deposit(&mut sim, s, monitor)?;
     let deposit_overlap = sim.overlap_high_water;
     // Counted from the current positions (the Verlet lists hold every touching pair), without
@@ -173,13 +173,6 @@ fn rattler_min_contacts(s: &Scene, dim: usize) -> u32 {
     } else {
         s.measure.rattler_min_contacts
     }
-}
-
-/// Height of the highest particle top.
-pub fn pile_top<D: Dim>(sim: &Simulation<D>) -> f64 {
-    let p = &sim.particles;
-    let v = D::D - 1;
-    (0..p.len()).map(|i| p.pos[i].comp(v) + p.radius[i]).fold(f64::NEG_INFINITY, f64::max)
 }
 
 /// Measure porosity, coordination and stress of a compressed sample in the scene's box.

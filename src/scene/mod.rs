@@ -3,6 +3,7 @@
 //! `bimix scene` prints the defaults for a case; `bimix prepare --scene FILE` reads one back and
 //! command-line flags override it. Validation names the field and the value it refuses.
 
+mod model;
 pub mod patch;
 pub mod units;
 mod validate;
@@ -462,8 +463,8 @@ impl Scene {
                 let m = &self.mixture;
                 let ds = m.d_small.value();
                 let d_heavy = if m.p_percent > 0.0 { m.alpha * ds } else { ds };
-                let mass = crate::protocol::build::mass_convention(self).mass_inertia(self.material.density.value(), 0.5 * d_heavy).0;
-                let rule = crate::protocol::build::contact_model(self).stiffness;
+                let mass = self.mass_convention().mass_inertia(self.material.density.value(), 0.5 * d_heavy).0;
+                let rule = self.contact_model().stiffness;
                 let k = rule.pair(0.5 * d_heavy, 0.5 * ds).0;
                 let damped = (1.0 - self.damping.local) * self.integration.gravity.value();
                 let v = IMPACT_SPEED_AT_1G * (damped / (0.3 * 9.81)).sqrt();

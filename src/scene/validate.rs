@@ -265,8 +265,8 @@ impl Scene {
     /// its fall takes at the damped deposition gravity.
     pub(crate) fn fall_estimate(&self, plan: &MixturePlan) -> (f64, f64, u64) {
         let m = &self.mixture;
-        let conv = crate::protocol::build::mass_convention(self);
-        let rule = crate::protocol::build::contact_model(self).stiffness;
+        let conv = self.mass_convention();
+        let rule = self.contact_model().stiffness;
         let d_min = if plan.n_small > 0 { plan.d_small } else { plan.d_large } * (1.0 - m.deviation);
         let d_max = if plan.n_large > 0 { plan.d_large } else { plan.d_small } * (1.0 + m.deviation);
         let (r_min, r_max) = (0.5 * d_min, 0.5 * d_max);
@@ -294,7 +294,7 @@ impl Scene {
     /// times integration.dt_fraction) against the step limit: the cloud's fall at the damped
     /// deposition gravity must fit in deposit.max_steps, or no deposit can finish.
     fn check_timestep(&self, plan: &MixturePlan) -> Result<()> {
-        let rule = crate::protocol::build::contact_model(self).stiffness;
+        let rule = self.contact_model().stiffness;
         let (dt, _, steps) = self.fall_estimate(plan);
         // The fields that set the pair and the wall stiffness.
         let ((field, value), (wall_field, wall_value)) = match self.material.stiffness_rule {

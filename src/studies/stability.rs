@@ -13,7 +13,7 @@ use crate::engine::{Particles, Simulation};
 use crate::error::{BimixError, Result};
 use crate::model::Kind;
 use crate::plot::{Chart, Series};
-use crate::protocol::build::{contact_model, mass_convention, TOP};
+use crate::protocol::build::TOP;
 use crate::protocol::load::load_prepared;
 use crate::protocol::{Monitor, Silent};
 use crate::scene::{units::Quantity, Scene};
@@ -91,11 +91,11 @@ pub fn impact(fraction: f64) -> MapRow {
 /// relative contact-duration error, steps in contact).
 fn impact_once(s: &Scene, fraction: f64, phase: f64) -> Result<(f64, f64, u64)> {
     let rad = 0.5 * s.mixture.d_small.value();
-    let mut model = contact_model(s);
+    let mut model = s.contact_model();
     model.friction = crate::model::FrictionTable { ll: 0.0, ls: 0.0, ss: 0.0, wall: 0.0 };
     let mut p = Particles::<D2>::new();
     for x in [-1.0, 1.0] {
-        p.push(Kind::Small, rad, DVec2::new(x * rad, 0.0), s.material.density.value(), mass_convention(s));
+        p.push(Kind::Small, rad, DVec2::new(x * rad, 0.0), s.material.density.value(), s.mass_convention());
     }
     let (m, kn) = (p.mass[0], model.stiffness.pair(rad, rad).0);
     let mut sim = Simulation::new(p, vec![], model, 0.1 * rad);
