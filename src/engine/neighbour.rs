@@ -3,13 +3,10 @@
 //!
 //! Why a hierarchy: with alpha = 9.5 a uniform grid sized by the largest particle holds ~100 small
 //! particles per cell (2D), so every small particle would test ~900 candidates. Here a particle
-//! is binned in its own level and tests every level over the box its reach covers (3^d cells of
-//! its own or a coarser level, more of a finer one), keeping only j > i: each pair is found once,
-//! by its lower index, so each particle's own pairs come out of its own search, already grouped.
+//! is binned in its own level, tests its own level with a 3^d stencil (j > i) and every finer level
+//! over the box its reach covers, so each pair is found once, by its larger member.
 //!
-//! The rebuild's passes (search, wall candidates, gather lists) run in parallel over fixed chunks
-//! of particles, each chunk's output laid down in particle order: the same lists for any thread
-//! count. Determinism: pairs are sorted by (i, j). Particle i's forces are gathered in pair order: first
+//! Determinism: pairs are sorted by (i, j). Particle i's forces are gathered in pair order: first
 //! the pairs (a, i) with a < i, where i is the second member, then its own pairs (i, b), which are
 //! the contiguous run `pair_start[i]..pair_start[i + 1]` of the sorted list, then its walls; the
 //! sum is the same whatever the thread count. The three runs are merged into one list per particle
@@ -159,21 +156,25 @@ impl<D: Dim> NeighbourList<D> {
         self.bin(pos);
         let skin = self.skin;
         let this = &*self;
-        // Search in fixed chunks of particles, in parallel: particle i keeps the pairs (i, j > i)
-        // it finds over every level, sorted by j, so the chunks' outputs laid end to end are the
-        // list sorted by (i, j) and the CSR of own pairs, with no global sort.
-        let found: Vec<(Vec<u32>, Vec<(u32, u32)>)> = chunked(n, |range| {
-            let mut out = Vec::with_capacity(4 * range.len());
-            let mut counts = Vec::with_capacity(range.len());
-            for i in range {
-                let first = out.len();
-                this.search(i, pos, radius, skin, &mut out);
-                out[first..].sort_unstable();
-                counts.push((out.len() - first) as u32);
-            }
-            (counts, out)
-        });
-        let (pair_start, pairs) = concat_csr(n, found);
+        // Search in fixed chunks of particles, one buffer per chunk; each pair is found once, by
+        // its larger member, as (min, max).
+        const SEARCH_CHUNK: usize = 512;
+        let found: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(SEARCH_CHUNK))
+            .into_par_iter()
+            .map(|c| {
+                let mut out = Vec::with_capacity(4 * SEARCH_CHUNK);
+                for i in c * SEARCH_CHUNK..((c + 1) * SEARCH_CHUNK).min(n) {
+                    this.search(i, pos, radius, skin, &mut out);
+                }
+                out
+            })
+            .collect();
+        // Sorted by (i, j) with a counting sort on i (the CSR of own pairs) and a sort of each
+        // particle's few j: the same list as a comparison sort, in linear time.
+        let (pair_start, mut pairs) = bucket(n, found.iter().flatten().map(|&(a, b)| (a, (a, b))));
+        for i in 0..n {
+            pairs[pair_start[i] as usize..pair_start[i + 1] as usize].sort_unstable();
+        }
 
         // Carry tangential springs over by a merge join of the two sorted lists.
         let shear = if keep_history {
@@ -182,61 +183,34 @@ impl<D: Dim> NeighbourList<D> {
             Vec::new()
         };
 
-        // Pairs as second member, in pair order.
+        // Own pairs are runs of the sorted list; pairs as second member, in pair order.
         let (as_second_start, as_second) = bucket(n, pairs.iter().enumerate().map(|(k, &(_, b))| (b, k as u32)));
 
         // Wall candidates: every particle within reach of a wall it can touch.
-        let found: Vec<(Vec<u32>, Vec<(u32, u32)>)> = chunked(n, |range| {
-            let mut out = vec![];
-            let mut counts = Vec::with_capacity(range.len());
-            for i in range {
-                let first = out.len();
-                for (w, wall) in walls.iter().enumerate() {
-                    if wall.within_reach(pos[i], radius[i], skin) {
-                        out.push((i as u32, w as u32));
-                    }
+        let mut wall_pairs = Vec::new();
+        let mut wall_start = vec![0u32; n + 1];
+        for i in 0..n {
+            for (w, wall) in walls.iter().enumerate() {
+                if wall.within_reach(pos[i], radius[i], skin) {
+                    wall_pairs.push((i as u32, w as u32));
                 }
-                counts.push((out.len() - first) as u32);
             }
-            (counts, out)
-        });
-        let (wall_start, wall_pairs) = concat_csr(n, found);
+            wall_start[i + 1] = wall_pairs.len() as u32;
+        }
         let wall_shear = if keep_history {
             carry(&self.wall_pairs, &self.wall_shear, &wall_pairs, self.keep_history)
         } else {
             Vec::new()
         };
         assert!(pairs.len() + wall_pairs.len() < SECOND as usize, "more than 2^31 contact candidates");
-        // Each particle's gather list: pairs as second member, own pairs, walls; offsets first,
-        // then every chunk of particles fills its own slice of the list in parallel.
         let mut gather_start = vec![0u32; n + 1];
-        for i in 0..n {
-            let len = (as_second_start[i + 1] - as_second_start[i]) + (pair_start[i + 1] - pair_start[i]) + (wall_start[i + 1] - wall_start[i]);
-            gather_start[i + 1] = gather_start[i] + len;
-        }
-        let mut gather = vec![0u32; gather_start[n] as usize];
+        let mut gather = Vec::with_capacity(2 * pairs.len() + wall_pairs.len());
         let np = pairs.len() as u32;
-        {
-            let mut slices: Vec<(usize, &mut [u32])> = Vec::with_capacity(n.div_ceil(SEARCH_CHUNK));
-            let mut rest: &mut [u32] = &mut gather;
-            for c in 0..n.div_ceil(SEARCH_CHUNK) {
-                let (a, b) = (c * SEARCH_CHUNK, ((c + 1) * SEARCH_CHUNK).min(n));
-                let (head, tail) = rest.split_at_mut((gather_start[b] - gather_start[a]) as usize);
-                slices.push((a, head));
-                rest = tail;
-            }
-            slices.into_par_iter().for_each(|(a, slice)| {
-                let mut k = 0;
-                let mut put = |e: u32| {
-                    slice[k] = e;
-                    k += 1;
-                };
-                for i in a..(a + SEARCH_CHUNK).min(n) {
-                    as_second[as_second_start[i] as usize..as_second_start[i + 1] as usize].iter().for_each(|&e| put(e | SECOND));
-                    (pair_start[i]..pair_start[i + 1]).for_each(&mut put);
-                    (wall_start[i] + np..wall_start[i + 1] + np).for_each(&mut put);
-                }
-            });
+        for i in 0..n {
+            gather.extend(as_second[as_second_start[i] as usize..as_second_start[i + 1] as usize].iter().map(|&k| k | SECOND));
+            gather.extend(pair_start[i]..pair_start[i + 1]);
+            gather.extend(wall_start[i] + np..wall_start[i + 1] + np);
+            gather_start[i + 1] = gather.len() as u32;
         }
 
         self.pairs = pairs;
@@ -338,9 +312,11 @@ impl<D: Dim> NeighbourList<D> {
 
     fn search(&self, i: usize, pos: &[D::Vec], radius: &[f64], skin: f64, out: &mut Vec<(u32, u32)>) {
         let d = D::D;
+        let li = self.level_of[i] as usize;
         let xi = pos[i];
         let ri = radius[i];
-        for level in &self.levels {
+        for lj in 0..=li {
+            let level = &self.levels[lj];
             let reach = ri + level.r_max + skin;
             let mut c0 = [0usize; 3];
             let mut c1 = [0usize; 3];
@@ -354,12 +330,12 @@ impl<D: Dim> NeighbourList<D> {
                         let c = level.flat([cx, cy, cz]);
                         for &j in &level.items[level.start[c] as usize..level.start[c + 1] as usize] {
                             let j = j as usize;
-                            if j <= i {
+                            if lj == li && j <= i {
                                 continue;
                             }
                             let cut = ri + radius[j] + skin;
                             if (pos[j] - xi).norm_sq() < cut * cut {
-                                out.push((i as u32, j as u32));
+                                out.push(if i < j { (i as u32, j as u32) } else { (j as u32, i as u32) });
                             }
                         }
                     }
@@ -367,30 +343,6 @@ impl<D: Dim> NeighbourList<D> {
             }
         }
     }
-}
-
-/// Particles per task of the rebuild's parallel passes (fixed, so the work split does not depend
-/// on the thread count; each task's output is laid down in particle order).
-const SEARCH_CHUNK: usize = 512;
-
-/// Run `task` over the particle ranges [0, 512), [512, 1024), ... in parallel, results in range order.
-fn chunked<R: Send>(n: usize, task: impl Fn(std::ops::Range<usize>) -> R + Sync) -> Vec<R> {
-    (0..n.div_ceil(SEARCH_CHUNK)).into_par_iter().map(|c| task(c * SEARCH_CHUNK..((c + 1) * SEARCH_CHUNK).min(n))).collect()
-}
-
-/// Per-chunk (count per particle, items in particle order) laid end to end: CSR offsets and items.
-fn concat_csr<T: Copy>(n: usize, chunks: Vec<(Vec<u32>, Vec<T>)>) -> (Vec<u32>, Vec<T>) {
-    let mut start = Vec::with_capacity(n + 1);
-    start.push(0u32);
-    let mut items = Vec::with_capacity(chunks.iter().map(|c| c.1.len()).sum());
-    for (counts, v) in chunks {
-        for c in counts {
-            start.push(start.last().unwrap() + c);
-        }
-        items.extend_from_slice(&v);
-    }
-    debug_assert_eq!(start.len(), n + 1);
-    (start, items)
 }
 
 /// Copy history from (old pairs, old values) onto new sorted pairs; absent pairs start at zero.
