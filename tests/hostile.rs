@@ -174,14 +174,15 @@ fn prepared_folders_that_cannot_be_are_refused_by_file_row_and_field() {
     corrupt("summary.json", |t| t.replacen("\"box_mm\": ", "\"box_mm\": NaN, \"junk4\": ", 1), &["summary.json"]);
 }
 
-/// Ctrl-C on the command line: stops at the next check, says so, exit 130, no case folder.
+/// Ctrl-C on the command line: stops at the next check, says in which stage, exit 130, no case folder.
 #[cfg(unix)]
 #[test]
 fn ctrl_c_stops_the_cli_cleanly() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("case");
     let child = Command::new(env!("CARGO_BIN_EXE_bimix"))
-        .args(["prepare", "--dim", "2", "--alpha", "2", "--p", "50", "--box-mm", "40", "--threads", "1", "--out"])
+        // A 60 mm box (2,800 disks, ~10 s on one thread here): the signal lands mid-run on a faster machine too.
+        .args(["prepare", "--dim", "2", "--alpha", "2", "--p", "50", "--box-mm", "60", "--threads", "1", "--out"])
         .arg(&out)
         .stderr(std::process::Stdio::piped())
         .spawn()
@@ -191,6 +192,8 @@ fn ctrl_c_stops_the_cli_cleanly() {
     let o = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(130), "{err}");
-    assert!(err.contains("interrupted during deposit at step") && err.contains("Ctrl-C"), "{err}");
+    // Which stage it lands in depends on the machine's speed; that it names the stage does not.
+    let staged = ["deposit", "compress"].iter().any(|stage| err.contains(&format!("interrupted during {stage} at step")));
+    assert!(staged && err.contains("Ctrl-C"), "{err}");
     assert!(!out.join("summary.json").exists() && !out.join("particles.csv").exists(), "a half-written case");
 }
