@@ -12,10 +12,10 @@ use crate::io::{read_shear_summary, write_atomic, write_shear};
 use crate::plot::{Chart, Series};
 use crate::protocol::shear::{shear_prepared_on_current_pool, ShearSummary};
 use crate::protocol::{longest_first, run_jobs_in_order, Silent};
-use crate::sweep::{run_sweeps, Case, SweepSpec};
+use crate::sweep::Case;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Instant;
 
 /// The paper's Table 4 (reference/paper/table4.toml).
@@ -118,10 +118,7 @@ pub fn run_shear_tables(table: u32, plan: &TablePlan, shear_p: Option<&[f64]>, o
     let mut failures: Vec<String> = vec![];
     // Every alpha's preparations in one queue, then every shear test in one queue, the most
     // expensive first (both cores busy to the end).
-    let specs: Vec<SweepSpec> = list.iter().map(|&a| plan.sweep_spec(6, a)).collect::<Result<_>>()?;
-    let dirs: Vec<PathBuf> = list.iter().map(|&a| TablePlan::sweep_dir(out, 2, a)).collect();
-    let sweeps: Vec<(&SweepSpec, &Path)> = specs.iter().zip(&dirs).map(|(s, d)| (s, d.as_path())).collect();
-    run_sweeps(&sweeps, jobs, 1, "prepare", &Silent)?;
+    let (specs, dirs, _) = plan.prepare_all(6, out, jobs, "prepare")?;
     // One assembly per case, as the paper: seed 1.
     let mut tasks: Vec<(usize, Case, u32)> = vec![];
     for (a, spec) in specs.iter().enumerate() {

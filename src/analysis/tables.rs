@@ -94,6 +94,17 @@ impl TablePlan {
         SweepSpec::new(s, self.p_percent.clone(), self.seeds)
     }
 
+    /// Every alpha's sweep of `table` (6: 2D, 7: 3D) prepared as one queue, the slowest cases
+    /// first ([`run_sweeps`]): the specs, their folders under `out` and each sweep's summaries.
+    pub fn prepare_all(&self, table: u32, out: &Path, jobs: usize, label: &str) -> Result<(Vec<SweepSpec>, Vec<PathBuf>, Vec<Vec<Summary>>)> {
+        let dim = if table == 6 { 2 } else { 3 };
+        let specs: Vec<SweepSpec> = self.alphas.iter().map(|&a| self.sweep_spec(table, a)).collect::<Result<_>>()?;
+        let dirs: Vec<PathBuf> = self.alphas.iter().map(|&a| TablePlan::sweep_dir(out, dim, a)).collect();
+        let sweeps: Vec<(&SweepSpec, &Path)> = specs.iter().zip(&dirs).map(|(s, d)| (s, d.as_path())).collect();
+        let summaries = run_sweeps(&sweeps, jobs, 1, label, &Silent)?;
+        Ok((specs, dirs, summaries))
+    }
+
     /// Where an alpha's sweep lives under a table's output folder.
     pub fn sweep_dir(out: &Path, dim: u32, alpha: f64) -> std::path::PathBuf {
         out.join("sweeps").join(format!("{dim}d_alpha{alpha}"))
@@ -171,10 +182,7 @@ pub fn run_table(table: u32, plan: &TablePlan, out: &Path, jobs: usize) -> Resul
     let list = plan.alphas.clone();
     // Every alpha's cases in one queue, the slowest first: alpha 9.5's long deposits start at
     // once instead of each sweep's last case holding a core alone.
-    let specs: Vec<SweepSpec> = list.iter().map(|&a| plan.sweep_spec(table, a)).collect::<Result<_>>()?;
-    let dirs: Vec<PathBuf> = list.iter().map(|&a| TablePlan::sweep_dir(out, dim, a)).collect();
-    let sweeps: Vec<(&SweepSpec, &Path)> = specs.iter().zip(&dirs).map(|(s, d)| (s, d.as_path())).collect();
-    let all = run_sweeps(&sweeps, jobs, 1, &format!("Table {table}"), &Silent)?;
+    let (_, _, all) = plan.prepare_all(table, out, jobs, &format!("Table {table}"))?;
     for (&alpha, summaries) in list.iter().zip(all) {
         let mean = mean_curve(&summaries);
         let p: Vec<f64> = mean.iter().map(|c| c.p_percent).collect();

@@ -182,33 +182,34 @@ impl SweepSpec {
 /// once and the cheap ones fill the cores at the end. Returns each sweep's summaries in its own
 /// case order and writes its curves; the results do not depend on the schedule.
 pub fn run_sweeps(sweeps: &[(&SweepSpec, &Path)], jobs: usize, threads: usize, label: &str, monitor: &dyn Monitor) -> Result<Vec<Vec<Summary>>> {
-    let mut tasks: Vec<(usize, Case)> = vec![];
+    // (sweep, case, already finished): each case folder is read once here, once more when it runs.
+    let mut tasks: Vec<(usize, Case, bool)> = vec![];
     for (k, (spec, out)) in sweeps.iter().enumerate() {
         spec.claim(out)?;
-        tasks.extend(spec.cases().into_iter().map(|c| (k, c)));
+        tasks.extend(spec.cases().into_iter().map(|c| {
+            let done = spec.finished(out, &c).ok().flatten().is_some();
+            (k, c, done)
+        }));
     }
-    let done: Vec<bool> = tasks.iter().map(|(k, c)| sweeps[*k].0.finished(sweeps[*k].1, c).ok().flatten().is_some()).collect();
-    let n_done = done.iter().filter(|d| **d).count();
+    let n_done = tasks.iter().filter(|t| t.2).count();
     if n_done > 0 {
         let folders: Vec<String> = sweeps.iter().map(|(_, o)| o.display().to_string()).collect();
         eprintln!("{label}: reusing {n_done} of {} cases already finished in {}", tasks.len(), folders.join(", "));
     }
-    let cost: Vec<f64> =
-        tasks.iter().zip(&done).map(|((k, c), &d)| if d { 0.0 } else { sweeps[*k].0.case_scene(c).estimated_cost() }).collect();
+    let cost: Vec<f64> = tasks.iter().map(|(k, c, done)| if *done { 0.0 } else { sweeps[*k].0.case_scene(c).estimated_cost() }).collect();
     let order = crate::protocol::longest_first(&cost);
     let bar = ProgressBar::new(tasks.len() as u64);
     bar.set_style(ProgressStyle::with_template("{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} cases (eta {eta}) {msg}").unwrap());
     bar.set_prefix(label.to_string());
     bar.set_position(n_done as u64);
-    let results: Vec<Result<Summary>> = crate::protocol::run_queue(&tasks, &order, jobs, |(k, c)| {
+    let results: Vec<Result<Summary>> = crate::protocol::run_queue(&tasks, &order, jobs, |(k, c, was_done)| {
         let (spec, out) = sweeps[*k];
-        let was_done = spec.finished(out, c).ok().flatten().is_some();
         let r = if monitor.cancelled() {
             Err(BimixError::Interrupted { stage: format!("{label} case {}", c.index), step: 0 })
         } else {
             spec.run_case_with(out, c, threads, monitor)
         };
-        if !was_done {
+        if !*was_done {
             bar.inc(1);
             bar.set_message(format!("P {}% seed {}", c.p_percent, c.seed));
         }
@@ -216,7 +217,7 @@ pub fn run_sweeps(sweeps: &[(&SweepSpec, &Path)], jobs: usize, threads: usize, l
     })?;
     bar.finish_and_clear();
     let mut per_sweep: Vec<Vec<Summary>> = sweeps.iter().map(|_| vec![]).collect();
-    for ((k, _), r) in tasks.iter().zip(results) {
+    for ((k, _, _), r) in tasks.iter().zip(results) {
         per_sweep[*k].push(r?);
     }
     for ((_, out), summaries) in sweeps.iter().zip(&per_sweep) {
