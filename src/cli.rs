@@ -251,6 +251,22 @@ enum Cmd {
         #[arg(long, default_value = "out/equivalence")]
         out: PathBuf,
     },
+    /// Why the paper's thresholds sit lower than bimix's: every open reading of the paper
+    /// (stiffness, friction in the preparation, size distribution, 2D mass, box; what counts as a
+    /// contact and where) on the same seeds, against Tables 6-7 (OUT/deviations.md, .csv, chart).
+    /// Resumable; readings run before are reported when complete.
+    Deviations {
+        /// Run readings to run now (default: all): default, kn_x10, kn_x100, kn_per_mm,
+        /// friction_servo, friction_after, size_sd, mass_sphere, box_table1.
+        #[arg(long, value_delimiter = ',')]
+        readings: Vec<String>,
+        #[arg(long, default_value_t = 3)]
+        seeds: u64,
+        #[arg(long, default_value_t = 2)]
+        jobs: usize,
+        #[arg(long, default_value = "out/deviations")]
+        out: PathBuf,
+    },
     /// Where the steps go: the demo's two cases under each protocol with every stage traced;
     /// the step each stage criterion first held against the stage's end (OUT/steps.md, .csv,
     /// traces and charts).
@@ -387,7 +403,7 @@ impl Cmd {
             Cmd::Demo { out } | Cmd::Prepare { out, .. } | Cmd::Sweep { out, .. } | Cmd::Export { out, .. } => Some(("--out", out)),
             Cmd::Reproduce { out, .. } => Some(("--out", out)),
             Cmd::Tradeoff { out, .. } | Cmd::Methods { out, .. } | Cmd::Equivalence { out, .. } => Some(("--out", out)),
-            Cmd::Steps { out, .. } | Cmd::Stability { out } => Some(("--out", out)),
+            Cmd::Steps { out, .. } | Cmd::Stability { out } | Cmd::Deviations { out, .. } => Some(("--out", out)),
             Cmd::Shear { out: Some(out), .. } | Cmd::Tables { out: Some(out), .. } | Cmd::Crosscheck { out: Some(out), .. } => Some(("--out", out)),
             Cmd::Bench { dir, vs, scaling, .. } if !vs.is_empty() || *scaling => Some(("--dir", dir)),
             _ => None,
@@ -749,6 +765,11 @@ fn run(cli: Cli) -> Result<()> {
             };
             eq::run(&o)?;
             print!("{}", std::fs::read_to_string(out.join("equivalence.md")).map_err(|e| BimixError::io(out.join("equivalence.md"), e))?);
+        }
+        Cmd::Deviations { readings, seeds, jobs, out } => {
+            let o = crate::studies::deviations::Options { out, seeds, readings, jobs };
+            let outcome = crate::studies::deviations::run(&o)?;
+            print!("{}", outcome.markdown);
         }
         Cmd::Steps { protocol, out } => {
             let ps = protocol.iter().map(|c| crate::studies::equivalence::Protocol::parse(c)).collect::<Result<Vec<_>>>()?;

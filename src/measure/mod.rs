@@ -2,6 +2,7 @@
 
 pub mod coordination;
 pub mod porosity;
+pub mod recount;
 
 pub use coordination::{coordination, Coordination};
 pub use porosity::{porosity_in_ball, MeasureBall};

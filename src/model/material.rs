@@ -102,6 +102,19 @@ pub struct FrictionTable {
 
 impl FrictionTable {
     pub const FRICTIONLESS: FrictionTable = FrictionTable { ll: 0.0, ls: 0.0, ss: 0.0, wall: 0.0 };
+
+    /// Table 2's friction case 1-4 (contact friction = the smaller particle coefficient, as
+    /// PFC takes it; walls frictionless, Table 3); None for any other case number.
+    pub fn table2(case: u32) -> Option<FrictionTable> {
+        let (ll, ls, ss) = match case {
+            1 => (0.5, 0.5, 1.0),
+            2 => (1.0, 1.0, 1.0),
+            3 => (1.0, 0.5, 0.5),
+            4 => (0.5, 0.5, 0.5),
+            _ => return None,
+        };
+        Some(FrictionTable { ll, ls, ss, wall: 0.0 })
+    }
     #[inline]
     pub fn get(&self, t: ContactType) -> f64 {
         match t {

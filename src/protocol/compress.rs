@@ -6,6 +6,7 @@ use super::build::TOP;
 use super::{run_until, Monitor};
 use crate::dim::{Dim, Linear};
 use crate::engine::{Servo, Simulation};
+use crate::model::FrictionTable;
 use crate::error::Result;
 use crate::scene::Scene;
 
@@ -30,16 +31,44 @@ pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monito
         gain: s.compress.servo_gain,
         v_max: s.compress.max_wall_speed.value(),
     });
-    let (st, ut) = (s.compress.stress_tolerance, s.compress.unbalanced_tolerance);
     // Density scaling: heavier inertia, longer stable timestep; both undone after the stage.
     let scaled = s.compress.density_scale != 1.0;
     let (dt, saved) = (sim.dt, scaled.then(|| sim.particles.scale_inertia(s.compress.density_scale)));
     if scaled {
         sim.set_timestep_fraction(s.integration.dt_fraction)?;
     }
-    let steps = run_until(
+    // Table 2's friction, if the scene asks for it (the paper's preparation is frictionless):
+    // for the whole servo stage, or switched on once the frictionless servo has reached
+    // equilibrium, followed by a second equilibrium under friction.
+    let friction = match s.compress.friction_case {
+        0 => None,
+        c => Some(FrictionTable::table2(c).ok_or_else(|| {
+            crate::error::BimixError::invalid("compress.friction_case", c, "0 or Table 2's case 1-4")
+        })?),
+    };
+    if let (Some(f), false) = (friction, s.compress.friction_after_servo) {
+        sim.model.friction = f;
+    }
+    let mut steps = servo_to_equilibrium(sim, s, area, "compress", monitor);
+    if let (Some(f), true, Ok(first)) = (friction, s.compress.friction_after_servo, &steps) {
+        let first = *first;
+        sim.model.friction = f;
+        steps = servo_to_equilibrium(sim, s, area, "compress (friction on)", monitor).map(|n| first + n);
+    }
+    if let Some(saved) = saved {
+        sim.particles.restore_inertia(saved);
+        sim.dt = dt;
+    }
+    steps
+}
+
+/// The servo holds the top wall until stress and unbalanced ratio are both within tolerance.
+fn servo_to_equilibrium<D: Dim>(sim: &mut Simulation<D>, s: &Scene, area: f64, name: &str, monitor: &dyn Monitor) -> Result<u64> {
+    let target = s.compress.target_stress.value();
+    let (st, ut) = (s.compress.stress_tolerance, s.compress.unbalanced_tolerance);
+    run_until(
         sim,
-        "compress",
+        name,
         s.compress.max_steps,
         s.integration.check_interval,
         monitor,
@@ -53,10 +82,5 @@ pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monito
             )
         },
         "Raise compress.max_steps, or loosen compress.stress_tolerance / unbalanced_tolerance",
-    );
-    if let Some(saved) = saved {
-        sim.particles.restore_inertia(saved);
-        sim.dt = dt;
-    }
-    steps
+    )
 }

@@ -152,9 +152,11 @@ fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Resul
     let steps_compress = compress(&mut sim, s, monitor)?;
     // The force slots hold the last pass, made before the last position update: recompute them
     // at the final positions so reported forces, normals and wall stress belong to one state.
-    // (Frictionless here, so this adds no shear increment.)
-    debug_assert!(!sim.tangential());
-    sim.evaluate_forces();
+    // Only when frictionless: with friction (compress.friction_case) a second pass at the same
+    // positions would add one more shear increment, so the last pass's forces are kept.
+    if !sim.tangential() {
+        sim.evaluate_forces();
+    }
     let wall_seconds = t0.elapsed().as_secs_f64();
     let (mut summary, assembly) = measure(&sim, s, threads, steps_deposit, steps_compress, wall_seconds)?;
     summary.cloud_height_mm = cloud_height * 1e3;

@@ -46,14 +46,7 @@ pub const LOWER: [usize; 4] = [BOTTOM, X0_LOWER, X1_LOWER, FLANGE_LOWER];
 /// Contacts take the smaller of the two particles' coefficients (PFC's rule), which is how the
 /// paper's per-particle columns give its per-contact ones.
 pub fn table2_case(case: u32) -> Result<FrictionTable> {
-    let (ll, ls, ss) = match case {
-        1 => (0.5, 0.5, 1.0),
-        2 => (1.0, 1.0, 1.0),
-        3 => (1.0, 0.5, 0.5),
-        4 => (0.5, 0.5, 0.5),
-        _ => return Err(BimixError::invalid("--case", case, "Table 2 has cases 1, 2, 3 and 4")),
-    };
-    Ok(FrictionTable { ll, ls, ss, wall: 0.0 })
+    FrictionTable::table2(case).ok_or_else(|| BimixError::invalid("--case", case, "Table 2 has cases 1, 2, 3 and 4"))
 }
 
 /// Everything the shear stage needs besides the particles (SI units).

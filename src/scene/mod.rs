@@ -241,6 +241,14 @@ pub struct CompressSpec {
     /// unchanged), timestep x sqrt(this); 1 = off. (1 in scene files written before it existed.)
     #[serde(default = "one")]
     pub density_scale: f64,
+    /// Friction in the preparation: 0 = none (the paper: frictionless until the shear), 1-4 =
+    /// Table 2's case (0 in scene files written before it existed).
+    #[serde(default)]
+    pub friction_case: u32,
+    /// With friction_case > 0: false = friction during the whole servo stage; true = a
+    /// frictionless servo to equilibrium, then friction on and the servo to equilibrium again.
+    #[serde(default)]
+    pub friction_after_servo: bool,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
@@ -366,6 +374,8 @@ impl Scene {
                 unbalanced_tolerance: 1e-3,
                 max_steps: 2_000_000,
                 density_scale: 1.0,
+                friction_case: 0,
+                friction_after_servo: false,
             },
             measure: MeasureSpec {
                 clearance_large_diameters: if three { 2.0 } else { 4.0 },
@@ -523,6 +533,8 @@ const FIELD_DOCS: &[(&str, &str)] = &[
     ("compress.unbalanced_tolerance", "equilibrium: mean unbalanced force ratio below this"),
     ("compress.max_steps", "step budget of the compression; past it the stage stops with what it reached"),
     ("compress.density_scale", "PFC density scaling in this quasi-static stage: inertial masses x this, timestep x sqrt(this)"),
+    ("compress.friction_case", "friction in the preparation: 0 = none (the paper), 1-4 = Table 2's case"),
+    ("compress.friction_after_servo", "with friction_case > 0: false = friction during the servo stage, true = after a frictionless servo to equilibrium, then equilibrium again"),
     ("measure.clearance_large_diameters", "measurement circle/sphere kept this many DL from every wall (paper: 4)"),
     ("measure.rattler_min_contacts", "particles with fewer contacts are rattlers (0 = d + 1)"),
     ("guard.max_dt_fraction", "refuse dt above this multiple of the critical estimate"),

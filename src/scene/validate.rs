@@ -138,6 +138,12 @@ impl Scene {
         frac("compress.stress_tolerance", self.compress.stress_tolerance, 1e-12, 0.5)?;
         frac("compress.unbalanced_tolerance", self.compress.unbalanced_tolerance, 1e-12, 1.0)?;
         frac("compress.density_scale", self.compress.density_scale, 1.0, 1e8)?;
+        if self.compress.friction_case > 4 {
+            return Err(BimixError::invalid("compress.friction_case", self.compress.friction_case, "0 (frictionless, the paper) or Table 2's case 1, 2, 3 or 4"));
+        }
+        if self.compress.friction_after_servo && self.compress.friction_case == 0 {
+            return Err(BimixError::invalid("compress.friction_after_servo", true, "needs compress.friction_case 1-4 (there is no friction to switch on)"));
+        }
         frac("measure.clearance_large_diameters", self.measure.clearance_large_diameters, 0.0, 100.0)?;
         // Refuse before the run a circle that cannot fit (the sample is about as high as wide; the
         // exact check with the final height follows the compression).

@@ -2,6 +2,7 @@
 //! each modelling choice costs and buys (`tradeoff`), and whether a cheaper protocol reaches the
 //! same prepared state (`equivalence`).
 
+pub mod deviations;
 pub mod equivalence;
 pub mod stability;
 pub mod steps;

@@ -41,7 +41,8 @@ fn more_steps(s: &mut Scene, f: f64) {
     s.compress.max_steps = (s.compress.max_steps as f64 * f).ceil() as u64;
 }
 
-fn scale_stiffness(s: &mut Scene, f: f64) {
+/// Every stiffness x `f` (particles, walls, the 3D contact modulus), with sqrt(f) times the step budget.
+pub fn scale_stiffness(s: &mut Scene, f: f64) {
     more_steps(s, f.sqrt());
     for q in [&mut s.material.kn, &mut s.material.ks, &mut s.material.wall_kn, &mut s.material.wall_ks] {
         *q = Quantity::new(q.value() * f, "N/m");
