@@ -257,7 +257,8 @@ enum Cmd {
     /// Resumable; readings run before are reported when complete.
     Deviations {
         /// Run readings to run now (default: all): default, kn_x10, kn_x100, kn_per_mm,
-        /// friction_servo, friction_after, size_sd, mass_sphere, box_table1.
+        /// friction_servo, friction_after, size_sd, size_mass_uniform, size_normal, mass_sphere,
+        /// box_table1.
         #[arg(long, value_delimiter = ',')]
         readings: Vec<String>,
         #[arg(long, default_value_t = 3)]

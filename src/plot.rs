@@ -51,6 +51,8 @@ pub struct Chart {
     /// Fixed x range (else from the data), and a number of x ticks (else plotters' choice).
     pub x_range: Option<(f64, f64)>,
     pub x_ticks: Option<usize>,
+    /// Error bars along x instead of y (a point's third component is then an x half-width).
+    pub x_errors: bool,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -138,13 +140,11 @@ pub(crate) fn save_drawing<T: Drawing>(d: &T, stem: &Path) -> Result<()> {
 
 impl Chart {
     fn bounds(&self) -> (f64, f64, f64, f64) {
-        let mut xs: Vec<f64> = self.series.iter().chain(&self.curves).flat_map(|s| s.points.iter().map(|p| p.0)).collect();
-        let mut ys: Vec<f64> = self
-            .series
-            .iter()
-            .chain(&self.curves)
-            .flat_map(|s| s.points.iter().flat_map(|p| [p.1 - p.2, p.1 + p.2]))
-            .collect();
+        // The bars widen the range along their own axis.
+        let (ex, ey) = if self.x_errors { (1.0, 0.0) } else { (0.0, 1.0) };
+        let points = || self.series.iter().chain(&self.curves).flat_map(|s| s.points.iter());
+        let mut xs: Vec<f64> = points().flat_map(|p| [p.0 - ex * p.2, p.0 + ex * p.2]).collect();
+        let mut ys: Vec<f64> = points().flat_map(|p| [p.1 - ey * p.2, p.1 + ey * p.2]).collect();
         xs.extend(self.vlines.iter().map(|v| v.0));
         ys.extend(self.hlines.iter().map(|h| h.0));
         let xs: Vec<f64> = xs.into_iter().filter(|v| v.is_finite()).collect();
@@ -248,7 +248,13 @@ impl Chart {
                     if s.line {
                         chart.draw_series(LineSeries::new(pts.clone(), c.stroke_width(2))).map_err(|e| e.to_string())?;
                     }
-                    for p in &s.points {
+                    for p in s.points.iter().filter(|p| self.x_errors && p.2 > 0.0 && !self.log_x) {
+                        let h = 0.01 * yspan;
+                        for seg in [vec![(p.0 - p.2, p.1), (p.0 + p.2, p.1)], vec![(p.0 - p.2, p.1 - h), (p.0 - p.2, p.1 + h)], vec![(p.0 + p.2, p.1 - h), (p.0 + p.2, p.1 + h)]] {
+                            chart.draw_series(LineSeries::new(seg, c.stroke_width(1))).map_err(|e| e.to_string())?;
+                        }
+                    }
+                    for p in s.points.iter().filter(|_| !self.x_errors) {
                         if p.2 > 0.0 && (!self.log_y || p.1 > 0.0) {
                             // On a log axis a bar wider than its value is cut at a third of it.
                             let lo = if self.log_y { (p.1 - p.2).max(p.1 / 3.0) } else { p.1 - p.2 };

@@ -83,7 +83,7 @@ impl<D: Dim> Simulation<D> {
     }
 
     pub fn critical_timestep(&self) -> f64 {
-        critical_timestep(&self.particles, &self.model.stiffness, !self.walls.is_empty())
+        critical_timestep(&self.particles, &self.model.stiffness, !self.walls.is_empty(), self.tangential())
     }
 
     /// Set dt = fraction x critical estimate, refusing fractions past the guard's limit.

@@ -11,7 +11,13 @@ use crate::dim::Dim;
 use crate::engine::state::Particles;
 use crate::model::StiffnessRule;
 
-pub fn critical_timestep<D: Dim>(p: &Particles<D>, rule: &StiffnessRule, with_walls: bool) -> f64 {
+/// With `tangential` (a frictional law: shear springs and spins) the tangential mode of a pair
+/// contact counts too: a tangential spring ks acts on the contact point, whose effective mass is
+/// m / (1 + m r^2 / I) (m/3 for a disk, m/3.5 for a sphere), so its stiffness counts
+/// (1 + m r^2 / I) ks. Walls are frictionless in every stage (Table 3), so theirs does not.
+/// Without this bound a frictional 3D packing at dt_fraction 0.5 never reaches equilibrium
+/// (unbalanced ratio ~0.9 after 150,000 steps; README, "Deviations").
+pub fn critical_timestep<D: Dim>(p: &Particles<D>, rule: &StiffnessRule, with_walls: bool, tangential: bool) -> f64 {
     let r_max = p.radius.iter().cloned().fold(0.0, f64::max);
     let mut dt = f64::INFINITY;
     for i in 0..p.len() {
@@ -19,7 +25,14 @@ pub fn critical_timestep<D: Dim>(p: &Particles<D>, rule: &StiffnessRule, with_wa
             continue;
         }
         // The inertial mass: density scaling enlarges it, and the timestep with it.
-        dt = dt.min(particle_critical(p.mass[i] * p.inertia_scale, p.radius[i], r_max, rule, with_walls));
+        let m = p.mass[i] * p.inertia_scale;
+        dt = dt.min(particle_critical(m, p.radius[i], r_max, rule, with_walls));
+        if tangential {
+            // m r^2 / I with the true I (inv_inertia holds the scaled one).
+            let contact_mass = 1.0 + p.mass[i] * p.radius[i] * p.radius[i] * p.inv_inertia[i] * p.inertia_scale;
+            let (_, ks) = rule.pair(p.radius[i], r_max);
+            dt = dt.min((m / (contact_mass * ks)).sqrt());
+        }
     }
     dt
 }

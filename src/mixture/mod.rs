@@ -3,14 +3,15 @@
 //!
 //! P is the content of large particles by mass; with one density that is by solid measure (area of
 //! the disk in 2D, whatever the mass convention used for dynamics, so a 2D scene is the same
-//! geometry for every code; volume in 3D). Diameters are uniform in D (1 +- deviation).
+//! geometry for every code; volume in 3D). Diameters lie in D (1 +- deviation): uniform (the
+//! default), uniform by mass, or a truncated normal (`mixture.distribution`).
 
 pub mod table1;
 
 use crate::dim::{Dim, Linear};
 use crate::error::{BimixError, Result};
 use crate::model::Kind;
-use crate::scene::{CountRule, Scene};
+use crate::scene::{CountRule, Scene, SizeShape};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
 
@@ -40,10 +41,43 @@ fn moment(a: f64, b: f64, k: i32) -> f64 {
     (b.powi(k + 1) - a.powi(k + 1)) / ((k + 1) as f64 * (b - a))
 }
 
+/// Standard normal density.
+fn phi(z: f64) -> f64 {
+    (-0.5 * z * z).exp() / (2.0 * std::f64::consts::PI).sqrt()
+}
+
+/// E[d^k] for d drawn from `shape` on [a, b] (Simpson's rule on 2,000 intervals for the
+/// shapes without a closed form; exact for the uniform, whose results stay bit for bit).
+fn shape_moment(shape: SizeShape, dim: u32, a: f64, b: f64, k: i32) -> f64 {
+    if shape == SizeShape::Uniform || b - a <= 0.0 {
+        return moment(a, b, k);
+    }
+    let (m, n) = (0.5 * (a + b), 2000);
+    let h = (b - a) / n as f64;
+    let (mut num, mut den) = (0.0, 0.0);
+    for i in 0..=n {
+        let x = a + i as f64 * h;
+        let w = if i == 0 || i == n { 1.0 } else if i % 2 == 1 { 4.0 } else { 2.0 };
+        let f = match shape {
+            SizeShape::Uniform => 1.0,
+            SizeShape::MassUniform => x.powi(-(dim as i32)),
+            SizeShape::Normal => phi((x - m) / (0.25 * (b - a))),
+        };
+        num += w * f * x.powi(k);
+        den += w * f;
+    }
+    num / den
+}
+
 /// Mean solid measure (area in 2D, volume in 3D) of a ball whose diameter is uniform in
 /// dn (1 +- deviation).
 pub fn mean_measure(dim: u32, dn: f64, deviation: f64) -> f64 {
-    let e = moment(dn * (1.0 - deviation), dn * (1.0 + deviation), dim as i32);
+    mean_measure_of(SizeShape::Uniform, dim, dn, deviation)
+}
+
+/// Mean solid measure of a ball whose diameter follows `shape` on dn (1 +- deviation).
+pub fn mean_measure_of(shape: SizeShape, dim: u32, dn: f64, deviation: f64) -> f64 {
+    let e = shape_moment(shape, dim, dn * (1.0 - deviation), dn * (1.0 + deviation), dim as i32);
     if dim == 2 {
         std::f64::consts::PI / 4.0 * e
     } else {
@@ -58,6 +92,33 @@ pub struct MixturePlan {
     pub d_small: f64,
     pub d_large: f64,
     pub deviation: f64,
+    pub shape: SizeShape,
+    pub dim: u32,
+}
+
+/// One diameter factor in [1 - dev, 1 + dev] from `shape`: uniform in D (one draw), uniform by
+/// mass (inverse of the mass-passing curve, one draw), or a normal of sd dev / 2 truncated at
+/// +-2 sd (Box-Muller pairs, rejected outside).
+fn size_factor(rng: &mut Stream, shape: SizeShape, dim: u32, dev: f64) -> f64 {
+    let (a, b) = (1.0 - dev, 1.0 + dev);
+    match shape {
+        SizeShape::Uniform => rng.range(a, b),
+        SizeShape::MassUniform => {
+            if dev == 0.0 {
+                return 1.0;
+            }
+            let e = 1.0 - dim as f64;
+            let (fa, fb) = (a.powf(e), b.powf(e));
+            (fa - rng.uniform() * (fa - fb)).powf(1.0 / e)
+        }
+        SizeShape::Normal => loop {
+            let (u1, u2) = (1.0 - rng.uniform(), rng.uniform());
+            let z = (-2.0 * u1.ln()).sqrt() * (2.0 * std::f64::consts::PI * u2).cos();
+            if z.abs() <= 2.0 {
+                return 1.0 + 0.5 * dev * z;
+            }
+        },
+    }
 }
 
 impl MixturePlan {
@@ -67,7 +128,7 @@ impl MixturePlan {
         let d = s.dim as i32;
         let ds = m.d_small.value();
         let dl = m.alpha * ds;
-        let (a_s, a_l) = (mean_measure(s.dim, ds, m.deviation), mean_measure(s.dim, dl, m.deviation));
+        let (a_s, a_l) = (mean_measure_of(m.distribution, s.dim, ds, m.deviation), mean_measure_of(m.distribution, s.dim, dl, m.deviation));
         let p = m.p_percent / 100.0;
         let b = s.box_.width.value();
         let n_total = if m.n_total > 0 {
@@ -103,7 +164,7 @@ impl MixturePlan {
                 "the box holds fewer than 2 particles; enlarge box.width or fill_fraction",
             ));
         }
-        Ok(MixturePlan { n_small, n_large, d_small: ds, d_large: dl, deviation: m.deviation })
+        Ok(MixturePlan { n_small, n_large, d_small: ds, d_large: dl, deviation: m.deviation, shape: m.distribution, dim: s.dim })
     }
 
     /// Kinds and radii, large first, drawn from the size stream.
@@ -111,10 +172,10 @@ impl MixturePlan {
         let mut rng = Stream::new(seed, 0);
         let mut v = Vec::with_capacity(self.n_small + self.n_large);
         for _ in 0..self.n_large {
-            v.push((Kind::Large, 0.5 * self.d_large * rng.range(1.0 - self.deviation, 1.0 + self.deviation)));
+            v.push((Kind::Large, 0.5 * self.d_large * size_factor(&mut rng, self.shape, self.dim, self.deviation)));
         }
         for _ in 0..self.n_small {
-            v.push((Kind::Small, 0.5 * self.d_small * rng.range(1.0 - self.deviation, 1.0 + self.deviation)));
+            v.push((Kind::Small, 0.5 * self.d_small * size_factor(&mut rng, self.shape, self.dim, self.deviation)));
         }
         v
     }
@@ -257,6 +318,35 @@ mod tests {
             let dn = if *k == Kind::Large { 2e-3 } else { 1e-3 };
             assert!(2.0 * r >= 0.875 * dn - 1e-15 && 2.0 * r <= 1.125 * dn + 1e-15);
         }
+    }
+
+    #[test]
+    fn every_size_shape_stays_in_its_bounds_and_matches_its_mean_measure() {
+        let dev = 0.125;
+        for shape in [SizeShape::Uniform, SizeShape::MassUniform, SizeShape::Normal] {
+            for dim in [2u32, 3] {
+                let mut rng = Stream::new(7, 0);
+                let n = 200_000;
+                let draws: Vec<f64> = (0..n).map(|_| size_factor(&mut rng, shape, dim, dev)).collect();
+                assert!(draws.iter().all(|f| (1.0 - dev..=1.0 + dev).contains(f)), "{shape:?}");
+                let mean_dd = draws.iter().map(|f| f.powi(dim as i32)).sum::<f64>() / n as f64;
+                let c = if dim == 2 { std::f64::consts::PI / 4.0 } else { std::f64::consts::PI / 6.0 };
+                let expected = mean_measure_of(shape, dim, 1.0, dev) / c;
+                // Monte Carlo error of the mean of f^d over 2e5 draws: < 0.1 %.
+                assert!((mean_dd / expected - 1.0).abs() < 1e-3, "{shape:?} {dim}D: {mean_dd} vs {expected}");
+                // The shapes differ where they should: the normal's spread is half the uniform's
+                // sd-wise (sd 0.0625 x 0.88 for the +-2 sd cut vs 0.0722); mass-uniform leans small.
+                let mean = draws.iter().sum::<f64>() / n as f64;
+                let sd = (draws.iter().map(|f| (f - mean).powi(2)).sum::<f64>() / n as f64).sqrt();
+                match shape {
+                    SizeShape::Uniform => assert!((sd - dev / 3f64.sqrt()).abs() < 1e-3 && (mean - 1.0).abs() < 1e-3),
+                    SizeShape::Normal => assert!((sd - 0.5 * dev * 0.7737f64.sqrt()).abs() < 1e-3 && (mean - 1.0).abs() < 1e-3),
+                    SizeShape::MassUniform => assert!(mean < 1.0 - 0.005, "{dim}D mean {mean}"),
+                }
+            }
+        }
+        // The uniform's moment is the closed form (the default's numbers stay bit for bit).
+        assert_eq!(mean_measure_of(SizeShape::Uniform, 2, 1e-3, dev), mean_measure(2, 1e-3, dev));
     }
 
     #[test]

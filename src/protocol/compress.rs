@@ -46,18 +46,24 @@ pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monito
             crate::error::BimixError::invalid("compress.friction_case", c, "0 or Table 2's case 1-4")
         })?),
     };
+    // Friction brings the tangential mode into the timestep estimate (engine::timestep).
     if let (Some(f), false) = (friction, s.compress.friction_after_servo) {
         sim.model.friction = f;
+        sim.set_timestep_fraction(s.integration.dt_fraction)?;
     }
     let mut steps = servo_to_equilibrium(sim, s, area, "compress", monitor);
     if let (Some(f), true, Ok(first)) = (friction, s.compress.friction_after_servo, &steps) {
         let first = *first;
         sim.model.friction = f;
+        sim.set_timestep_fraction(s.integration.dt_fraction)?;
         steps = servo_to_equilibrium(sim, s, area, "compress (friction on)", monitor).map(|n| first + n);
     }
     if let Some(saved) = saved {
         sim.particles.restore_inertia(saved);
         sim.dt = dt;
+        if friction.is_some() {
+            sim.set_timestep_fraction(s.integration.dt_fraction)?;
+        }
     }
     steps
 }

@@ -48,8 +48,13 @@ pub struct MixtureSpec {
     pub p_percent: f64,
     /// Nominal small diameter DS.
     pub d_small: Quantity<Length>,
-    /// Half-width of the uniform diameter distribution, as a fraction of the nominal (paper: 12.5%).
+    /// Half-width of the diameter distribution, as a fraction of the nominal (paper: 12.5%).
     pub deviation: f64,
+    /// Shape of the diameters inside D (1 +- deviation): "uniform" (in D), "mass_uniform" (the
+    /// mass-passing curve linear in D) or "normal" (sd = deviation / 2, cut at +-2 sd).
+    /// ("uniform" in scene files written before it existed.)
+    #[serde(default)]
+    pub distribution: SizeShape,
     /// How the particle count is chosen: "table1" (Table 1's counts, scaled by box area/volume and
     /// interpolated in P; only for the paper's alpha in 2D) or "fill" (total solid measure =
     /// fill_fraction x box measure B^d).
@@ -58,6 +63,15 @@ pub struct MixtureSpec {
     /// Override the total count (0 = use the count rule).
     #[serde(default)]
     pub n_total: usize,
+}
+
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum SizeShape {
+    #[default]
+    Uniform,
+    MassUniform,
+    Normal,
 }
 
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
@@ -320,6 +334,7 @@ impl Scene {
                 p_percent,
                 d_small: Quantity::new(1.0, "mm"),
                 deviation: 0.125,
+                distribution: SizeShape::Uniform,
                 count_rule: if table1_ok { CountRule::Table1 } else { CountRule::Fill },
                 fill_fraction: if three { 0.62 } else { 0.88 },
                 n_total: 0,
@@ -495,7 +510,8 @@ const FIELD_DOCS: &[(&str, &str)] = &[
     ("mixture.alpha", "size ratio DL/DS"),
     ("mixture.p_percent", "content of large particles by mass, percent"),
     ("mixture.d_small", "nominal small diameter DS"),
-    ("mixture.deviation", "diameters uniform in D (1 +- deviation); paper: 12.5%"),
+    ("mixture.deviation", "diameters in D (1 +- deviation); paper: 12.5%"),
+    ("mixture.distribution", "shape inside D (1 +- deviation): uniform (in D), mass_uniform (mass-passing curve linear in D), normal (sd = deviation / 2, cut at +-2 sd)"),
     ("mixture.count_rule", "\"table1\": Table 1's counts scaled by box area (2D, alpha 1/2/5/9.5); \"fill\": solid = fill_fraction x B^d"),
     ("mixture.fill_fraction", "solid measure / B^d for the fill rule"),
     ("mixture.n_total", "total count override (0 = use the count rule)"),

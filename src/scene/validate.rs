@@ -279,8 +279,8 @@ impl Scene {
         let mass = conv.mass_inertia(self.material.density.value(), r_min).0;
         let dt = self.integration.dt_fraction * crate::engine::timestep::particle_critical(mass, r_min, r_max, &rule, true);
         let d = self.dim as i32;
-        let cloud_height = (plan.n_small as f64 * crate::mixture::mean_measure(self.dim, plan.d_small, m.deviation)
-            + plan.n_large as f64 * crate::mixture::mean_measure(self.dim, plan.d_large, m.deviation))
+        let cloud_height = (plan.n_small as f64 * crate::mixture::mean_measure_of(m.distribution, self.dim, plan.d_small, m.deviation)
+            + plan.n_large as f64 * crate::mixture::mean_measure_of(m.distribution, self.dim, plan.d_large, m.deviation))
             / (self.box_.generation_fraction * self.box_.width.value().powi(d - 1));
         // (Gravity is positive here: check_fields refuses anything below 0.01 m/s^2.)
         let steps = crate::protocol::deposit::free_fall_steps(cloud_height, self, dt);

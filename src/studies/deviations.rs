@@ -114,6 +114,12 @@ pub fn run_readings() -> Vec<RunReading> {
         r("size_sd", "12.5 % read as the standard deviation of the uniform sizes (half-width 21.65 %)", Scope::All, None, |s| {
             s.mixture.deviation = 0.125 * 3f64.sqrt()
         }),
+        r("size_mass_uniform", "12.5 % as the bounds of a straight mass-passing curve (one reading of Fig. 2)", Scope::All, None, |s| {
+            s.mixture.distribution = crate::scene::SizeShape::MassUniform
+        }),
+        r("size_normal", "12.5 % as the bounds of a normal of sd 6.25 % cut at +-2 sd", Scope::All, None, |s| {
+            s.mixture.distribution = crate::scene::SizeShape::Normal
+        }),
         r("mass_sphere", "2D mass of a sphere held in the plane instead of a disk", Scope::TwoD, None, |s| s.material.mass = MassSpec::Sphere),
         r("box_table1", "Table 1's boxes (alpha 1: 50 mm, alpha 2: 100 mm), circle 4 DL from the walls", Scope::Table1Boxes, None, |_| {}),
     ]
@@ -493,52 +499,59 @@ fn render(rows: &[Row], complete: &[&RunReading], o: &Options, wall_seconds: f64
     md
 }
 
-/// Z at alpha 1 against PLm at alpha 2 (2D) for every reading, the paper's pair as a marker:
-/// whether any reading brings both back at once.
+/// One row per reading (run readings under the overlap count, then the default run under each
+/// count reading), the distance of each threshold to the paper on x (points; bars: seed std):
+/// which readings bring which thresholds to the paper's (x = 0).
 fn chart(rows: &[Row], out: &Path) -> Result<()> {
     use crate::plot::{Chart, LegendAt, Series};
     let overlap = Count::Overlap.name();
-    let point = |run: &str, count: &str| -> Option<(f64, f64, f64)> {
-        let z = find(rows, run, count, "Z", 2, 1.0)?.value?;
-        let pl = find(rows, run, count, "PL", 2, 2.0)?;
-        Some((z, pl.value?, pl.seed_std.unwrap_or(0.0)))
-    };
-    let mut labels = vec![];
-    let mut runs = vec![];
+    let mut lines: Vec<(String, String, String)> = vec![];
     for r in run_readings() {
-        if let Some(p) = point(r.name, &overlap) {
-            runs.push(p);
-            labels.push((p.0, p.1, r.name.to_string()));
-        }
+        lines.push((r.name.to_string(), overlap.clone(), r.name.to_string()));
     }
-    let mut counts = vec![];
     for c in Count::all().iter().skip(1) {
-        if let Some(p) = point("default", &c.name()) {
-            counts.push(p);
-            labels.push((p.0, p.1, c.name()));
-        }
+        lines.push(("default".into(), c.name(), format!("count: {}", c.name())));
     }
-    if runs.is_empty() {
+    lines.retain(|(run, count, _)| rows.iter().any(|r| &r.run == run && &r.count == count));
+    if lines.is_empty() {
         return Ok(());
     }
-    let paper = (paper_value("Z", 2, 1.0), paper_value("PL", 2, 2.0));
-    let mut series = vec![
-        Series { name: "run readings (overlap count)".into(), points: runs, line: false, hollow: false },
-        Series { name: "count readings (default run)".into(), points: counts, line: false, hollow: false },
-    ];
-    if let (Some(z), Some(pl)) = paper {
-        series.push(Series { name: "paper (Z implied by PLm at alpha 1)".into(), points: vec![(z, pl, 0.0)], line: false, hollow: true });
+    let groups: [(&str, u32, &str); 4] = [("PL", 2, "PLm 2D (alpha 1, 2, 5)"), ("PS", 2, "PSm 2D (alpha 1, 2, 5)"), ("PL", 3, "PL 3D (alpha 1.4)"), ("PS", 3, "PS 3D (alpha 1.4)")];
+    let n = lines.len();
+    let mut series = vec![];
+    let mut labels = vec![];
+    for (g, (q, dim, name)) in groups.iter().enumerate() {
+        let mut pts = vec![];
+        for (k, (run, count, _)) in lines.iter().enumerate() {
+            let y = (n - k) as f64 + 0.15 * (g as f64 - 1.5);
+            for r in rows.iter().filter(|r| &r.run == run && &r.count == count && r.quantity == *q && r.dim == *dim) {
+                if *dim == 3 && r.alpha != 1.4 {
+                    continue;
+                }
+                if let Some(d) = r.distance {
+                    pts.push((d, y, r.seed_std.unwrap_or(0.0)));
+                }
+            }
+        }
+        series.push(Series { name: name.to_string(), points: pts, line: false, hollow: g >= 2 });
+    }
+    let right = rows.iter().filter_map(|r| r.distance.map(|d| d + r.seed_std.unwrap_or(0.0))).fold(0.0f64, f64::max);
+    for (k, (_, _, label)) in lines.iter().enumerate() {
+        labels.push((right + 0.5, (n - k) as f64, label.clone()));
     }
     Chart {
-        title: "2D: Z at alpha 1 and PLm at alpha 2 under each reading".into(),
-        x_label: "Z at alpha = 1 (2D)".into(),
-        y_label: "PLm at alpha = 2 (% by mass; bars: seed std)".into(),
+        title: "Distance of each threshold to the paper's, per reading (bars: seed std)".into(),
+        x_label: "bimix - paper (percentage points)".into(),
+        y_label: "reading (labelled at the right)".into(),
         series,
         labels,
-        legend_at: LegendAt::UpperRight,
+        vlines: vec![(0.0, "paper".into())],
+        legend_at: LegendAt::LowerLeft,
+        x_range: Some((-12.0, right + 9.0)),
+        x_errors: true,
         ..Default::default()
     }
-    .save(&out.join("deviations_2d"))
+    .save(&out.join("deviations"))
 }
 
 #[cfg(test)]
