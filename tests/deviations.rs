@@ -54,31 +54,36 @@ fn zero_gap_recount_is_the_engines_count_and_gaps_only_add() {
 
 #[test]
 fn friction_in_the_preparation_lowers_z_while_contacts_form_but_not_after() {
-    let base = case(2, 1.0, 25.0);
-    let mut during = base.clone();
-    during.compress.friction_case = 2;
-    let mut after = during.clone();
-    after.compress.friction_after_servo = true;
-    let [b, d, a] = [&base, &during, &after].map(|s| prepare(s, 1, &Silent).unwrap());
-    let z = |p: &bimix::protocol::prepare::Prepared| p.summary.z;
-    // Frictional disks are hypostatic (Z -> 3 as mu grows), frictionless ones near 4.
-    assert!(z(&d) < z(&b) - 0.3, "friction during the servo: Z {} vs frictionless {}", z(&d), z(&b));
-    assert!(d.summary.porosity > b.summary.porosity + 0.01, "looser: {} vs {}", d.summary.porosity, b.summary.porosity);
-    // Switched on at equilibrium, friction only adds shear springs: the packing barely moves.
-    assert!((z(&a) - z(&b)).abs() < 0.05, "friction after the servo: Z {} vs {}", z(&a), z(&b));
-    assert!((a.summary.porosity - b.summary.porosity).abs() < 0.002);
-    // Both frictional runs end at the target stress, in equilibrium.
-    for p in [&d, &a] {
-        assert!((p.summary.stress_top_pa - 1e5).abs() / 1e5 < base.compress.stress_tolerance);
-        assert!(p.summary.unbalanced_ratio < base.compress.unbalanced_tolerance);
-        assert!(p.assembly.contacts.iter().any(|c| c.ft.abs() > 0.0), "frictional contacts carry shear force");
+    // 3D at the default dt_fraction 0.5 never reached equilibrium before the timestep estimate
+    // counted the tangential mode (unbalanced ratio 0.93 after 150,000 steps).
+    for (dim, box_mm) in [(2, 25.0), (3, 9.0)] {
+        let base = case(dim, 1.0, box_mm);
+        let mut during = base.clone();
+        during.compress.friction_case = 2;
+        let mut after = during.clone();
+        after.compress.friction_after_servo = true;
+        let [b, d, a] = [&base, &during, &after].map(|s| prepare(s, 1, &Silent).unwrap());
+        let z = |p: &bimix::protocol::prepare::Prepared| p.summary.z;
+        // Frictional packings are hypostatic (Z -> d + 1 as mu grows), frictionless ones near 2d.
+        assert!(z(&d) < z(&b) - 0.3, "{dim}D friction during the servo: Z {} vs frictionless {}", z(&d), z(&b));
+        assert!(d.summary.porosity > b.summary.porosity + 0.01, "{dim}D looser: {} vs {}", d.summary.porosity, b.summary.porosity);
+        // Switched on at equilibrium, friction only adds shear springs: the packing barely moves.
+        assert!((z(&a) - z(&b)).abs() < 0.05, "{dim}D friction after the servo: Z {} vs {}", z(&a), z(&b));
+        assert!((a.summary.porosity - b.summary.porosity).abs() < 0.002);
+        // Both frictional runs end at the target stress, in equilibrium, at a shorter step.
+        for p in [&d, &a] {
+            assert!((p.summary.stress_top_pa - 1e5).abs() / 1e5 < base.compress.stress_tolerance);
+            assert!(p.summary.unbalanced_ratio < base.compress.unbalanced_tolerance);
+            assert!(p.assembly.contacts.iter().any(|c| c.ft.abs() > 0.0), "frictional contacts carry shear force");
+            assert!(p.summary.dt_s < b.summary.dt_s, "{dim}D: the tangential mode shortens the step");
+        }
+        // The frictional case can be written and read like any other.
+        let dir = std::env::temp_dir().join(format!("bimix_dev_fric_{}_{dim}", std::process::id()));
+        write_prepared(&dir, &d).unwrap();
+        let back = Scene::from_toml(&std::fs::read_to_string(dir.join("scene.toml")).unwrap()).unwrap();
+        assert_eq!(back.compress.friction_case, 2);
+        let _ = std::fs::remove_dir_all(&dir);
     }
-    // The frictional case can be written and read like any other.
-    let dir = std::env::temp_dir().join(format!("bimix_dev_fric_{}", std::process::id()));
-    write_prepared(&dir, &d).unwrap();
-    let back = Scene::from_toml(&std::fs::read_to_string(dir.join("scene.toml")).unwrap()).unwrap();
-    assert_eq!(back.compress.friction_case, 2);
-    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]

@@ -49,3 +49,31 @@ pub fn particle_critical(m: f64, r: f64, r_max: f64, rule: &StiffnessRule, with_
     }
     (m / k).sqrt()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dim::{D2, D3};
+    use crate::model::{Kind, MassConvention};
+
+    #[test]
+    fn friction_shortens_the_step_by_the_contact_point_mass() {
+        // One size, no walls: the normal bound is sqrt(m / kn), the tangential one
+        // sqrt(m / ((1 + m r^2 / I) ks)) with ks = kn: 1/sqrt(3) for a disk, 1/sqrt(3.5) for a sphere.
+        let r = 0.5e-3;
+        let rule2 = StiffnessRule::Particle { kn: 1.5e7, ks: 1.5e7, wall_kn: 1.3e9, wall_ks: 1.3e9 };
+        let mut p2 = Particles::<D2>::new();
+        p2.push(Kind::Small, r, Default::default(), 2650.0, MassConvention::Disk);
+        let ratio2 = critical_timestep(&p2, &rule2, false, true) / critical_timestep(&p2, &rule2, false, false);
+        assert!((ratio2 - 1.0 / 3f64.sqrt()).abs() < 1e-12, "{ratio2}");
+        let rule3 = StiffnessRule::ContactModulus { ec: 1e7, kn_ks_ratio: 1.0 };
+        let mut p3 = Particles::<D3>::new();
+        p3.push(Kind::Small, r, Default::default(), 2650.0, MassConvention::Sphere);
+        let ratio3 = critical_timestep(&p3, &rule3, true, true) / critical_timestep(&p3, &rule3, true, false);
+        assert!((ratio3 - 1.0 / 3.5f64.sqrt()).abs() < 1e-12, "{ratio3}");
+        // Density scaling scales both bounds alike: the ratio stays.
+        let _ = p3.scale_inertia(16.0);
+        let scaled = critical_timestep(&p3, &rule3, true, true) / critical_timestep(&p3, &rule3, true, false);
+        assert!((scaled - ratio3).abs() < 1e-12);
+    }
+}
