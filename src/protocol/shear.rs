@@ -354,7 +354,8 @@ fn shear_in<D: Dim>(
     }
     let setup = setup_for(&s, height, displacement, friction);
     install_shear_box(&mut sim, &setup)?;
-    // Friction brings shear springs and spins: the timestep estimate is the same (kn = ks rule).
+    // Friction brings shear springs and spins, and their tangential mode into the timestep
+    // estimate (engine::timestep): in 2D the step is 0.81x the frictionless one.
     sim.set_timestep_fraction(s.integration.dt_fraction)?;
     let p = &sim.particles;
     let d_mean = 2.0 * p.radius.iter().sum::<f64>() / p.len() as f64;
