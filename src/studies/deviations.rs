@@ -158,6 +158,8 @@ struct Counted {
     p_percent: f64,
     seed: u64,
     z_zl: Vec<(f64, f64)>,
+    /// The case's own wall time (s), for the cost column.
+    wall_seconds: f64,
 }
 
 fn count_case(dir: &Path) -> Result<Counted> {
@@ -187,7 +189,7 @@ fn count_case(dir: &Path) -> Result<Counted> {
             Count::NoRattlers => (sum.z_nr, sum.zl_nr),
         })
         .collect();
-    Ok(Counted { p_percent: sum.p_percent, seed: sum.seed, z_zl })
+    Ok(Counted { p_percent: sum.p_percent, seed: sum.seed, z_zl, wall_seconds: sum.wall_seconds })
 }
 
 /// One number of the report: a reading's value against the paper's.
@@ -346,6 +348,7 @@ pub fn run(o: &Options) -> Result<Outcome> {
     // Count every reading whose sweeps are complete (asked now or run before).
     let mut rows = vec![];
     let mut complete: Vec<&RunReading> = vec![];
+    let mut cost: Vec<(&str, usize, f64)> = vec![];
     for r in &all {
         let mut per_mixture = vec![];
         for m in r.scope.mixtures() {
@@ -367,6 +370,8 @@ pub fn run(o: &Options) -> Result<Outcome> {
             continue;
         }
         complete.push(r);
+        let cases: Vec<&Counted> = per_mixture.iter().flat_map(|(_, c)| c.iter()).collect();
+        cost.push((r.name, cases.len(), cases.iter().map(|c| c.wall_seconds).sum()));
         for k in 0..Count::all().len() {
             for (m, counted) in &per_mixture {
                 rows.extend(rows_for(r.name, m, counted, k));
@@ -374,7 +379,7 @@ pub fn run(o: &Options) -> Result<Outcome> {
         }
     }
     let wall_seconds = t0.elapsed().as_secs_f64();
-    let markdown = render(&rows, &complete, o, wall_seconds);
+    let markdown = render(&rows, &complete, &cost, o, wall_seconds);
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in &rows {
         w.serialize(r).map_err(|e| BimixError::Input { what: "deviations.csv".into(), detail: e.to_string() })?;
@@ -427,7 +432,7 @@ fn cell(r: Option<&Row>) -> String {
     }
 }
 
-fn render(rows: &[Row], complete: &[&RunReading], o: &Options, wall_seconds: f64) -> String {
+fn render(rows: &[Row], complete: &[&RunReading], cost: &[(&str, usize, f64)], o: &Options, wall_seconds: f64) -> String {
     let mut md = String::new();
     let cols = columns();
     let _ = writeln!(md, "# Deviations: each reading of the paper against its Tables 6-7\n");
@@ -484,6 +489,12 @@ fn render(rows: &[Row], complete: &[&RunReading], o: &Options, wall_seconds: f64
             })
             .collect();
         let _ = writeln!(md, "| {} | {} |", r.name, cells.join(" | "));
+    }
+    let _ = writeln!(md, "\n## What each run reading cost (the cases' own wall times, one core each)\n");
+    let _ = writeln!(md, "| run reading | cases | case time (s) | per case (s) |");
+    let _ = writeln!(md, "|---|---|---|---|");
+    for (name, n, t) in cost {
+        let _ = writeln!(md, "| {name} | {n} | {t:.0} | {:.1} |", t / (*n).max(1) as f64);
     }
     let missing: Vec<&str> = run_readings().iter().map(|r| r.name).filter(|n| !complete.iter().any(|c| c.name == *n)).collect();
     if !missing.is_empty() {
@@ -564,7 +575,7 @@ mod tests {
         for (s, &k) in slopes.iter().enumerate() {
             for p in paper_p_grid() {
                 let z = 4.0 + 0.1 * s as f64;
-                v.push(Counted { p_percent: p, seed: s as u64, z_zl: vec![(z, k * p); Count::all().len()] });
+                v.push(Counted { p_percent: p, seed: s as u64, z_zl: vec![(z, k * p); Count::all().len()], wall_seconds: 1.0 });
             }
         }
         v
