@@ -102,7 +102,7 @@ pub fn run_readings() -> Vec<RunReading> {
     vec![
         r("default", "bimix's reading: N/m, frictionless preparation, uniform +-12.5 %, disk mass, reduced boxes", Scope::All, None, |_| {}),
         r("kn_x10", "every stiffness x10", Scope::All, None, |s| crate::studies::tradeoff::scale_stiffness(s, 10.0)),
-        r("kn_x100", "every stiffness x100", Scope::All, Some(2), |s| crate::studies::tradeoff::scale_stiffness(s, 100.0)),
+        r("kn_x100", "every stiffness x100", Scope::AlphaOne, Some(2), |s| crate::studies::tradeoff::scale_stiffness(s, 100.0)),
         r("kn_per_mm", "Table 3's stiffness read as kN/m (x1000)", Scope::AlphaOne, Some(2), |s| {
             crate::studies::tradeoff::scale_stiffness(s, 1000.0)
         }),
@@ -503,8 +503,8 @@ fn render(rows: &[Row], complete: &[&RunReading], cost: &[(&str, usize, f64)], o
     let _ = writeln!(
         md,
         "\nSeeds: {} per point (kn_x100 and kn_per_mm at most 2). Mixtures: 2D alpha 1, 2, 5 in B = 25, 40, 50 mm; \
-         3D alpha 1, 1.4 in B = 9, 13 mm (Tables 6-7's reduced boxes); kn_per_mm covers alpha 1 only, box_table1 \
-         2D alpha 1 and 2 only (the other cells: not run). This call: {wall_seconds:.0} s.",
+         3D alpha 1, 1.4 in B = 9, 13 mm (Tables 6-7's reduced boxes); kn_x100 and kn_per_mm cover alpha 1 only \
+         (10x and 32x the steps), box_table1 2D alpha 1 and 2 only (the other cells: not run). This call: {wall_seconds:.0} s.",
         o.seeds
     );
     md
