@@ -55,8 +55,8 @@ impl Mixture {
 pub enum Scope {
     /// 2D alpha 1, 2, 5 and 3D alpha 1, 1.4 in Tables 6-7's reduced boxes.
     All,
-    /// The 2D mixtures only (a 2D-only reading).
-    TwoD,
+    /// 2D alpha 1 only: the 2D-only reading whose timestep is 39x shorter (sphere mass).
+    TwoDAlphaOne,
     /// alpha = 1 only, 2D and 3D (Z, and the alpha-1 thresholds): for readings too costly for all.
     AlphaOne,
     /// 2D alpha 1 and 2 in Table 1's boxes (50 and 100 mm).
@@ -74,7 +74,7 @@ impl Scope {
         ];
         match self {
             Scope::All => all,
-            Scope::TwoD => all.into_iter().filter(|m| m.dim == 2).collect(),
+            Scope::TwoDAlphaOne => all.into_iter().filter(|m| m.dim == 2 && m.alpha == 1.0).collect(),
             Scope::AlphaOne => all.into_iter().filter(|m| m.alpha == 1.0).collect(),
             Scope::Table1Boxes => [1.0, 2.0]
                 .iter()
@@ -120,7 +120,7 @@ pub fn run_readings() -> Vec<RunReading> {
         r("size_normal", "12.5 % as the bounds of a normal of sd 6.25 % cut at +-2 sd", Scope::All, None, |s| {
             s.mixture.distribution = crate::scene::SizeShape::Normal
         }),
-        r("mass_sphere", "2D mass of a sphere held in the plane instead of a disk", Scope::TwoD, None, |s| s.material.mass = MassSpec::Sphere),
+        r("mass_sphere", "2D mass of a sphere held in the plane instead of a unit-thickness disk", Scope::TwoDAlphaOne, Some(2), |s| s.material.mass = MassSpec::Sphere),
         r("box_table1", "Table 1's boxes (alpha 1: 50 mm, alpha 2: 100 mm), circle 4 DL from the walls", Scope::Table1Boxes, None, |_| {}),
     ]
 }
@@ -348,12 +348,14 @@ pub fn run(o: &Options) -> Result<Outcome> {
     // Count every reading whose sweeps are complete (asked now or run before).
     let mut rows = vec![];
     let mut complete: Vec<&RunReading> = vec![];
-    let mut cost: Vec<(&str, usize, f64)> = vec![];
+    let mut cost: Vec<(&str, u64, usize, f64)> = vec![];
     for r in &all {
         let mut per_mixture = vec![];
+        let mut seeds = 0;
         for m in r.scope.mixtures() {
             let dir = sweep_dir(&o.out, r, &m);
             let Ok(spec) = SweepSpec::load(&dir) else { break };
+            seeds = spec.seeds;
             let cases = spec.cases();
             let done: Vec<PathBuf> = cases
                 .iter()
@@ -371,7 +373,7 @@ pub fn run(o: &Options) -> Result<Outcome> {
         }
         complete.push(r);
         let cases: Vec<&Counted> = per_mixture.iter().flat_map(|(_, c)| c.iter()).collect();
-        cost.push((r.name, cases.len(), cases.iter().map(|c| c.wall_seconds).sum()));
+        cost.push((r.name, seeds, cases.len(), cases.iter().map(|c| c.wall_seconds).sum()));
         for k in 0..Count::all().len() {
             for (m, counted) in &per_mixture {
                 rows.extend(rows_for(r.name, m, counted, k));
@@ -432,7 +434,7 @@ fn cell(r: Option<&Row>) -> String {
     }
 }
 
-fn render(rows: &[Row], complete: &[&RunReading], cost: &[(&str, usize, f64)], o: &Options, wall_seconds: f64) -> String {
+fn render(rows: &[Row], complete: &[&RunReading], cost: &[(&str, u64, usize, f64)], o: &Options, wall_seconds: f64) -> String {
     let mut md = String::new();
     let cols = columns();
     let _ = writeln!(md, "# Deviations: each reading of the paper against its Tables 6-7\n");
@@ -491,10 +493,10 @@ fn render(rows: &[Row], complete: &[&RunReading], cost: &[(&str, usize, f64)], o
         let _ = writeln!(md, "| {} | {} |", r.name, cells.join(" | "));
     }
     let _ = writeln!(md, "\n## What each run reading cost (the cases' own wall times, one core each)\n");
-    let _ = writeln!(md, "| run reading | cases | case time (s) | per case (s) |");
-    let _ = writeln!(md, "|---|---|---|---|");
-    for (name, n, t) in cost {
-        let _ = writeln!(md, "| {name} | {n} | {t:.0} | {:.1} |", t / (*n).max(1) as f64);
+    let _ = writeln!(md, "| run reading | seeds | cases | case time (s) | per case (s) |");
+    let _ = writeln!(md, "|---|---|---|---|---|");
+    for (name, seeds, n, t) in cost {
+        let _ = writeln!(md, "| {name} | {seeds} | {n} | {t:.0} | {:.1} |", t / (*n).max(1) as f64);
     }
     let missing: Vec<&str> = run_readings().iter().map(|r| r.name).filter(|n| !complete.iter().any(|c| c.name == *n)).collect();
     if !missing.is_empty() {
@@ -502,9 +504,10 @@ fn render(rows: &[Row], complete: &[&RunReading], cost: &[(&str, usize, f64)], o
     }
     let _ = writeln!(
         md,
-        "\nSeeds: {} per point (kn_x100 and kn_per_mm at most 2). Mixtures: 2D alpha 1, 2, 5 in B = 25, 40, 50 mm; \
+        "\nSeeds: at most {} per point (each reading's count above; a sweep grows its seeds in place when asked for more). Mixtures: 2D alpha 1, 2, 5 in B = 25, 40, 50 mm; \
          3D alpha 1, 1.4 in B = 9, 13 mm (Tables 6-7's reduced boxes); kn_x100 and kn_per_mm cover alpha 1 only \
-         (10x and 32x the steps), box_table1 2D alpha 1 and 2 only (the other cells: not run). This call: {wall_seconds:.0} s.",
+         (10x and 32x the steps), mass_sphere 2D alpha 1 only (a 1 mm sphere weighs 1/1500 of a unit-thickness disk: \
+         39x the steps), box_table1 2D alpha 1 and 2 only (the other cells: not run). This call: {wall_seconds:.0} s.",
         o.seeds
     );
     md
