@@ -55,7 +55,7 @@ impl Mixture {
 pub enum Scope {
     /// 2D alpha 1, 2, 5 and 3D alpha 1, 1.4 in Tables 6-7's reduced boxes.
     All,
-    /// 2D alpha 1 only: the 2D-only reading whose timestep is 39x shorter (sphere mass).
+    /// 2D alpha 1 only: for the readings whose timestep is 32x (kN/m) or 39x (2D sphere mass) shorter.
     TwoDAlphaOne,
     /// alpha = 1 only, 2D and 3D (Z, and the alpha-1 thresholds): for readings too costly for all.
     AlphaOne,
@@ -103,7 +103,7 @@ pub fn run_readings() -> Vec<RunReading> {
         r("default", "bimix's reading: N/m, frictionless preparation, uniform +-12.5 %, disk mass, reduced boxes", Scope::All, None, |_| {}),
         r("kn_x10", "every stiffness x10", Scope::All, None, |s| crate::studies::tradeoff::scale_stiffness(s, 10.0)),
         r("kn_x100", "every stiffness x100", Scope::AlphaOne, Some(2), |s| crate::studies::tradeoff::scale_stiffness(s, 100.0)),
-        r("kn_per_mm", "Table 3's stiffness read as kN/m (x1000)", Scope::AlphaOne, Some(2), |s| {
+        r("kn_per_mm", "Table 3's stiffness read as kN/m (x1000)", Scope::TwoDAlphaOne, Some(2), |s| {
             crate::studies::tradeoff::scale_stiffness(s, 1000.0)
         }),
         r("friction_servo", "Table 2 case 2 (f = 1) during the servo stage", Scope::All, None, |s| s.compress.friction_case = 2),
@@ -505,8 +505,8 @@ fn render(rows: &[Row], complete: &[&RunReading], cost: &[(&str, u64, usize, f64
     let _ = writeln!(
         md,
         "\nSeeds: at most {} per point (each reading's count above; a sweep grows its seeds in place when asked for more). Mixtures: 2D alpha 1, 2, 5 in B = 25, 40, 50 mm; \
-         3D alpha 1, 1.4 in B = 9, 13 mm (Tables 6-7's reduced boxes); kn_x100 and kn_per_mm cover alpha 1 only \
-         (10x and 32x the steps), mass_sphere 2D alpha 1 only (a 1 mm sphere weighs 1/1500 of a unit-thickness disk: \
+         3D alpha 1, 1.4 in B = 9, 13 mm (Tables 6-7's reduced boxes); kn_x100 covers alpha 1 only (10x the steps), \
+         kn_per_mm 2D alpha 1 only (32x), mass_sphere 2D alpha 1 only (a 1 mm sphere weighs 1/1500 of a unit-thickness disk: \
          39x the steps), box_table1 2D alpha 1 and 2 only (the other cells: not run). This call: {wall_seconds:.0} s.",
         o.seeds
     );
