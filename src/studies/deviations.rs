@@ -549,7 +549,8 @@ fn chart(rows: &[Row], out: &Path) -> Result<()> {
         }
         series.push(Series { name: name.to_string(), points: pts, line: false, hollow: g >= 2 });
     }
-    let right = rows.iter().filter_map(|r| r.distance.map(|d| d + r.seed_std.unwrap_or(0.0))).fold(0.0f64, f64::max);
+    // Labels just right of the plotted points; the legend in the empty space left of the paper's line.
+    let right = series.iter().flat_map(|s| s.points.iter().map(|p| p.0 + p.2)).fold(0.0f64, f64::max);
     for (k, (_, _, label)) in lines.iter().enumerate() {
         labels.push((right + 0.5, (n - k) as f64, label.clone()));
     }
@@ -560,8 +561,8 @@ fn chart(rows: &[Row], out: &Path) -> Result<()> {
         series,
         labels,
         vlines: vec![(0.0, "paper".into())],
-        legend_at: LegendAt::LowerLeft,
-        x_range: Some((-12.0, right + 9.0)),
+        legend_at: LegendAt::UpperLeft,
+        x_range: Some((-32.0, right + 12.0)),
         x_errors: true,
         ..Default::default()
     }
