@@ -34,8 +34,8 @@ impl Packing<'_> {
         for i in 0..n {
             grid.entry(key(&self.pos[i])).or_default().push(i);
         }
-        let reach: i64 = 1;
-        let span = |k: usize| if k < self.dim { -reach..=reach } else { 0..=0 };
+        // A cell is at least one contact range wide: the 3^d cells around i hold every partner.
+        let span = |k: usize| if k < self.dim { -1i64..=1 } else { 0..=0 };
         let mut out = Vec::new();
         for i in 0..n {
             let c = key(&self.pos[i]);

@@ -40,12 +40,8 @@ pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monito
     // Table 2's friction, if the scene asks for it (the paper's preparation is frictionless):
     // for the whole servo stage, or switched on once the frictionless servo has reached
     // equilibrium, followed by a second equilibrium under friction.
-    let friction = match s.compress.friction_case {
-        0 => None,
-        c => Some(FrictionTable::table2(c).ok_or_else(|| {
-            crate::error::BimixError::invalid("compress.friction_case", c, "0 or Table 2's case 1-4")
-        })?),
-    };
+    // Case 0 (and only it, the scene's validation refuses others) has no table: frictionless.
+    let friction = FrictionTable::table2(s.compress.friction_case);
     // Friction brings the tangential mode into the timestep estimate (engine::timestep).
     if let (Some(f), false) = (friction, s.compress.friction_after_servo) {
         sim.model.friction = f;
@@ -60,9 +56,10 @@ pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monito
     }
     if let Some(saved) = saved {
         sim.particles.restore_inertia(saved);
-        sim.dt = dt;
         if friction.is_some() {
             sim.set_timestep_fraction(s.integration.dt_fraction)?;
+        } else {
+            sim.dt = dt;
         }
     }
     steps

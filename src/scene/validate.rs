@@ -138,7 +138,7 @@ impl Scene {
         frac("compress.stress_tolerance", self.compress.stress_tolerance, 1e-12, 0.5)?;
         frac("compress.unbalanced_tolerance", self.compress.unbalanced_tolerance, 1e-12, 1.0)?;
         frac("compress.density_scale", self.compress.density_scale, 1.0, 1e8)?;
-        if self.compress.friction_case > 4 {
+        if self.compress.friction_case != 0 && crate::model::FrictionTable::table2(self.compress.friction_case).is_none() {
             return Err(BimixError::invalid("compress.friction_case", self.compress.friction_case, "0 (frictionless, the paper) or Table 2's case 1, 2, 3 or 4"));
         }
         if self.compress.friction_after_servo && self.compress.friction_case == 0 {

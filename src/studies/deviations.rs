@@ -17,7 +17,8 @@
 use crate::analysis::tables::{geometry, paper_p_grid, Scale};
 use crate::analysis::thresholds::crossing;
 use crate::error::{BimixError, Result};
-use crate::io::{read_particles, read_summary, write_atomic};
+use crate::io::{read_particles, write_atomic};
+use crate::protocol::prepare::Summary;
 use crate::measure::recount::Packing;
 use crate::model::Kind;
 use crate::paper;
@@ -162,8 +163,8 @@ struct Counted {
     wall_seconds: f64,
 }
 
-fn count_case(dir: &Path) -> Result<Counted> {
-    let sum = read_summary(&dir.join("summary.json"))?;
+/// Count the finished case in `dir` whose summary is `sum` under every count reading.
+fn count_case(dir: &Path, sum: &Summary) -> Result<Counted> {
     let rows = read_particles(&dir.join("particles.csv"))?;
     let kind: Vec<Kind> = rows.iter().map(|r| Kind::parse(&r.kind).expect("checked on read")).collect();
     let radius: Vec<f64> = rows.iter().map(|r| r.radius).collect();
@@ -357,15 +358,12 @@ pub fn run(o: &Options) -> Result<Outcome> {
             let Ok(spec) = SweepSpec::load(&dir) else { break };
             seeds = spec.seeds;
             let cases = spec.cases();
-            let done: Vec<PathBuf> = cases
-                .iter()
-                .filter(|c| matches!(spec.finished(&dir, c), Ok(Some(_))))
-                .map(|c| spec.case_dir(&dir, c))
-                .collect();
+            let done: Vec<(PathBuf, Summary)> =
+                cases.iter().filter_map(|c| spec.finished(&dir, c).ok().flatten().map(|sum| (spec.case_dir(&dir, c), sum))).collect();
             if done.len() < cases.len() {
                 break;
             }
-            let counted: Vec<Counted> = done.iter().map(|d| count_case(d)).collect::<Result<_>>()?;
+            let counted: Vec<Counted> = done.iter().map(|(d, sum)| count_case(d, sum)).collect::<Result<_>>()?;
             per_mixture.push((m, counted));
         }
         if per_mixture.len() < r.scope.mixtures().len() {
