@@ -70,7 +70,7 @@ fn disk_resting_on_a_wall_overlaps_mg_over_k() {
     let kn = 1.5e7;
     let wall_kn = 1.3e9;
     let mut m = model(kn, 0.0, 0.0);
-    m.stiffness = bimix::model::StiffnessRule::Particle { kn, ks: kn, wall_kn, wall_ks: wall_kn };
+    m.law = bimix::model::Law::Linear(bimix::model::StiffnessRule::Particle { kn, ks: kn, wall_kn, wall_ks: wall_kn });
     let mut s = sim::<D2>(&[(r, DVec2::new(0.0, r))], vec![Wall::plane("bottom", 1, 1.0, 0.0)], m);
     s.gravity = DVec2::new(0.0, -9.81);
     s.local_damping = 0.7;
@@ -88,7 +88,7 @@ fn disk_resting_on_a_wall_overlaps_mg_over_k() {
 fn sphere_resting_on_a_wall_3d_modulus_rule() {
     let r = 0.5e-3;
     let mut m = model(1.0, 0.0, 0.0);
-    m.stiffness = bimix::model::StiffnessRule::ContactModulus { ec: 1e7, kn_ks_ratio: 1.0 };
+    m.law = bimix::model::Law::Linear(bimix::model::StiffnessRule::ContactModulus { ec: 1e7, kn_ks_ratio: 1.0 });
     let mut s = sim::<D3>(&[(r, DVec3::new(0.0, 0.0, r))], vec![Wall::plane("bottom", 2, 1.0, 0.0)], m);
     s.gravity = DVec3::new(0.0, 0.0, -9.81);
     s.local_damping = 0.7;

@@ -4,7 +4,7 @@ use approx::assert_relative_eq;
 use bimix::dim::{Dim, D2, D3};
 use bimix::engine::{Particles, Simulation};
 use bimix::measure::{coordination, porosity_in_ball, MeasureBall};
-use bimix::model::{ContactModel, FrictionTable, Kind, MassConvention, StiffnessRule};
+use bimix::model::{ContactModel, FrictionTable, Kind, Law, MassConvention, StiffnessRule};
 use glam::{DVec2, DVec3};
 use std::f64::consts::PI;
 
@@ -14,7 +14,7 @@ fn contacts_of<D: Dim>(pos: Vec<D::Vec>, r: f64, kinds: Vec<Kind>) -> Vec<bimix:
         p.push(k, r, x, 2650.0, MassConvention::natural::<D>());
     }
     let model = ContactModel {
-        stiffness: StiffnessRule::Particle { kn: 1e7, ks: 1e7, wall_kn: 1e9, wall_ks: 1e9 },
+        law: Law::Linear(StiffnessRule::Particle { kn: 1e7, ks: 1e7, wall_kn: 1e9, wall_ks: 1e9 }),
         friction: FrictionTable::FRICTIONLESS,
         viscous_ratio: 0.0,
     };

@@ -6,7 +6,7 @@ use crate::dim::{Dim, Linear};
 use crate::engine::neighbour::NeighbourList;
 use crate::engine::state::Particles;
 use crate::engine::walls::Wall;
-use crate::model::{ContactLaw, ContactModel, ContactType, PairInput, StiffnessRule};
+use crate::model::{ContactLaw, ContactModel, ContactType, PairInput, StiffnessRule, WALL_RADIUS};
 use rayon::prelude::*;
 
 /// Force slots, one per candidate: the force on i, and (only for laws with torques) the torques
@@ -87,8 +87,8 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
     let np = nl.pairs.len();
     assert!(out.f.len() == np && out.t.len() == if L::TANGENTIAL { np } else { 0 }, "pair slots of another length");
     let need_v = law.needs_velocity(model.viscous_ratio);
-    if !L::TANGENTIAL && !need_v && model.viscous_ratio == 0.0 {
-        return frictionless_pair_forces(p, nl, &model.stiffness, out.f);
+    if let (Some(rule), false) = (law.linear_normal_only(), need_v) {
+        return frictionless_pair_forces(p, nl, &rule, out.f);
     }
     let pairs = &nl.pairs;
     let compute = |k: usize, shear: &mut D::Vec, f: &mut D::Vec, t: &mut (D::Spin, D::Spin), peak: &mut OverlapPeak| {
@@ -112,7 +112,6 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
         if overlap > peak.ratio * r_min {
             *peak = OverlapPeak { ratio: overlap / r_min, i, j };
         }
-        let (kn, ks) = model.stiffness.pair(ri, rj);
         let mu = if L::TANGENTIAL { model.friction.get(ContactType::of(p.kind[i], p.kind[j])) } else { 0.0 };
         let (ai, aj) = (ri - 0.5 * overlap, rj - 0.5 * overlap);
         let dv = if need_v {
@@ -124,7 +123,7 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
         };
         // The reduced mass costs a division: only the dashpot needs it.
         let m_eff = if model.viscous_ratio > 0.0 { effective_mass(p.inv_mass[i], p.inv_mass[j]) } else { 0.0 };
-        let c = PairInput { n, overlap, kn, ks, mu, dv, m_eff, beta: model.viscous_ratio };
+        let c = PairInput { n, overlap, ri, rj, mu, dv, m_eff, beta: model.viscous_ratio };
         let o = law.force(&c, shear, dt);
         *f = o.force_on_i(n);
         if L::TANGENTIAL {
@@ -163,7 +162,7 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
     }
 }
 
-/// The frictionless stages' pair loop (normal spring, no dashpot: deposition and compression,
+/// The frictionless linear stages' pair loop (normal spring, no dashpot: deposition and compression,
 /// nearly every step of a preparation): [`crate::model::NormalOnly`]'s arithmetic written out, with
 /// the stiffness rule decided once per pass instead of per pair and without bounds checks, so the
 /// loop is short enough to keep in flight. Same operations in the same order as the generic path:
@@ -259,7 +258,6 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
             *peak = OverlapPeak { ratio: overlap / r, i, j: w };
         }
         let n = -normal; // from the particle into the wall
-        let (kn, ks) = model.stiffness.wall(r);
         let a = lever; // lever arm to the contact point on the wall
         let dv = if need_v {
             let vi = p.vel[i] + if L::TANGENTIAL { D::spin_cross(p.spin[i], n * a) } else { D::Vec::ZERO };
@@ -268,7 +266,7 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
             D::Vec::ZERO
         };
         let m_eff = if p.inv_mass[i] > 0.0 { 1.0 / p.inv_mass[i] } else { 0.0 };
-        let c = PairInput { n, overlap, kn, ks, mu, dv, m_eff, beta: model.viscous_ratio };
+        let c = PairInput { n, overlap, ri: r, rj: WALL_RADIUS, mu, dv, m_eff, beta: model.viscous_ratio };
         let mut dummy = D::Vec::ZERO;
         let o = law.force(&c, shear.unwrap_or(&mut dummy), dt);
         *f = o.force_on_i(n);
@@ -310,12 +308,16 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
         w.stiffness_sum = 0.0;
         w.contacts = 0;
     }
+    let linear = matches!(model.law, crate::model::Law::Linear(_));
     for (k, &(i, w)) in nl.wall_pairs.iter().enumerate() {
         let f = out.f[k];
         if f != D::Vec::ZERO {
             let wall = &mut walls[w as usize];
             wall.force -= f;
-            wall.stiffness_sum += model.stiffness.wall(p.radius[i as usize]).0;
+            // The servo's gain divides by the walls' tangent stiffness (only Hertz's needs the overlap).
+            let r = p.radius[i as usize];
+            let overlap = if linear { 0.0 } else { wall.touch(p.pos[i as usize], r).map_or(0.0, |t| t.1) };
+            wall.stiffness_sum += model.law.stiffness(r, WALL_RADIUS, overlap).0;
             wall.contacts += 1;
         }
     }

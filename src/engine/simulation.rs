@@ -7,8 +7,8 @@
 //! 5. wall motion: servo velocity, then displacement;
 //! 6. stability guard.
 //!
-//! The contact law is chosen per stage from the friction table: frictionless stages run
-//! [`NormalOnly`] (no tangential springs, no spins), frictional ones [`LinearCoulomb`].
+//! The contact law is the scene's (`material.law`), in its normal-only form (no tangential springs,
+//! no spins) when the stage's friction table is zero ([`crate::with_law!`]).
 
 use crate::dim::{Dim, Linear};
 use crate::engine::forces::{pair_forces, wall_forces, OverlapPeak, Slots};
@@ -19,7 +19,7 @@ use crate::engine::state::Particles;
 use crate::engine::timestep::critical_timestep;
 use crate::engine::walls::{Servo, ServoWatch, Wall};
 use crate::error::{BimixError, Result};
-use crate::model::{ContactLaw, ContactModel, ContactType, LinearCoulomb, NormalOnly};
+use crate::model::{ContactLaw, ContactModel, ContactType, WALL_RADIUS};
 
 #[derive(Clone)]
 pub struct Simulation<D: Dim> {
@@ -83,7 +83,7 @@ impl<D: Dim> Simulation<D> {
     }
 
     pub fn critical_timestep(&self) -> f64 {
-        critical_timestep(&self.particles, &self.model.stiffness, !self.walls.is_empty(), self.tangential())
+        critical_timestep(&self.particles, &self.model.law, !self.walls.is_empty(), self.tangential(), self.guard.max_overlap_fraction)
     }
 
     /// Set dt = fraction x critical estimate, refusing fractions past the guard's limit.
@@ -110,11 +110,7 @@ impl<D: Dim> Simulation<D> {
     /// Advance one step. With `measure`, per-particle unbalanced forces are kept for
     /// [`Simulation::unbalanced_ratio`].
     pub fn step(&mut self, measure: bool) -> Result<()> {
-        if self.tangential() {
-            self.step_with(&LinearCoulomb, measure)
-        } else {
-            self.step_with(&NormalOnly, measure)
-        }
+        crate::with_law!(self.model.law, self.tangential(), |law| self.step_with(law, measure))
     }
 
     fn step_with<L: ContactLaw<D>>(&mut self, law: &L, measure: bool) -> Result<()> {
@@ -190,11 +186,9 @@ impl<D: Dim> Simulation<D> {
         let tangential = self.tangential();
         self.neighbours.rebuild(&self.particles.pos, &self.particles.radius, &self.walls, tangential);
         self.last_motion.max_disp = 0.0;
-        if tangential {
-            self.contact_forces(&LinearCoulomb);
-        } else {
-            self.contact_forces(&NormalOnly);
-        }
+        crate::with_law!(self.model.law, tangential, |law| {
+            self.contact_forces(law);
+        })
     }
 
     pub fn run(&mut self, steps: u64) -> Result<()> {
@@ -315,17 +309,16 @@ impl<D: Dim> Simulation<D> {
             let (i, j) = (i as usize, j as usize);
             let overlap = p.radius[i] + p.radius[j] - (p.pos[j] - p.pos[i]).norm();
             if overlap > 0.0 {
-                let (kn, ks) = self.model.stiffness.pair(p.radius[i], p.radius[j]);
-                e += 0.5 * kn * overlap * overlap;
+                let (ri, rj) = (p.radius[i], p.radius[j]);
+                e += self.model.law.normal_energy(ri, rj, overlap);
                 if let Some(s) = self.neighbours.shear.get(k) {
-                    e += 0.5 * s.norm_sq() / ks;
+                    e += 0.5 * s.norm_sq() / self.model.law.stiffness(ri, rj, overlap).1;
                 }
             }
         }
         for &(i, w) in &self.neighbours.wall_pairs {
             if let Some((_, overlap, _)) = self.walls[w as usize].touch(p.pos[i as usize], p.radius[i as usize]) {
-                let (kn, _) = self.model.stiffness.wall(p.radius[i as usize]);
-                e += 0.5 * kn * overlap * overlap;
+                e += self.model.law.normal_energy(p.radius[i as usize], WALL_RADIUS, overlap);
             }
         }
         e

@@ -13,7 +13,7 @@ use crate::engine::Simulation;
 use crate::error::{BimixError, Result};
 use crate::io::results::particle_rows;
 use crate::io::write_atomic;
-use crate::model::StiffnessRule;
+use crate::model::{Law, StiffnessRule};
 use crate::protocol::build::build;
 use crate::protocol::prepare::Assembly;
 use crate::scene::{MassSpec, Scene};
@@ -115,13 +115,20 @@ pub struct ExportSpec {
 
 impl ExportSpec {
     pub fn of<D: Dim>(s: &Scene, sim: &Simulation<D>, code: Code) -> Result<Self> {
-        let (pair_kn, pair_ks, wall_kn, wall_ks) = match sim.model.stiffness {
-            StiffnessRule::Particle { .. } => {
-                let (kn, ks) = sim.model.stiffness.pair(1.0, 1.0);
-                let (wn, ws) = sim.model.stiffness.wall(1.0);
+        let (pair_kn, pair_ks, wall_kn, wall_ks) = match sim.model.law {
+            Law::Linear(rule @ StiffnessRule::Particle { .. }) => {
+                let (kn, ks) = rule.pair(1.0, 1.0);
+                let (wn, ws) = rule.wall(1.0);
                 (kn, ks, wn, ws)
             }
-            StiffnessRule::ContactModulus { .. } => {
+            Law::HertzMindlin(_) => {
+                return Err(BimixError::invalid(
+                    "material.law",
+                    "hertz_mindlin",
+                    "the peer drivers run the paper's linear law (yade_scripts/, liggghts_inputs/); export a \"linear\" scene",
+                ))
+            }
+            Law::Linear(StiffnessRule::ContactModulus { .. }) => {
                 return Err(BimixError::invalid(
                     "material.stiffness_rule",
                     "contact_modulus",

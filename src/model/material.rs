@@ -1,6 +1,8 @@
-//! Particle kinds, masses, stiffness rules and friction per contact type.
+//! Particle kinds, masses and friction per contact type; the contact model that bundles them
+//! with the force law.
 
 use crate::dim::Dim;
+use crate::model::law::Law;
 use serde::{Deserialize, Serialize};
 
 /// Small or large: the two populations of a binary mixture.
@@ -51,42 +53,6 @@ impl ContactType {
             ContactType::LS => "LS",
             ContactType::LL => "LL",
             ContactType::PW => "PW",
-        }
-    }
-}
-
-/// How normal and shear contact stiffnesses follow from the two bodies in contact.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum StiffnessRule {
-    /// PFC2D linear model: each particle has kn, ks; a contact combines them in series,
-    /// k = k1 k2 / (k1 + k2). Walls have their own kn, ks, combined the same way.
-    Particle { kn: f64, ks: f64, wall_kn: f64, wall_ks: f64 },
-    /// The paper's PFC3D rule: contact kn = 4 Ec R, R the smaller radius of the two (a wall
-    /// counts as infinitely large, so R is the particle's); ks = kn / ratio.
-    ContactModulus { ec: f64, kn_ks_ratio: f64 },
-}
-
-impl StiffnessRule {
-    #[inline]
-    pub fn pair(&self, ri: f64, rj: f64) -> (f64, f64) {
-        match *self {
-            StiffnessRule::Particle { kn, ks, .. } => (0.5 * kn, 0.5 * ks),
-            StiffnessRule::ContactModulus { ec, kn_ks_ratio } => {
-                let kn = 4.0 * ec * ri.min(rj);
-                (kn, kn / kn_ks_ratio)
-            }
-        }
-    }
-    #[inline]
-    pub fn wall(&self, r: f64) -> (f64, f64) {
-        match *self {
-            StiffnessRule::Particle { kn, ks, wall_kn, wall_ks } => {
-                (kn * wall_kn / (kn + wall_kn), ks * wall_ks / (ks + wall_ks))
-            }
-            StiffnessRule::ContactModulus { ec, kn_ks_ratio } => {
-                let kn = 4.0 * ec * r;
-                (kn, kn / kn_ks_ratio)
-            }
         }
     }
 }
@@ -167,7 +133,8 @@ impl MassConvention {
 /// Everything the contact laws need to know about materials.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ContactModel {
-    pub stiffness: StiffnessRule,
+    /// The force law and its stiffness parameters.
+    pub law: Law,
     pub friction: FrictionTable,
     /// Viscous contact damping as a fraction of critical: c = 2 beta sqrt(m* k).
     pub viscous_ratio: f64,
@@ -176,16 +143,6 @@ pub struct ContactModel {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn series_stiffness_and_modulus_rule() {
-        let r = StiffnessRule::Particle { kn: 1.5e7, ks: 1.5e7, wall_kn: 1.3e9, wall_ks: 1.3e9 };
-        assert_eq!(r.pair(1.0, 2.0).0, 7.5e6);
-        let (kw, _) = r.wall(1.0);
-        assert!((kw - 1.5e7 * 1.3e9 / (1.5e7 + 1.3e9)).abs() < 1e-6);
-        let m = StiffnessRule::ContactModulus { ec: 1e7, kn_ks_ratio: 1.0 };
-        assert_eq!(m.pair(0.5e-3, 0.7e-3), (4.0 * 1e7 * 0.5e-3, 4.0 * 1e7 * 0.5e-3));
-    }
 
     #[test]
     fn disk_mass_is_unit_thickness() {

@@ -94,6 +94,11 @@ pub struct BoxSpec {
 #[serde(deny_unknown_fields)]
 pub struct MaterialSpec {
     pub density: Quantity<Density>,
+    /// The contact force law: "linear" (PFC's linear model, the paper's; kn/ks from the stiffness
+    /// rule) or "hertz_mindlin" (3D only: Hertz normal force, Mindlin no-slip tangential stiffness
+    /// from young_modulus and poisson_ratio). ("linear" in scene files written before it existed.)
+    #[serde(default)]
+    pub law: LawName,
     /// "particle": kn, ks are particle stiffnesses combined in series (PFC2D, Table 3).
     /// "contact_modulus": kn = 4 Ec R_min, ks = kn / kn_ks_ratio (the paper's PFC3D rule).
     pub stiffness_rule: StiffnessRuleSpec,
@@ -103,9 +108,40 @@ pub struct MaterialSpec {
     pub kn_ks_ratio: f64,
     pub wall_kn: Quantity<Stiffness>,
     pub wall_ks: Quantity<Stiffness>,
+    /// Young's modulus of particles and walls (hertz_mindlin only).
+    #[serde(default = "young_modulus")]
+    pub young_modulus: Quantity<Pressure>,
+    /// Poisson's ratio of particles and walls (hertz_mindlin only).
+    #[serde(default = "poisson_ratio")]
+    pub poisson_ratio: f64,
     /// 2D only: "disk" (unit-thickness disk: m = rho pi r^2, I = m r^2/2; PFC2D) or "sphere"
     /// (sphere held in the plane: m = 4/3 rho pi r^3, I = 2/5 m r^2).
     pub mass: MassSpec,
+}
+
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum LawName {
+    #[default]
+    Linear,
+    HertzMindlin,
+}
+
+impl LawName {
+    pub fn name(self) -> &'static str {
+        match self {
+            LawName::Linear => "linear",
+            LawName::HertzMindlin => "hertz_mindlin",
+        }
+    }
+}
+
+/// Glass-like (the paper has no Hertz reading): what a hertz_mindlin scene gets unless it says.
+fn young_modulus() -> Quantity<Pressure> {
+    Quantity::new(70.0, "GPa")
+}
+fn poisson_ratio() -> f64 {
+    0.25
 }
 
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
@@ -345,6 +381,7 @@ impl Scene {
             },
             material: MaterialSpec {
                 density: Quantity::new(2650.0, "kg/m^3"),
+                law: LawName::Linear,
                 stiffness_rule: if three {
                     StiffnessRuleSpec::ContactModulus
                 } else {
@@ -357,6 +394,8 @@ impl Scene {
                 kn_ks_ratio: 1.0,
                 wall_kn: Quantity::new(1.3e9, "N/m"),
                 wall_ks: Quantity::new(1.3e9, "N/m"),
+                young_modulus: young_modulus(),
+                poisson_ratio: poisson_ratio(),
                 mass: if three { MassSpec::Sphere } else { MassSpec::Disk },
             },
             friction: FrictionSpec { ll: 0.0, ls: 0.0, ss: 0.0, wall: 0.0 },
@@ -489,8 +528,8 @@ impl Scene {
                 let ds = m.d_small.value();
                 let d_heavy = if m.p_percent > 0.0 { m.alpha * ds } else { ds };
                 let mass = self.mass_convention().mass_inertia(self.material.density.value(), 0.5 * d_heavy).0;
-                let rule = self.contact_model().stiffness;
-                let k = rule.pair(0.5 * d_heavy, 0.5 * ds).0;
+                // The pair's stiffness at the target overlap (a linear law's at any).
+                let k = self.contact_model().law.stiffness(0.5 * d_heavy, 0.5 * ds, self.deposit.impact_overlap * 0.5 * ds).0;
                 let damped = (1.0 - self.damping.local) * self.integration.gravity.value();
                 let v = IMPACT_SPEED_AT_1G * (damped / (0.3 * 9.81)).sqrt();
                 let delta1 = v * (mass / k).sqrt() / (0.5 * ds);
@@ -518,6 +557,7 @@ const FIELD_DOCS: &[(&str, &str)] = &[
     ("box.width", "box side B (square in 2D, cube in 3D)"),
     ("box.generation_fraction", "solid fraction of the random cloud generated above the bottom"),
     ("material.density", "particle density (Table 3: 2650 kg/m^3)"),
+    ("material.law", "contact force law: \"linear\" (PFC's linear model, the paper's) or \"hertz_mindlin\" (3D: Hertz normal, Mindlin no-slip tangential, from young_modulus, poisson_ratio)"),
     ("material.stiffness_rule", "\"particle\": kn, ks per particle in series (PFC2D); \"contact_modulus\": kn = 4 Ec R_min (PFC3D)"),
     ("material.kn", "particle normal stiffness; Table 3 prints 1.5e7 under kN/m, read as N/m (README)"),
     ("material.ks", "particle shear stiffness"),
@@ -525,13 +565,15 @@ const FIELD_DOCS: &[(&str, &str)] = &[
     ("material.kn_ks_ratio", "kn/ks of the contact_modulus rule (paper: 1)"),
     ("material.wall_kn", "wall normal stiffness (Table 3: 1.3e9), in series with the particle's"),
     ("material.wall_ks", "wall shear stiffness"),
+    ("material.young_modulus", "hertz_mindlin: Young's modulus of particles and walls (default glass-like 70 GPa)"),
+    ("material.poisson_ratio", "hertz_mindlin: Poisson's ratio of particles and walls"),
     ("material.mass", "2D: \"disk\" (unit thickness, PFC2D) or \"sphere\" (sphere held in the plane)"),
     ("friction.ll", "friction coefficient of large-large contacts during preparation (paper: 0)"),
     ("friction.ls", "friction coefficient of large-small contacts during preparation (paper: 0)"),
     ("friction.ss", "friction coefficient of small-small contacts during preparation (paper: 0)"),
     ("friction.wall", "friction coefficient of particle-wall contacts (Table 3: 0)"),
     ("damping.local", "PFC local non-viscous damping (Table 3: 0.7)"),
-    ("damping.viscous_ratio", "viscous contact damping, fraction of critical (0 = off)"),
+    ("damping.viscous_ratio", "viscous contact damping, fraction of critical (0 = off); hertz_mindlin: beta of gamma = 2 sqrt(5/6) beta sqrt(m* S) (LIGGGHTS' form, beta = -ln e / sqrt(ln^2 e + pi^2))"),
     ("integration.dt_fraction", "timestep / sqrt(m_min/k_max)"),
     ("integration.gravity", "gravitational acceleration (-y in 2D, -z in 3D); the deposition multiplies it by deposit.gravity_factor"),
     ("integration.skin_fraction", "Verlet skin / DS"),

@@ -96,6 +96,17 @@ impl Scene {
         pos("material.kn_ks_ratio", mt.kn_ks_ratio)?;
         pos("material.wall_kn", mt.wall_kn.value())?;
         pos("material.wall_ks", mt.wall_ks.value())?;
+        pos("material.young_modulus", mt.young_modulus.value())?;
+        if !(mt.poisson_ratio > -1.0 && mt.poisson_ratio < 0.5) {
+            return Err(bad("material.poisson_ratio", mt.poisson_ratio, "must lie in (-1, 0.5)"));
+        }
+        if mt.law == LawName::HertzMindlin && self.dim == 2 {
+            return Err(bad(
+                "material.law",
+                "hertz_mindlin",
+                "Hertz's law is the contact of two spheres; disks (a cylinder's line contact) have no Hertz law: use dim = 3, or \"linear\"",
+            ));
+        }
         if self.dim == 3 && mt.mass == MassSpec::Disk {
             return Err(bad("material.mass", "disk", "3D particles are spheres; use \"sphere\""));
         }
@@ -272,12 +283,12 @@ impl Scene {
     pub(crate) fn fall_estimate(&self, plan: &MixturePlan) -> (f64, f64, u64) {
         let m = &self.mixture;
         let conv = self.mass_convention();
-        let rule = self.contact_model().stiffness;
+        let law = self.contact_model().law;
         let d_min = if plan.n_small > 0 { plan.d_small } else { plan.d_large } * (1.0 - m.deviation);
         let d_max = if plan.n_large > 0 { plan.d_large } else { plan.d_small } * (1.0 + m.deviation);
         let (r_min, r_max) = (0.5 * d_min, 0.5 * d_max);
         let mass = conv.mass_inertia(self.material.density.value(), r_min).0;
-        let dt = self.integration.dt_fraction * crate::engine::timestep::particle_critical(mass, r_min, r_max, &rule, true);
+        let dt = self.integration.dt_fraction * crate::engine::timestep::particle_critical(mass, r_min, r_max, &law, true, self.guard.max_overlap_fraction);
         let d = self.dim as i32;
         let cloud_height = (plan.n_small as f64 * crate::mixture::mean_measure_of(m.distribution, self.dim, plan.d_small, m.deviation)
             + plan.n_large as f64 * crate::mixture::mean_measure_of(m.distribution, self.dim, plan.d_large, m.deviation))
@@ -300,12 +311,16 @@ impl Scene {
     /// times integration.dt_fraction) against the step limit: the cloud's fall at the damped
     /// deposition gravity must fit in deposit.max_steps, or no deposit can finish.
     fn check_timestep(&self, plan: &MixturePlan) -> Result<()> {
-        let rule = self.contact_model().stiffness;
+        let law = self.contact_model().law;
         let (dt, _, steps) = self.fall_estimate(plan);
         // The fields that set the pair and the wall stiffness.
-        let ((field, value), (wall_field, wall_value)) = match self.material.stiffness_rule {
-            StiffnessRuleSpec::Particle => (("material.kn", self.material.kn.text()), ("material.wall_kn", self.material.wall_kn.text())),
-            StiffnessRuleSpec::ContactModulus => {
+        let ((field, value), (wall_field, wall_value)) = match (self.material.law, self.material.stiffness_rule) {
+            (LawName::HertzMindlin, _) => {
+                let e = ("material.young_modulus", self.material.young_modulus.text());
+                (e, e)
+            }
+            (LawName::Linear, StiffnessRuleSpec::Particle) => (("material.kn", self.material.kn.text()), ("material.wall_kn", self.material.wall_kn.text())),
+            (LawName::Linear, StiffnessRuleSpec::ContactModulus) => {
                 let ec = ("material.contact_modulus", self.material.contact_modulus.text());
                 (ec, ec)
             }
@@ -315,8 +330,8 @@ impl Scene {
         let r = 0.5 * plan.d_small;
         let force = self.compress.target_stress.value() * plan.d_small.powi(self.dim as i32 - 1);
         let guard = self.guard.max_overlap_fraction;
-        for (which, k, field, value) in [("particle-particle", rule.pair(r, r).0, field, value), ("particle-wall", rule.wall(r).0, wall_field, wall_value)] {
-            let overlap = force / (k * r);
+        for (which, rj, field, value) in [("particle-particle", r, field, value), ("particle-wall", crate::model::WALL_RADIUS, wall_field, wall_value)] {
+            let overlap = law.overlap_under(r, rj, force) / r;
             if overlap >= guard {
                 return Err(bad(
                     field,

@@ -97,7 +97,7 @@ fn impact_once(s: &Scene, fraction: f64, phase: f64) -> Result<(f64, f64, u64)> 
     for x in [-1.0, 1.0] {
         p.push(Kind::Small, rad, DVec2::new(x * rad, 0.0), s.material.density.value(), s.mass_convention());
     }
-    let (m, kn) = (p.mass[0], model.stiffness.pair(rad, rad).0);
+    let (m, kn) = (p.mass[0], model.law.stiffness(rad, rad, 0.0).0);
     let mut sim = Simulation::new(p, vec![], model, 0.1 * rad);
     sim.guard.max_dt_fraction = 100.0;
     sim.set_timestep_fraction(fraction)?;

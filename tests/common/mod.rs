@@ -3,13 +3,13 @@
 
 use bimix::dim::Dim;
 use bimix::engine::{Particles, Simulation, Wall};
-use bimix::model::{ContactModel, FrictionTable, Kind, MassConvention, StiffnessRule};
+use bimix::model::{ContactModel, FrictionTable, Kind, Law, MassConvention, StiffnessRule};
 
 pub const RHO: f64 = 2650.0;
 
 pub fn model(kn: f64, mu: f64, beta: f64) -> ContactModel {
     ContactModel {
-        stiffness: StiffnessRule::Particle { kn, ks: kn, wall_kn: kn, wall_ks: kn },
+        law: Law::Linear(StiffnessRule::Particle { kn, ks: kn, wall_kn: kn, wall_ks: kn }),
         friction: FrictionTable { ll: mu, ls: mu, ss: mu, wall: mu },
         viscous_ratio: beta,
     }
