@@ -2,10 +2,11 @@
 //!
 //! Architecture (one concept per module):
 //! - [`dim`]: the dimension as a type (2D disks, 3D spheres) — one generic core;
-//! - [`model`]: materials, stiffness rules, friction per contact type, contact laws;
+//! - [`model`]: materials, friction per contact type, contact laws by name (linear, Hertz-Mindlin);
 //! - [`engine`]: particle state, neighbour search, force passes, integration, walls, guard;
 //! - [`mixture`]: binary mixture generation (Table 1 counts, random cloud);
-//! - [`protocol`]: the paper's stages (deposit, compress; later shear);
+//! - [`protocol`]: the paper's stages (deposit, compress, shear);
+//! - [`record`]: what a run records (summary, measured assembly), below `protocol` and `io`;
 //! - [`measure`]: porosity in a measurement ball, coordination numbers;
 //! - [`scene`]: every parameter with units, as TOML;
 //! - [`io`]: atomic writes and the result schema shared with the YADE / LIGGGHTS drivers;
@@ -14,6 +15,7 @@
 //! - [`plot`]: PNG/SVG charts; [`stats`]: seed spreads, Student quantiles, equivalence tests.
 
 pub mod analysis;
+pub mod atomic;
 pub mod bench;
 pub mod cli;
 pub mod crosscheck;
@@ -28,6 +30,7 @@ pub mod model;
 pub mod paper;
 pub mod plot;
 pub mod protocol;
+pub mod record;
 pub mod report;
 pub mod scene;
 pub mod stats;

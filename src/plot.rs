@@ -135,7 +135,7 @@ pub(crate) fn save_drawing<T: Drawing>(d: &T, stem: &Path) -> Result<()> {
     std::fs::rename(&tmp_png, &png).map_err(|e| BimixError::io(&png, e))?;
     let mut text = String::new();
     d.draw(SVGBackend::with_string(&mut text, d.size()).into_drawing_area()).map_err(err(&svg))?;
-    crate::io::write_atomic(&svg, text.as_bytes())
+    crate::atomic::write_atomic(&svg, text.as_bytes())
 }
 
 impl Chart {

@@ -11,7 +11,8 @@
 use crate::error::BimixError;
 use crate::io::write_prepared;
 use crate::model::ContactType;
-use crate::protocol::prepare::{prepare as prepare_case, Prepared};
+use crate::protocol::prepare::prepare as prepare_case;
+use crate::record::Prepared;
 use crate::protocol::Monitor;
 use crate::scene::{CaseOptions, Scene};
 use crate::sweep::{curves::mean_curve, SweepSpec};

@@ -63,7 +63,7 @@ fn friction_in_the_preparation_lowers_z_while_contacts_form_but_not_after() {
         let mut after = during.clone();
         after.compress.friction_after_servo = true;
         let [b, d, a] = [&base, &during, &after].map(|s| prepare(s, 1, &Silent).unwrap());
-        let z = |p: &bimix::protocol::prepare::Prepared| p.summary.z;
+        let z = |p: &bimix::record::Prepared| p.summary.z;
         // Frictional packings are hypostatic (Z -> d + 1 as mu grows), frictionless ones near 2d.
         assert!(z(&d) < z(&b) - 0.3, "{dim}D friction during the servo: Z {} vs frictionless {}", z(&d), z(&b));
         assert!(d.summary.porosity > b.summary.porosity + 0.01, "{dim}D looser: {} vs {}", d.summary.porosity, b.summary.porosity);

@@ -137,7 +137,7 @@ fn names_a_field(e: &BimixError, names: &[String]) -> bool {
 /// Run a validated scene for a bounded number of steps; it may stop (not converged, unstable,
 /// refused after the compression), but never panic or report a non-finite number.
 fn bounded_run(s: &Scene, names: &[String], budget: u64) -> std::result::Result<(), String> {
-    let plan = bimix::mixture::MixturePlan::from_scene(s).map_err(|e| e.to_string())?;
+    let plan = s.mixture_plan().map_err(|e| e.to_string())?;
     if plan.n_small + plan.n_large > 2_000 {
         outcome(2);
         return Ok(()); // validated and bounded (MAX_PARTICLES); too big to run here

@@ -5,7 +5,7 @@ use crate::stats::mean_std;
 use crate::error::{BimixError, Result};
 use crate::io::write_atomic;
 use crate::paper;
-use crate::protocol::prepare::Summary;
+use crate::record::Summary;
 use crate::scene::{units::Quantity, Scene};
 use crate::sweep::curves::{charts, mean_curve, zl_levels, CurvePoint};
 use crate::sweep::{run_sweeps, SweepSpec};

@@ -35,7 +35,7 @@ pub fn bench_scene(dim: u32, alpha: f64, n: usize) -> Result<Scene> {
     // Box side so that n particles fill it at the fill fraction: solve with a probe plan.
     let mut probe = s.clone();
     probe.mixture.n_total = 0;
-    let probe = crate::mixture::MixturePlan::from_scene(&probe)?;
+    let probe = probe.mixture_plan()?;
     let n0 = (probe.n_small + probe.n_large) as f64;
     let b = s.box_.width.value() * (n as f64 / n0).powf(1.0 / dim as f64);
     s.box_.width = crate::scene::units::Quantity::new((b * 1e3 * 10.0).round() / 10.0, "mm");

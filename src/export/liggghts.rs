@@ -6,7 +6,7 @@ use super::ExportSpec;
 use crate::error::Result;
 use crate::io::write_atomic;
 use crate::model::Kind;
-use crate::protocol::prepare::Assembly;
+use crate::record::Assembly;
 use std::fmt::Write;
 use std::path::Path;
 

@@ -15,7 +15,7 @@ use crate::io::results::particle_rows;
 use crate::io::write_atomic;
 use crate::model::{Law, StiffnessRule};
 use crate::protocol::build::build;
-use crate::protocol::prepare::Assembly;
+use crate::record::Assembly;
 use crate::scene::{MassSpec, Scene};
 use serde::{Deserialize, Serialize};
 use std::path::Path;

@@ -1,8 +1,7 @@
-//! Files: atomic writes and bimix's result schema (shared by all three codes).
+//! Files: bimix's result schema (shared by all three codes), written atomically ([`crate::atomic`]).
 
-pub mod atomic;
 pub mod results;
 pub mod vtk;
 
-pub use atomic::{read_text, write_atomic};
+pub use crate::atomic::{read_text, write_atomic};
 pub use results::{read_contacts, read_particles, read_shear_summary, read_summary, write_prepared, write_shear, write_trace, ParticleRow};

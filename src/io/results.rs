@@ -7,12 +7,12 @@
 //! - `particles.vtk`: legacy VTK polydata;
 //! - `scene.toml`: the scene that made the run.
 
-use super::atomic::write_atomic;
+use crate::atomic::write_atomic;
 use super::vtk::polydata;
 use crate::engine::ContactRecord;
 use crate::error::{BimixError, Result};
 use crate::model::{ContactType, Kind};
-use crate::protocol::prepare::{Assembly, Prepared, Summary};
+use crate::record::{Assembly, Prepared, Summary};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -47,7 +47,7 @@ fn csv_bytes<T: Serialize>(rows: impl IntoIterator<Item = T>) -> Result<Vec<u8>>
 }
 
 /// A stage history (`bimix prepare --trace`): one row per convergence check, every stage.
-pub fn write_trace(path: &Path, rows: &[crate::protocol::Probe]) -> Result<()> {
+pub fn write_trace(path: &Path, rows: &[crate::record::Probe]) -> Result<()> {
     write_atomic(path, &csv_bytes(rows)?)
 }
 
@@ -133,7 +133,7 @@ pub fn read_summary(path: &Path) -> Result<Summary> {
 }
 
 /// Write a shear test into `dir`: shear.csv (the series), the charts, summary.json last.
-pub fn write_shear(dir: &Path, o: &crate::protocol::shear::ShearOutcome) -> Result<()> {
+pub fn write_shear(dir: &Path, o: &crate::record::ShearOutcome) -> Result<()> {
     write_atomic(&dir.join("shear.csv"), &csv_bytes(&o.rows)?)?;
     shear_charts(dir, o)?;
     let json = serde_json::to_string_pretty(&o.summary).expect("summary serialises");
@@ -141,20 +141,20 @@ pub fn write_shear(dir: &Path, o: &crate::protocol::shear::ShearOutcome) -> Resu
 }
 
 /// Read a shear summary.json.
-pub fn read_shear_summary(path: &Path) -> Result<crate::protocol::shear::ShearSummary> {
+pub fn read_shear_summary(path: &Path) -> Result<crate::record::ShearSummary> {
     let text = super::read_text(path)?;
     serde_json::from_str(&text).map_err(|e| input_err(path, e))
 }
 
 /// tau/sigma and dilatancy against shear displacement (PNG and SVG).
-fn shear_charts(dir: &Path, o: &crate::protocol::shear::ShearOutcome) -> Result<()> {
+fn shear_charts(dir: &Path, o: &crate::record::ShearOutcome) -> Result<()> {
     use crate::plot::{Chart, Series};
     let m = &o.summary;
     let title = format!(
         "{}D alpha {} P {}% case {} (fLL {} fLS {} fSS {})",
         m.dim, m.alpha, m.p_percent, m.case, m.f_ll, m.f_ls, m.f_ss
     );
-    let mm = |r: &crate::protocol::shear::ShearRow| r.displacement_m * 1e3;
+    let mm = |r: &crate::record::ShearRow| r.displacement_m * 1e3;
     Chart {
         title: title.clone(),
         x_label: "shear displacement (mm)".into(),

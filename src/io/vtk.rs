@@ -2,7 +2,7 @@
 //! ParaView (use a Glyph filter scaled by radius).
 
 use crate::model::Kind;
-use crate::protocol::prepare::Assembly;
+use crate::record::Assembly;
 use std::fmt::Write;
 
 pub fn polydata(a: &Assembly) -> String {

@@ -11,9 +11,27 @@ pub mod table1;
 use crate::dim::{Dim, Linear};
 use crate::error::{BimixError, Result};
 use crate::model::Kind;
-use crate::scene::{CountRule, Scene, SizeShape};
+use serde::{Deserialize, Serialize};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};
+
+/// Shape of the diameters inside D (1 +- deviation) (`mixture.distribution`).
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum SizeShape {
+    #[default]
+    Uniform,
+    MassUniform,
+    Normal,
+}
+
+/// How the particle count is chosen (`mixture.count_rule`).
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum CountRule {
+    Table1,
+    Fill,
+}
 
 /// A seeded, portable random stream (ChaCha8, one stream per purpose).
 pub struct Stream(ChaCha8Rng);
@@ -122,51 +140,6 @@ fn size_factor(rng: &mut Stream, shape: SizeShape, dim: u32, dev: f64) -> f64 {
 }
 
 impl MixturePlan {
-    /// Counts from the scene's count rule and the mass fraction P.
-    pub fn from_scene(s: &Scene) -> Result<MixturePlan> {
-        let m = &s.mixture;
-        let d = s.dim as i32;
-        let ds = m.d_small.value();
-        let dl = m.alpha * ds;
-        let (a_s, a_l) = (mean_measure_of(m.distribution, s.dim, ds, m.deviation), mean_measure_of(m.distribution, s.dim, dl, m.deviation));
-        let p = m.p_percent / 100.0;
-        let b = s.box_.width.value();
-        let n_total = if m.n_total > 0 {
-            m.n_total as f64
-        } else {
-            match m.count_rule {
-                CountRule::Table1 => {
-                    let b_paper = table1::box_mm(m.alpha).expect("validated") * 1e-3;
-                    table1::count(m.alpha, m.p_percent).expect("validated") * (b / b_paper).powi(2)
-                }
-                CountRule::Fill => {
-                    let solid = m.fill_fraction * b.powi(d);
-                    solid * (p / a_l + (1.0 - p) / a_s)
-                }
-            }
-        };
-        // Number fraction of large particles that gives mass fraction P in expectation.
-        let f_large = if p <= 0.0 {
-            0.0
-        } else if p >= 1.0 {
-            1.0
-        } else {
-            (p / a_l) / (p / a_l + (1.0 - p) / a_s)
-        };
-        let n = n_total.round() as usize;
-        let n_large = (n as f64 * f_large).round() as usize;
-        let n_large = if p > 0.0 && n_large == 0 { 1 } else { n_large };
-        let n_small = n - n_large.min(n);
-        if n_small + n_large < 2 {
-            return Err(BimixError::invalid(
-                "mixture",
-                format!("{n} particles"),
-                "the box holds fewer than 2 particles; enlarge box.width or fill_fraction",
-            ));
-        }
-        Ok(MixturePlan { n_small, n_large, d_small: ds, d_large: dl, deviation: m.deviation, shape: m.distribution, dim: s.dim })
-    }
-
     /// Kinds and radii, large first, drawn from the size stream.
     pub fn draw(&self, seed: u64) -> Vec<(Kind, f64)> {
         let mut rng = Stream::new(seed, 0);
@@ -301,24 +274,6 @@ impl PlaceGrid {
 mod tests {
     use super::*;
     use crate::dim::D2;
-
-    #[test]
-    fn counts_give_the_mass_fraction_in_expectation() {
-        let mut s = Scene::default_for(2, 2.0, 50.0);
-        s.box_.width = crate::scene::units::Quantity::new(100.0, "mm");
-        let plan = MixturePlan::from_scene(&s).unwrap();
-        // Table 1: 7796 particles at alpha 2, P 50, B 100 mm.
-        assert_eq!(plan.n_small + plan.n_large, 7796);
-        let sizes = plan.draw(3);
-        let kinds: Vec<Kind> = sizes.iter().map(|x| x.0).collect();
-        let radii: Vec<f64> = sizes.iter().map(|x| x.1).collect();
-        let p = mass_percent::<D2>(&kinds, &radii);
-        assert!((p - 50.0).abs() < 1.0, "realised P = {p}");
-        for (k, r) in &sizes {
-            let dn = if *k == Kind::Large { 2e-3 } else { 1e-3 };
-            assert!(2.0 * r >= 0.875 * dn - 1e-15 && 2.0 * r <= 1.125 * dn + 1e-15);
-        }
-    }
 
     #[test]
     fn every_size_shape_stays_in_its_bounds_and_matches_its_mean_measure() {

@@ -3,7 +3,7 @@
 use crate::dim::{Dim, Linear};
 use crate::engine::{Guard, Particles, Simulation, Wall};
 use crate::error::Result;
-use crate::mixture::{random_cloud, MixturePlan};
+use crate::mixture::random_cloud;
 use crate::scene::Scene;
 
 /// Wall indices of the box, as written in contacts.csv (`j` of `PW` rows).
@@ -33,7 +33,7 @@ pub fn box_walls<D: Dim>(width: f64, top: f64) -> Vec<Wall<D>> {
 /// Build the generated cloud in its box, with gravity, damping, guard and timestep set.
 pub fn build<D: Dim>(s: &Scene) -> Result<Simulation<D>> {
     s.validate()?;
-    let plan = MixturePlan::from_scene(s)?;
+    let plan = s.mixture_plan()?;
     let sizes = plan.draw(s.seed);
     let radii: Vec<f64> = sizes.iter().map(|x| x.1).collect();
     let width = s.box_.width.value();

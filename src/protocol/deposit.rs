@@ -40,14 +40,3 @@ pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor
     sim.gravity = g;
     steps
 }
-
-/// Steps the top of the generated cloud (height `cloud_height`) takes to fall to the bottom at
-/// the damped acceleration (1 - local damping) x deposition gravity: the reference against which
-/// the deposition's cost is read (a stage can end no earlier than its last grain has landed).
-pub fn free_fall_steps(cloud_height: f64, s: &Scene, dt: f64) -> u64 {
-    let a = (1.0 - s.damping.local) * s.integration.gravity.value() * s.deposit_gravity();
-    if !(a > 0.0 && dt > 0.0) {
-        return 0;
-    }
-    ((2.0 * cloud_height / a).sqrt() / dt).ceil() as u64
-}

@@ -157,7 +157,7 @@ pub struct PeerRun {
 
 /// Measure a peer's result folder (particles.csv, run.json, scene.toml) with bimix's code: the
 /// contacts are found geometrically from the positions (overlap > 0), the same rule for every code.
-pub fn measure_peer(dir: &Path) -> Result<crate::protocol::prepare::Summary> {
+pub fn measure_peer(dir: &Path) -> Result<crate::record::Summary> {
     let path = dir.join("run.json");
     let text = crate::io::read_text(&path)?;
     let run: PeerRun = serde_json::from_str(&text).map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() })?;
@@ -172,7 +172,7 @@ pub fn measure_peer(dir: &Path) -> Result<crate::protocol::prepare::Summary> {
     }
 }
 
-fn measure_peer_in<D: Dim>(dir: &Path, run: &PeerRun) -> Result<crate::protocol::prepare::Summary> {
+fn measure_peer_in<D: Dim>(dir: &Path, run: &PeerRun) -> Result<crate::record::Summary> {
     let (s, mut sim) = load_at_height::<D>(dir, run.sample_height_m)?;
     sim.evaluate_forces();
     let n = sim.particles.len() as f64;

@@ -13,7 +13,7 @@ pub mod shear;
 use crate::dim::Dim;
 use crate::engine::Simulation;
 use crate::error::{BimixError, Result};
-use serde::{Deserialize, Serialize};
+use serde::Serialize;
 
 /// A rayon pool of `threads` workers (0 = one per core); `field` names the option in errors.
 pub fn thread_pool(threads: usize, field: &str) -> Result<rayon::ThreadPool> {
@@ -109,49 +109,7 @@ pub fn stop_requested() -> bool {
 pub struct Silent;
 impl Monitor for Silent {}
 
-/// One row of a stage's convergence history, taken at every check: the quantities the stage
-/// criteria look at, whether or not the stage uses them, so that one trace shows what each
-/// criterion costs (steps from the moment it would have been met to the stage's end).
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct Probe {
-    pub stage: String,
-    /// Steps since the stage began.
-    pub step: u64,
-    /// Simulated time since the stage began.
-    pub time_s: f64,
-    pub unbalanced_ratio: f64,
-    /// Fraction of mobile particles touching nothing.
-    pub floating_fraction: f64,
-    pub max_speed_m_s: f64,
-    pub kinetic_energy_j: f64,
-    /// Height of the highest particle top.
-    pub pile_top_m: f64,
-    /// Normal stress on the servo wall (0 without a servo) and that wall's position.
-    pub wall_stress_pa: f64,
-    pub wall_position_m: f64,
-}
-
-impl Probe {
-    pub fn of<D: Dim>(sim: &Simulation<D>, stage: &str, step: u64) -> Probe {
-        let p = &sim.particles;
-        let (wall_stress_pa, wall_position_m) = match sim.servo {
-            Some(s) => (sim.walls[s.wall].normal_stress(s.area), sim.walls[s.wall].position()),
-            None => (0.0, 0.0),
-        };
-        Probe {
-            stage: stage.into(),
-            step,
-            time_s: step as f64 * sim.dt,
-            unbalanced_ratio: sim.unbalanced_ratio(),
-            floating_fraction: sim.floating_fraction(),
-            max_speed_m_s: sim.max_speed(),
-            kinetic_energy_j: p.kinetic_energy(),
-            pile_top_m: sim.pile_top(),
-            wall_stress_pa,
-            wall_position_m,
-        }
-    }
-}
+pub use crate::record::Probe;
 
 /// A monitor that keeps every probe (and passes everything on to `inner`).
 pub struct Trace<'a> {

@@ -2,126 +2,17 @@
 
 use super::build::{build, TOP};
 use super::compress::{compress, top_area};
-use super::deposit::{deposit, free_fall_steps};
+use super::deposit::deposit;
 use super::Monitor;
 use crate::dim::{Dim, Linear, D2, D3};
-use crate::engine::{ContactRecord, Simulation};
+use crate::engine::Simulation;
+use crate::record::{Assembly, Prepared, Summary};
 use crate::error::{BimixError, Result};
 use crate::measure::{coordination, porosity_in_ball, MeasureBall};
 use crate::mixture::mass_percent;
 use crate::model::Kind;
 use crate::scene::Scene;
-use serde::{Deserialize, Serialize};
 use std::time::Instant;
-
-/// What `bimix prepare` reports in summary.json (SI units unless a name says otherwise).
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct Summary {
-    pub code: String,
-    pub dim: u32,
-    pub alpha: f64,
-    pub p_percent: f64,
-    /// Large content by mass of the realised sample.
-    pub p_actual_percent: f64,
-    pub seed: u64,
-    pub n_small: usize,
-    pub n_large: usize,
-    pub box_mm: f64,
-    pub sample_height_mm: f64,
-    /// Porosity in the measurement circle / sphere.
-    pub porosity: f64,
-    pub measure_radius_mm: f64,
-    /// Porosity of the whole sample (box below the top wall), wall effects included.
-    pub porosity_bulk: f64,
-    pub z: f64,
-    pub zl: f64,
-    pub zs: f64,
-    pub z_ls: f64,
-    pub z_sl: f64,
-    pub z_nr: f64,
-    pub zl_nr: f64,
-    pub zs_nr: f64,
-    pub rattlers: usize,
-    pub c_ll: usize,
-    pub c_ls: usize,
-    pub c_ss: usize,
-    pub c_pw: usize,
-    pub stress_top_pa: f64,
-    /// Largest overlap / smaller radius over the final contacts (walls included).
-    #[serde(default)]
-    pub max_overlap_fraction: f64,
-    pub steps: u64,
-    pub steps_deposit: u64,
-    pub steps_compress: u64,
-    /// Top of the generated cloud, and the steps it takes to fall to the bottom at the damped
-    /// deposition gravity: the floor under `steps_deposit` (0 in older files).
-    #[serde(default)]
-    pub cloud_height_mm: f64,
-    #[serde(default)]
-    pub steps_free_fall: u64,
-    /// Largest overlap / smaller radius at any step of the deposition (impacts): how rigid the
-    /// grains stayed while falling (0 in older files).
-    #[serde(default)]
-    pub deposit_max_overlap_fraction: f64,
-    /// Gravity during the deposition / integration.gravity, as resolved (deposit.gravity_factor).
-    #[serde(default = "crate::scene::one")]
-    pub deposit_gravity_factor: f64,
-    /// Coordination of the whole sample at the end of the deposition, before the pressure (the
-    /// paper's Fig. 13 measures ZL there): ZL, and Z. Absent in older files.
-    #[serde(default)]
-    pub zl_deposit: Option<f64>,
-    #[serde(default)]
-    pub z_deposit: Option<f64>,
-    pub dt_s: f64,
-    pub dt_critical_s: f64,
-    pub unbalanced_ratio: f64,
-    pub neighbour_rebuilds: u64,
-    pub wall_seconds: f64,
-    pub particle_steps_per_second: f64,
-    pub threads: usize,
-    pub version: String,
-}
-
-/// A measured assembly, dimension-free, for output and for later stages.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Assembly {
-    pub dim: usize,
-    pub kind: Vec<Kind>,
-    pub radius: Vec<f64>,
-    /// Positions padded to 3 components (z = 0 in 2D).
-    pub pos: Vec<[f64; 3]>,
-    pub contacts: Vec<ContactRecord>,
-}
-
-impl Assembly {
-    /// The particles of a simulation (positions padded to 3 components) with given contacts.
-    pub fn of<D: Dim>(sim: &Simulation<D>, contacts: Vec<ContactRecord>) -> Assembly {
-        let p = &sim.particles;
-        Assembly {
-            dim: D::D,
-            kind: p.kind.clone(),
-            radius: p.radius.clone(),
-            pos: p
-                .pos
-                .iter()
-                .map(|x| {
-                    let mut a = [0.0; 3];
-                    for k in 0..D::D {
-                        a[k] = x.comp(k);
-                    }
-                    a
-                })
-                .collect(),
-            contacts,
-        }
-    }
-}
-
-pub struct Prepared {
-    pub scene: Scene,
-    pub summary: Summary,
-    pub assembly: Assembly,
-}
 
 /// Run a case on `threads` worker threads (0 = rayon's default).
 pub fn prepare(scene: &Scene, threads: usize, monitor: &dyn Monitor) -> Result<Prepared> {
@@ -160,7 +51,7 @@ fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Resul
     let wall_seconds = t0.elapsed().as_secs_f64();
     let (mut summary, assembly) = measure(&sim, s, threads, steps_deposit, steps_compress, wall_seconds)?;
     summary.cloud_height_mm = cloud_height * 1e3;
-    summary.steps_free_fall = free_fall_steps(cloud_height, s, sim.dt);
+    summary.steps_free_fall = s.free_fall_steps(cloud_height, sim.dt);
     summary.deposit_max_overlap_fraction = deposit_overlap;
     summary.deposit_gravity_factor = s.deposit_gravity();
     summary.zl_deposit = Some(at_deposit.zl);

@@ -33,6 +33,8 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 use std::time::Instant;
 
+pub use crate::record::{ShearOutcome, ShearRow, ShearSummary};
+
 pub const X0_LOWER: usize = 2;
 pub const X1_LOWER: usize = 3;
 pub const X0_UPPER: usize = 4;
@@ -68,26 +70,6 @@ pub struct ShearSetup {
     pub friction: FrictionTable,
     /// Convergence / cancellation check interval, steps.
     pub check_interval: u64,
-}
-
-/// One recorded row of shear.csv.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct ShearRow {
-    pub step: u64,
-    /// Displacement of the lower half, m.
-    pub displacement_m: f64,
-    /// Shear stress from the lower half's reaction, Pa (averaged over the row's interval).
-    pub tau_pa: f64,
-    /// The same from the upper half's walls (equal to tau_pa at quasi-static equilibrium).
-    pub tau_upper_pa: f64,
-    /// Vertical stress on the top wall, Pa (averaged likewise).
-    pub sigma_pa: f64,
-    pub ratio: f64,
-    pub phi_deg: f64,
-    /// Top wall rise since the start (dilatancy > 0), m.
-    pub dilatancy_m: f64,
-    /// Porosity of the whole sample (box below the top wall).
-    pub porosity_bulk: f64,
 }
 
 /// Peak values of a shear series.
@@ -268,50 +250,6 @@ pub fn run_shear<D: Dim>(sim: &mut Simulation<D>, setup: &ShearSetup, monitor: &
         }
     }
     Ok(rows)
-}
-
-/// What `bimix shear` reports in summary.json (SI units unless a name says otherwise).
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct ShearSummary {
-    pub code: String,
-    pub dim: u32,
-    pub alpha: f64,
-    pub p_percent: f64,
-    pub seed: u64,
-    /// Table 2 case (0: the friction given by hand).
-    pub case: u32,
-    pub f_ll: f64,
-    pub f_ls: f64,
-    pub f_ss: f64,
-    pub f_wall: f64,
-    pub phi_max_deg: f64,
-    pub tau_peak_pa: f64,
-    pub sigma_pa: f64,
-    pub displacement_at_peak_m: f64,
-    /// The largest ratio was the last row: raise the displacement to see the peak.
-    pub peak_at_end: bool,
-    pub displacement_m: f64,
-    pub speed_m_s: f64,
-    pub box_mm: f64,
-    pub sample_height_mm: f64,
-    pub inertial_number: f64,
-    pub quasi_static: bool,
-    pub warnings: Vec<String>,
-    pub n_particles: usize,
-    pub steps: u64,
-    pub dt_s: f64,
-    pub wall_seconds: f64,
-    pub particle_steps_per_second: f64,
-    pub threads: usize,
-    /// The `prepare` folder the assembly came from.
-    pub prepared_from: String,
-    pub version: String,
-}
-
-#[derive(Debug)]
-pub struct ShearOutcome {
-    pub summary: ShearSummary,
-    pub rows: Vec<ShearRow>,
 }
 
 /// Shear the assembly of a `prepare` folder with Table 2's `case` (`displacement` in m replaces

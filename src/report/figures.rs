@@ -8,7 +8,7 @@ use crate::error::Result;
 use crate::io::read_particles;
 use crate::paper;
 use crate::plot::{Chart, LegendAt, Series};
-use crate::protocol::prepare::Summary;
+use crate::record::Summary;
 use crate::stats::mean_std;
 use crate::sweep::curves::{mean_curve, paper_thresholds, zl_levels};
 use std::path::Path;

@@ -215,7 +215,7 @@ impl Scene {
         if m.n_total > MAX_PARTICLES {
             return Err(self.too_many("mixture.n_total", m.n_total as f64));
         }
-        let plan = MixturePlan::from_scene(self)?;
+        let plan = self.mixture_plan()?;
         let n = plan.n_small + plan.n_large;
         if n > MAX_PARTICLES {
             return Err(self.too_many("box.width", n as f64));
@@ -274,37 +274,6 @@ impl Scene {
                 n * bytes_per_particle(self.dim) / 1e9
             ),
         )
-    }
-
-    /// Before anything is built: the timestep the engine will take (its critical estimate for
-    /// the smallest grain present, times integration.dt_fraction), the height of the generated
-    /// cloud (its solid measure spread over the column at box.generation_fraction) and the steps
-    /// its fall takes at the damped deposition gravity.
-    pub(crate) fn fall_estimate(&self, plan: &MixturePlan) -> (f64, f64, u64) {
-        let m = &self.mixture;
-        let conv = self.mass_convention();
-        let law = self.contact_model().law;
-        let d_min = if plan.n_small > 0 { plan.d_small } else { plan.d_large } * (1.0 - m.deviation);
-        let d_max = if plan.n_large > 0 { plan.d_large } else { plan.d_small } * (1.0 + m.deviation);
-        let (r_min, r_max) = (0.5 * d_min, 0.5 * d_max);
-        let mass = conv.mass_inertia(self.material.density.value(), r_min).0;
-        let dt = self.integration.dt_fraction * crate::engine::timestep::particle_critical(mass, r_min, r_max, &law, true, self.guard.max_overlap_fraction);
-        let d = self.dim as i32;
-        let cloud_height = (plan.n_small as f64 * crate::mixture::mean_measure_of(m.distribution, self.dim, plan.d_small, m.deviation)
-            + plan.n_large as f64 * crate::mixture::mean_measure_of(m.distribution, self.dim, plan.d_large, m.deviation))
-            / (self.box_.generation_fraction * self.box_.width.value().powi(d - 1));
-        // (Gravity is positive here: check_fields refuses anything below 0.01 m/s^2.)
-        let steps = crate::protocol::deposit::free_fall_steps(cloud_height, self, dt);
-        (dt, cloud_height, steps)
-    }
-
-    /// A relative cost of preparing this scene, particles x the cloud's fall in steps: what a
-    /// scheduler needs to start the longest cases first (not a time; 0 for a scene that does
-    /// not validate).
-    pub fn estimated_cost(&self) -> f64 {
-        let Ok(plan) = MixturePlan::from_scene(self) else { return 0.0 };
-        let (_, _, steps) = self.fall_estimate(&plan);
-        (plan.n_small + plan.n_large) as f64 * steps as f64
     }
 
     /// The timestep the engine will take (its critical estimate for the smallest grain present,

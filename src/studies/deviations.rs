@@ -18,7 +18,7 @@ use crate::analysis::tables::{geometry, paper_p_grid, Scale};
 use crate::analysis::thresholds::crossing;
 use crate::error::{BimixError, Result};
 use crate::io::{read_particles, write_atomic};
-use crate::protocol::prepare::Summary;
+use crate::record::Summary;
 use crate::measure::recount::Packing;
 use crate::model::Kind;
 use crate::paper;

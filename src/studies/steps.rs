@@ -51,7 +51,7 @@ fn first(rows: &[&Probe], ok: impl Fn(&Probe) -> bool) -> Option<u64> {
     rows.iter().find(|p| ok(p)).map(|p| p.step)
 }
 
-fn account(case: &str, protocol: &str, s: &Scene, trace: &[Probe], m: &crate::protocol::prepare::Summary) -> StepAccount {
+fn account(case: &str, protocol: &str, s: &Scene, trace: &[Probe], m: &crate::record::Summary) -> StepAccount {
     let dep: Vec<&Probe> = trace.iter().filter(|p| p.stage == "deposit").collect();
     let cmp: Vec<&Probe> = trace.iter().filter(|p| p.stage == "compress").collect();
     let final_top = dep.last().map_or(f64::NAN, |p| p.pile_top_m);

@@ -5,7 +5,7 @@ use crate::error::{BimixError, Result};
 use crate::io::write_atomic;
 use crate::paper;
 use crate::plot::{Chart, Series};
-use crate::protocol::prepare::Summary;
+use crate::record::Summary;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 

@@ -11,7 +11,8 @@ pub mod curves;
 
 use crate::error::{BimixError, Result};
 use crate::io::{read_summary, write_atomic, write_prepared};
-use crate::protocol::prepare::{prepare, prepare_on_current_pool, Summary};
+use crate::protocol::prepare::{prepare, prepare_on_current_pool};
+use crate::record::Summary;
 use crate::protocol::{Monitor, Silent};
 use crate::scene::Scene;
 use indicatif::{ProgressBar, ProgressStyle};

@@ -1,0 +1,320 @@
+//! The scene's sections and fields: what each means, its unit, what older files default it to.
+
+use super::units::*;
+use serde::{Deserialize, Serialize};
+
+pub use crate::mixture::{CountRule, SizeShape};
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// 2 (disks) or 3 (spheres).
+    pub dim: u32,
+    /// Seed of the random streams (sizes, positions).
+    pub seed: u64,
+    pub mixture: MixtureSpec,
+    #[serde(rename = "box")]
+    pub box_: BoxSpec,
+    pub material: MaterialSpec,
+    /// Friction coefficients during preparation (the paper: frictionless).
+    pub friction: FrictionSpec,
+    pub damping: DampingSpec,
+    pub integration: IntegrationSpec,
+    pub deposit: DepositSpec,
+    pub compress: CompressSpec,
+    pub measure: MeasureSpec,
+    pub guard: GuardSpec,
+    /// The direct shear stage (defaults in scene files written before it existed).
+    #[serde(default)]
+    pub shear: ShearSpec,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MixtureSpec {
+    /// Size ratio DL / DS.
+    pub alpha: f64,
+    /// Content of large particles by mass, percent.
+    pub p_percent: f64,
+    /// Nominal small diameter DS.
+    pub d_small: Quantity<Length>,
+    /// Half-width of the diameter distribution, as a fraction of the nominal (paper: 12.5%).
+    pub deviation: f64,
+    /// Shape of the diameters inside D (1 +- deviation): "uniform" (in D), "mass_uniform" (the
+    /// mass-passing curve linear in D) or "normal" (sd = deviation / 2, cut at +-2 sd).
+    /// ("uniform" in scene files written before it existed.)
+    #[serde(default)]
+    pub distribution: SizeShape,
+    /// How the particle count is chosen: "table1" (Table 1's counts, scaled by box area/volume and
+    /// interpolated in P; only for the paper's alpha in 2D) or "fill" (total solid measure =
+    /// fill_fraction x box measure B^d).
+    pub count_rule: CountRule,
+    pub fill_fraction: f64,
+    /// Override the total count (0 = use the count rule).
+    #[serde(default)]
+    pub n_total: usize,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct BoxSpec {
+    /// Width B of the square (2D) / cubic (3D) box; the sample fills about B high.
+    pub width: Quantity<Length>,
+    /// Solid fraction of the random cloud generated above the bottom (sets its height).
+    pub generation_fraction: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MaterialSpec {
+    pub density: Quantity<Density>,
+    /// The contact force law: "linear" (PFC's linear model, the paper's; kn/ks from the stiffness
+    /// rule) or "hertz_mindlin" (3D only: Hertz normal force, Mindlin no-slip tangential stiffness
+    /// from young_modulus and poisson_ratio). ("linear" in scene files written before it existed.)
+    #[serde(default)]
+    pub law: LawName,
+    /// "particle": kn, ks are particle stiffnesses combined in series (PFC2D, Table 3).
+    /// "contact_modulus": kn = 4 Ec R_min, ks = kn / kn_ks_ratio (the paper's PFC3D rule).
+    pub stiffness_rule: StiffnessRuleSpec,
+    pub kn: Quantity<Stiffness>,
+    pub ks: Quantity<Stiffness>,
+    pub contact_modulus: Quantity<Pressure>,
+    pub kn_ks_ratio: f64,
+    pub wall_kn: Quantity<Stiffness>,
+    pub wall_ks: Quantity<Stiffness>,
+    /// Young's modulus of particles and walls (hertz_mindlin only).
+    #[serde(default = "young_modulus")]
+    pub young_modulus: Quantity<Pressure>,
+    /// Poisson's ratio of particles and walls (hertz_mindlin only).
+    #[serde(default = "poisson_ratio")]
+    pub poisson_ratio: f64,
+    /// 2D only: "disk" (unit-thickness disk: m = rho pi r^2, I = m r^2/2; PFC2D) or "sphere"
+    /// (sphere held in the plane: m = 4/3 rho pi r^3, I = 2/5 m r^2).
+    pub mass: MassSpec,
+}
+
+#[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum LawName {
+    #[default]
+    Linear,
+    HertzMindlin,
+}
+
+impl LawName {
+    pub fn name(self) -> &'static str {
+        match self {
+            LawName::Linear => "linear",
+            LawName::HertzMindlin => "hertz_mindlin",
+        }
+    }
+}
+
+/// Glass-like (the paper has no Hertz reading): what a hertz_mindlin scene gets unless it says.
+pub(super) fn young_modulus() -> Quantity<Pressure> {
+    Quantity::new(70.0, "GPa")
+}
+pub(super) fn poisson_ratio() -> f64 {
+    0.25
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum StiffnessRuleSpec {
+    Particle,
+    ContactModulus,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "lowercase")]
+pub enum MassSpec {
+    Disk,
+    Sphere,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct FrictionSpec {
+    pub ll: f64,
+    pub ls: f64,
+    pub ss: f64,
+    pub wall: f64,
+}
+
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DampingSpec {
+    /// PFC local non-viscous damping coefficient (Table 3: 0.7).
+    pub local: f64,
+    /// Viscous contact damping as a fraction of critical (0 = off).
+    pub viscous_ratio: f64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct IntegrationSpec {
+    /// Timestep as a fraction of the critical estimate sqrt(m_min / k_max).
+    pub dt_fraction: f64,
+    pub gravity: Quantity<Acceleration>,
+    /// Verlet skin as a fraction of the nominal small diameter.
+    pub skin_fraction: f64,
+    /// Steps between convergence checks and progress updates.
+    pub check_interval: u64,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct DepositSpec {
+    /// Settled when the mean unbalanced force ratio falls below this ...
+    pub unbalanced_tolerance: f64,
+    /// ... and at most this fraction of the particles touches nothing. 2D default 0.3: the stage
+    /// ends once the pile has formed, while small disks still rattle in the large disks' pores
+    /// (they land under the servo, which re-equilibrates to 1e-3): the same prepared state as 0.01
+    /// over 32 paired seeds at alpha 9.5 in 0.54x the steps, 0.70x at alpha 5. 3D default 0.01:
+    /// there 0.3 saved no deposit steps and cost 7 % more compression steps (README, "Where the
+    /// steps go"). (Defaults to 0 in scene files written before it existed.)
+    #[serde(default)]
+    pub max_floating_fraction: f64,
+    pub max_steps: u64,
+    /// Gravity during deposition as a multiple of integration.gravity: a number, or "auto". The
+    /// fall of near-rigid grains under local damping is the same motion on a time scale
+    /// 1/sqrt(factor), so the stage takes 1/sqrt(factor) of the steps while the grains stay rigid;
+    /// impact overlaps grow as sqrt(factor), so "auto" takes the largest factor (at most
+    /// max_gravity_factor, at least 1) whose estimated impact overlap stays at impact_overlap
+    /// ([`Scene::deposit_gravity`]). Gravity is back to integration.gravity for the compression.
+    /// (1 in scene files written before it existed.)
+    #[serde(default)]
+    pub gravity_factor: GravityFactor,
+    /// Impact overlap, fraction of the small radius, that "auto" aims at.
+    #[serde(default = "impact_overlap")]
+    pub impact_overlap: f64,
+    #[serde(default = "max_gravity_factor")]
+    pub max_gravity_factor: f64,
+}
+
+/// Serde default of the fields that were absent (= 1) in files written before them.
+pub(crate) fn one() -> f64 {
+    1.0
+}
+pub(super) fn impact_overlap() -> f64 {
+    0.05
+}
+pub(super) fn max_gravity_factor() -> f64 {
+    64.0
+}
+
+/// `deposit.gravity_factor`: a fixed multiple, or chosen from the scene's stiffness and masses.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum GravityFactor {
+    Auto,
+    Fixed(f64),
+}
+
+impl Default for GravityFactor {
+    fn default() -> Self {
+        GravityFactor::Fixed(1.0)
+    }
+}
+
+impl Serialize for GravityFactor {
+    fn serialize<S: serde::Serializer>(&self, s: S) -> std::result::Result<S::Ok, S::Error> {
+        match self {
+            GravityFactor::Auto => s.serialize_str("auto"),
+            GravityFactor::Fixed(v) => s.serialize_f64(*v),
+        }
+    }
+}
+
+impl<'de> Deserialize<'de> for GravityFactor {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        #[derive(Deserialize)]
+        #[serde(untagged)]
+        enum Raw {
+            Number(f64),
+            Int(i64),
+            Text(String),
+        }
+        match Raw::deserialize(d)? {
+            Raw::Number(v) => Ok(GravityFactor::Fixed(v)),
+            Raw::Int(v) => Ok(GravityFactor::Fixed(v as f64)),
+            Raw::Text(t) if t == "auto" => Ok(GravityFactor::Auto),
+            Raw::Text(t) => Err(serde::de::Error::custom(format!("`{t}`: expected a number or \"auto\""))),
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct CompressSpec {
+    pub target_stress: Quantity<Pressure>,
+    /// PFC servo relaxation factor: v = g (sigma0 - sigma), g = gain A / (sum k_wall dt).
+    pub servo_gain: f64,
+    pub max_wall_speed: Quantity<Velocity>,
+    /// Equilibrium: |sigma - sigma0| / sigma0 below this ...
+    pub stress_tolerance: f64,
+    /// ... and the mean unbalanced force ratio below this.
+    pub unbalanced_tolerance: f64,
+    pub max_steps: u64,
+    /// PFC's density scaling for this quasi-static stage: inertial masses x this (weights
+    /// unchanged), timestep x sqrt(this); 1 = off. (1 in scene files written before it existed.)
+    #[serde(default = "one")]
+    pub density_scale: f64,
+    /// Friction in the preparation: 0 = none (the paper: frictionless until the shear), 1-4 =
+    /// Table 2's case (0 in scene files written before it existed).
+    #[serde(default)]
+    pub friction_case: u32,
+    /// With friction_case > 0: false = friction during the whole servo stage; true = a
+    /// frictionless servo to equilibrium, then friction on and the servo to equilibrium again.
+    #[serde(default)]
+    pub friction_after_servo: bool,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct MeasureSpec {
+    /// Distance of the measurement circle / sphere from every wall, in nominal large diameters
+    /// (paper: 4).
+    pub clearance_large_diameters: f64,
+    /// A particle with fewer particle-or-wall contacts than this is a rattler (removed recursively);
+    /// 0 means d + 1.
+    pub rattler_min_contacts: u32,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct ShearSpec {
+    /// Speed of the lower half (paper: 0.005 m/s).
+    pub speed: Quantity<Velocity>,
+    /// Shear displacement run by default, as a fraction of the box side B.
+    pub displacement_fraction: f64,
+    /// Height of the shear plane as a fraction of the sample height (the box's split: 0.5).
+    pub split_fraction: f64,
+    /// Displacement between rows of shear.csv (wall forces averaged over it).
+    pub record_every: Quantity<Length>,
+    /// Warn when the inertial number (v/H) d sqrt(rho/sigma) exceeds this (quasi-static: 1e-3).
+    pub max_inertial_number: f64,
+}
+
+impl Default for ShearSpec {
+    fn default() -> Self {
+        ShearSpec {
+            speed: Quantity::new(0.005, "m/s"),
+            displacement_fraction: 0.06,
+            split_fraction: 0.5,
+            record_every: Quantity::new(0.01, "mm"),
+            max_inertial_number: 1e-3,
+        }
+    }
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[serde(deny_unknown_fields)]
+pub struct GuardSpec {
+    /// Refuse a run whose timestep exceeds this multiple of the critical estimate.
+    pub max_dt_fraction: f64,
+    /// Stop when an overlap exceeds this fraction of the smaller radius.
+    pub max_overlap_fraction: f64,
+    /// Stop when a particle moves faster than this (energy blow-up).
+    pub max_speed: Quantity<Velocity>,
+}
+
