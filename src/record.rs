@@ -77,6 +77,31 @@ pub struct Summary {
     pub version: String,
 }
 
+impl Summary {
+    /// One line: the case, what was measured, what it cost (what `bimix prepare` prints).
+    pub fn headline(&self) -> String {
+        format!(
+            "{}D alpha {} P {}%: N = {} ({} large), porosity {:.4}, Z {:.3}, ZL {:.3}, ZS {:.3}, Z_nr {:.3}, \
+             stress {:.1} kPa, {} steps in {:.1} s ({:.2e} particle-steps/s, {} threads)",
+            self.dim,
+            self.alpha,
+            self.p_percent,
+            self.n_small + self.n_large,
+            self.n_large,
+            self.porosity,
+            self.z,
+            self.zl,
+            self.zs,
+            self.z_nr,
+            self.stress_top_pa / 1e3,
+            self.steps,
+            self.wall_seconds,
+            self.particle_steps_per_second,
+            self.threads
+        )
+    }
+}
+
 /// A measured assembly, dimension-free, for output and for later stages.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Assembly {
@@ -221,6 +246,28 @@ pub struct ShearSummary {
     /// The `prepare` folder the assembly came from.
     pub prepared_from: String,
     pub version: String,
+}
+
+impl ShearSummary {
+    /// One line: the friction case, the peak, the regime, the cost (what `bimix shear` prints).
+    pub fn headline(&self) -> String {
+        format!(
+            "case {} (fLL {} fLS {} fSS {}): phi_max {:.2} deg (tau {:.1} kPa, sigma {:.1} kPa) at {:.3} mm; \
+             inertial number {:.1e}; {} steps in {:.1} s ({:.2e} particle-steps/s)",
+            self.case,
+            self.f_ll,
+            self.f_ls,
+            self.f_ss,
+            self.phi_max_deg,
+            self.tau_peak_pa / 1e3,
+            self.sigma_pa / 1e3,
+            self.displacement_at_peak_m * 1e3,
+            self.inertial_number,
+            self.steps,
+            self.wall_seconds,
+            self.particle_steps_per_second
+        )
+    }
 }
 
 #[derive(Debug)]

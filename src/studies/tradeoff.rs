@@ -17,7 +17,7 @@ use crate::export::Code;
 use crate::io::read_summary;
 use crate::plot::{Chart, Series};
 use crate::protocol::Monitor;
-use crate::scene::{units::Quantity, MassSpec, Scene};
+use crate::scene::{units::Quantity, CaseOptions, MassSpec, Scene};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -200,6 +200,48 @@ pub struct TradeoffOptions {
     pub shear_case: Option<u32>,
     pub peers: Vec<Code>,
     pub out: PathBuf,
+}
+
+/// The case the chart runs unless a scene is given: 2D alpha 2, P 50 %, B 40 mm (reduced Table 6's box).
+pub fn default_case() -> CaseOptions {
+    CaseOptions { dim: Some(2), alpha: Some(2.0), p_percent: Some(50.0), box_mm: Some(40.0), kn: None, seed: None }
+}
+
+impl TradeoffOptions {
+    /// Refuse a family the base scene does not have, or a shear case Table 2 does not have, before anything runs.
+    pub fn check(&self) -> Result<()> {
+        let known = families(&self.base);
+        for f in &self.families {
+            if !known.contains(&f.as_str()) {
+                return Err(BimixError::invalid("--families", f, &format!("one of {}", known.join(", "))));
+            }
+        }
+        if let Some(c) = self.shear_case {
+            crate::protocol::shear::table2_case(c)?;
+        }
+        Ok(())
+    }
+}
+
+/// The rows as the terminal table `bimix tradeoff` prints (one line per choice, * on the ZL Pareto front).
+pub fn table_text(rows: &[TradeoffRow]) -> String {
+    let mut s = format!("{:10} {:36} {:>9} {:>8} {:>9} {:>8} {:>9} {:>7}  pareto(ZL)\n", "family", "choice", "time (s)", "porosity", "err", "ZL", "err", "phi");
+    for r in rows {
+        s += &format!(
+            "{:10} {:36} {:9.2} {:8.4} {:9.2e} {:8.3} {:9.2e} {:7.2}  {}{}\n",
+            r.family,
+            r.label,
+            r.wall_seconds,
+            r.porosity,
+            r.err_porosity,
+            r.zl,
+            r.err_zl,
+            r.phi_max_deg,
+            if r.pareto_zl { "*" } else { "" },
+            if r.failed.is_empty() { String::new() } else { format!(" FAILED: {}", r.failed) }
+        );
+    }
+    s
 }
 
 struct Sample {

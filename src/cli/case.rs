@@ -1,0 +1,76 @@
+//! The flags that make one case (a scene from a file, the defaults of (dim, alpha, P), overrides),
+//! and what every command checks of the folders its flags name.
+
+use crate::error::{BimixError, Result};
+use crate::scene::{CaseOptions, Scene};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub(super) struct CaseArgs {
+    #[arg(long)]
+    pub(super) dim: Option<u32>,
+    /// Size ratio DL/DS.
+    #[arg(long)]
+    pub(super) alpha: Option<f64>,
+    /// Large content by mass, percent.
+    #[arg(long)]
+    pub(super) p: Option<f64>,
+    /// Box side B in mm.
+    #[arg(long = "box-mm")]
+    pub(super) box_mm: Option<f64>,
+    /// Particle normal stiffness in N/m (replaces the 3D 4 Ec R rule).
+    #[arg(long)]
+    pub(super) kn: Option<f64>,
+    #[arg(long)]
+    pub(super) seed: Option<u64>,
+}
+
+impl CaseArgs {
+    /// These flags, each missing one taken from `d`.
+    pub(super) fn or(self, d: &CaseOptions) -> CaseArgs {
+        CaseArgs {
+            dim: self.dim.or(d.dim),
+            alpha: self.alpha.or(d.alpha),
+            p: self.p.or(d.p_percent),
+            box_mm: self.box_mm.or(d.box_mm),
+            kn: self.kn.or(d.kn),
+            seed: self.seed.or(d.seed),
+        }
+    }
+
+    pub(super) fn scene(&self, file: Option<&PathBuf>) -> Result<Scene> {
+        let base = match file {
+            Some(f) => Some(crate::io::read_text(f).and_then(|t| Scene::from_toml(&t)).map_err(|e| with_flag("--scene", e))?),
+            None => None,
+        };
+        let case = CaseOptions { dim: self.dim, alpha: self.alpha, p_percent: self.p, box_mm: self.box_mm, kn: self.kn, seed: self.seed };
+        Scene::for_case(base, &case, "--")
+    }
+}
+
+/// An error about the file or folder a flag named, said with the flag.
+pub(super) fn with_flag(flag: &str, e: BimixError) -> BimixError {
+    BimixError::Input { what: format!("`{flag}`"), detail: e.to_string() }
+}
+
+/// An output folder must be a folder we can write: refuse a file (`--out /dev/null`) or an
+/// unwritable place before the run, not after it.
+pub(super) fn check_out(flag: &str, dir: &std::path::Path) -> Result<()> {
+    let not_folder = |p: &std::path::Path| with_flag(flag, BimixError::Input { what: p.display().to_string(), detail: "exists and is not a folder".into() });
+    // The folder itself, or the nearest part of its path that exists (nothing is created here).
+    let mut probe = dir.to_path_buf();
+    while !probe.exists() {
+        match probe.parent() {
+            Some(p) if !p.as_os_str().is_empty() => probe = p.to_path_buf(),
+            _ => {
+                probe = PathBuf::from(".");
+                break;
+            }
+        }
+    }
+    if !probe.is_dir() {
+        return Err(not_folder(&probe));
+    }
+    tempfile::NamedTempFile::new_in(&probe).map(drop).map_err(|e| with_flag(flag, BimixError::io(&probe, e)))
+}
+

@@ -1,0 +1,63 @@
+//! `crosscheck`: the same sweep in bimix, YADE and LIGGGHTS, judged case by case.
+
+use crate::error::Result;
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub(super) struct CrosscheckArgs {
+    #[arg(long)]
+    pub(super) dim: u32,
+    #[arg(long)]
+    pub(super) alpha: f64,
+    #[arg(long = "p", value_delimiter = ',', default_value = "0,25,50,75,100")]
+    pub(super) p_list: Vec<f64>,
+    #[arg(long = "box-mm")]
+    pub(super) box_mm: Option<f64>,
+    /// Particle normal stiffness, N/m (3D default 4e4: the peers need a constant stiffness).
+    #[arg(long)]
+    pub(super) kn: Option<f64>,
+    #[arg(long, default_value_t = 1)]
+    pub(super) seed: u64,
+    #[arg(long, default_value_t = 2)]
+    pub(super) seeds: u64,
+    /// Codes besides bimix (always run).
+    #[arg(long, value_delimiter = ',', default_value = "yade,liggghts")]
+    pub(super) codes: Vec<String>,
+    #[arg(long, default_value_t = 2)]
+    pub(super) jobs: usize,
+    #[arg(long)]
+    pub(super) out: Option<PathBuf>,
+    /// Run nothing: judge the runs recorded in DIR/crosscheck_runs.csv again (verdicts,
+    /// crosscheck.md, charts), e.g. a recorded folder under reference/crosscheck/.
+    #[arg(long)]
+    pub(super) rejudge: Option<PathBuf>,
+}
+
+impl CrosscheckArgs {
+    pub(super) fn run(self, spec: Option<crate::sweep::SweepSpec>) -> Result<()> {
+        let CrosscheckArgs { dim, alpha, codes, jobs, out, rejudge, .. } = self;
+        if let Some(dir) = rejudge {
+            let rows = crate::crosscheck::read_rows(&dir.join("crosscheck_runs.csv"))?;
+            let v = crate::crosscheck::write_judgement(&dir, &rows, &format!("{dim}D alpha {alpha}"), dim)?;
+            print!("{}", std::fs::read_to_string(dir.join("crosscheck.md")).unwrap_or_default());
+            println!("-> {} ({} comparisons)", dir.join("crosscheck.csv").display(), v.len());
+        return Ok(());
+        }
+        let list = crate::export::Code::peers(&codes, "--codes")?;
+        let spec = spec.expect("a crosscheck has a sweep spec");
+        let out = out.unwrap_or_else(|| crate::crosscheck::default_out(dim, alpha));
+        let (_, v) = crate::crosscheck::run(&spec, &out, &list, jobs)?;
+        print!("{}", std::fs::read_to_string(out.join("crosscheck.md")).unwrap_or_default());
+        let n = |k: crate::stats::Verdict| v.iter().filter(|x| x.verdict == k).count();
+        println!(
+            "-> {}, crosscheck.csv ({} comparisons: {} agree, {} differ, {} inconclusive)",
+            out.join("crosscheck.md").display(),
+            v.len(),
+            n(crate::stats::Verdict::Agree),
+            n(crate::stats::Verdict::Differ),
+            n(crate::stats::Verdict::Inconclusive)
+        );
+        Ok(())
+    }
+}
+

@@ -1,0 +1,178 @@
+//! The commands that run many cases: `sweep`, `tables`, `reproduce` (the reviewer's report) and
+//! `render`.
+
+use crate::error::{BimixError, Result};
+use std::path::PathBuf;
+
+#[derive(clap::Args)]
+pub(super) struct ReproduceArgs {
+    #[arg(long, value_enum, default_value = "reduced")]
+    pub(super) scale: crate::analysis::tables::Scale,
+    /// Seeds per point of Tables 6 and 7.
+    #[arg(long, default_value_t = 3)]
+    pub(super) seeds: u64,
+    /// A TOML plan (alphas, P grid, boxes, shear subset, Fig. 11 levels) instead of the
+    /// scale's default; --scale and --seeds are then taken from it.
+    #[arg(long)]
+    pub(super) plan: Option<PathBuf>,
+    /// Cases run at a time.
+    #[arg(long, default_value_t = 2)]
+    pub(super) jobs: usize,
+    #[arg(long, default_value = "out/report")]
+    pub(super) out: PathBuf,
+}
+
+impl ReproduceArgs {
+    pub(super) fn run(self) -> Result<()> {
+        let ReproduceArgs { scale, seeds, plan, jobs, out } = self;
+        crate::protocol::thread_pool(jobs, "--jobs")?;
+        let plan = match plan {
+            Some(path) => crate::report::ReportPlan::from_toml(&crate::io::read_text(&path)?, &path)?,
+            None => crate::report::ReportPlan::for_scale(scale, seeds),
+        };
+        let r = crate::report::reproduce(&plan, &out, jobs)?;
+        let reproduced = r.judgements.iter().filter(|j| j.verdict.starts_with("reproduced")).count();
+        println!(
+            "report: {} of {} paper thresholds reproduced inside bimix's seed interval; {:.0} s -> {}",
+            reproduced,
+            r.judgements.len(),
+            r.wall_seconds,
+            out.join("REPORT.md").display()
+        );
+        println!("        the same page with its images inline: {}", out.join("report.html").display());
+        Ok(())
+    }
+}
+
+#[derive(clap::Args)]
+pub(super) struct RenderArgs {
+    #[arg(long)]
+    pub(super) from: PathBuf,
+    /// Output stem (default: FROM/render).
+    #[arg(long)]
+    pub(super) out: Option<PathBuf>,
+}
+
+impl RenderArgs {
+    pub(super) fn run(self) -> Result<()> {
+        let RenderArgs { from, out } = self;
+        let stem = out.unwrap_or_else(|| from.join("render"));
+        crate::report::render::render(&from, &stem)?;
+        println!("-> {}.png, {}.svg", stem.display(), stem.display());
+        Ok(())
+    }
+}
+
+#[derive(clap::Args)]
+pub(super) struct SweepArgs {
+    #[arg(long)]
+    pub(super) dim: Option<u32>,
+    #[arg(long)]
+    pub(super) alpha: Option<f64>,
+    /// P values in percent, comma-separated.
+    #[arg(long = "p", value_delimiter = ',', default_value = "0,10,20,30,40,50,60,70,80,90,100")]
+    pub(super) p_list: Vec<f64>,
+    #[arg(long = "box-mm")]
+    pub(super) box_mm: Option<f64>,
+    #[arg(long)]
+    pub(super) kn: Option<f64>,
+    /// First seed.
+    #[arg(long)]
+    pub(super) seed: Option<u64>,
+    /// Seeds per P (seed, seed + 1, ...).
+    #[arg(long, default_value_t = 1)]
+    pub(super) seeds: u64,
+    #[arg(long, default_value = "out/sweep")]
+    pub(super) out: PathBuf,
+    #[arg(long)]
+    pub(super) scene: Option<PathBuf>,
+    /// List the cases (index, P, seed, folder, finished) and exit.
+    #[arg(long)]
+    pub(super) plan: bool,
+    /// Run only case K (e.g. from a Slurm array task), then exit.
+    #[arg(long = "case")]
+    pub(super) case_index: Option<usize>,
+    /// Cases run at once (each on --threads threads).
+    #[arg(long, default_value_t = 2)]
+    pub(super) jobs: usize,
+    #[arg(long, default_value_t = 1)]
+    pub(super) threads: usize,
+}
+
+impl SweepArgs {
+    pub(super) fn run(self, spec: Option<crate::sweep::SweepSpec>) -> Result<()> {
+        let SweepArgs { out, plan, case_index, jobs, threads, .. } = self;
+        let spec = spec.expect("a sweep has a sweep spec");
+        let cases = spec.cases();
+        if plan {
+            println!("index,p_percent,seed,folder,finished");
+            for c in &cases {
+                let done = spec.finished(&out, c)?.is_some();
+                println!("{},{},{},{},{}", c.index, c.p_percent, c.seed, spec.case_dir(&out, c).display(), done);
+            }
+            return Ok(());
+        }
+        if let Some(k) = case_index {
+            let c = cases.get(k).ok_or_else(|| {
+                BimixError::invalid("--case", k, &format!("the sweep has cases 0..{}", cases.len().saturating_sub(1)))
+            })?;
+            spec.claim(&out)?;
+            let m = spec.run_case(&out, c, threads)?;
+            println!("case {k}: P {}% seed {}: porosity {:.4}, ZL {:.3}", c.p_percent, c.seed, m.porosity, m.zl);
+            return Ok(());
+        }
+        let rows = spec.run(&out, jobs, threads, "sweep")?;
+        println!("{} cases -> {}", rows.len(), out.join("curves.csv").display());
+        for c in crate::sweep::curves::mean_curve(&rows) {
+            println!(
+                "P {:5.1}%: porosity {:.4} +- {:.4}, ZL {:.3} +- {:.3}, Z {:.3} ({} seeds)",
+                c.p_percent, c.porosity, c.porosity_std, c.zl, c.zl_std, c.z, c.seeds
+            );
+        }
+        Ok(())
+    }
+}
+
+#[derive(clap::Args)]
+pub(super) struct TablesArgs {
+    #[arg(long)]
+    pub(super) table: u32,
+    #[arg(long, value_enum, default_value = "reduced")]
+    pub(super) scale: crate::analysis::tables::Scale,
+    #[arg(long, default_value_t = 1)]
+    pub(super) seeds: u64,
+    /// Restrict to some of the table's alphas (comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    pub(super) alphas: Option<Vec<f64>>,
+    #[arg(long, default_value_t = 2)]
+    pub(super) jobs: usize,
+    #[arg(long)]
+    pub(super) out: Option<PathBuf>,
+}
+
+impl TablesArgs {
+    pub(super) fn run(self) -> Result<()> {
+        let TablesArgs { table, scale, seeds, alphas, jobs, out } = self;
+        let scale_name = format!("{scale:?}").to_lowercase();
+        let r = if table == 4 || table == 5 {
+            if seeds != 1 {
+                return Err(BimixError::invalid("--seeds", seeds, "Tables 4 and 5 run one assembly per case (the paper's design)"));
+            }
+            // Tables 4-6 share the 2D assemblies: Table 6's folder by default.
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("out/table6_{scale_name}")));
+            let plan = crate::analysis::tables::TablePlan::new(6, scale, 1, alphas.as_deref())?;
+            let r = crate::analysis::shear_tables::run_shear_tables(table, &plan, None, &out, jobs)?;
+            println!("-> {}", out.join(format!("table{table}.md")).display());
+            r
+        } else {
+            let out = out.unwrap_or_else(|| PathBuf::from(format!("out/table{table}_{scale_name}")));
+            let plan = crate::analysis::tables::TablePlan::new(table, scale, seeds, alphas.as_deref())?;
+            let r = crate::analysis::tables::run_table(table, &plan, &out, jobs)?;
+            println!("-> {}", out.join(format!("table{table}.md")).display());
+            r
+        };
+        println!("{}", r.markdown);
+        Ok(())
+    }
+}
+
