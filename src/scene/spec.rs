@@ -1,35 +1,47 @@
 //! The scene's sections and fields: what each means, its unit, what older files default it to.
+//! Each field's doc comment is also what `bimix scene` prints above it (`DocumentedFields`; the
+//! derive refuses an undocumented field): the one place a field is documented.
 
 use super::units::*;
+use documented::DocumentedFields;
 use serde::{Deserialize, Serialize};
 
 pub use crate::mixture::{CountRule, SizeShape};
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, DocumentedFields)]
 #[serde(deny_unknown_fields)]
 pub struct Scene {
-    /// 2 (disks) or 3 (spheres).
+    /// 2 (disks in the xy plane, gravity -y) or 3 (spheres, gravity -z).
     pub dim: u32,
-    /// Seed of the random streams (sizes, positions).
+    /// Seed of the random streams (sizes: stream 0, positions: stream 1; ChaCha8).
     pub seed: u64,
+    /// The binary mixture: size ratio, large content, sizes, how many.
     pub mixture: MixtureSpec,
+    /// The box and the cloud generated in it.
     #[serde(rename = "box")]
     pub box_: BoxSpec,
+    /// Particles and walls: density, contact law and its stiffness, mass convention.
     pub material: MaterialSpec,
     /// Friction coefficients during preparation (the paper: frictionless).
     pub friction: FrictionSpec,
+    /// Damping: PFC local damping and viscous contact damping.
     pub damping: DampingSpec,
+    /// Time integration: timestep, gravity, neighbour skin, check interval.
     pub integration: IntegrationSpec,
+    /// Stage 1, gravity deposition: when it ends, how fast it falls.
     pub deposit: DepositSpec,
+    /// Stage 2, servo compression to the target stress and equilibrium.
     pub compress: CompressSpec,
+    /// Measurement: the circle (sphere) and rattlers.
     pub measure: MeasureSpec,
+    /// The stability guard: when a run is stopped as out of its domain.
     pub guard: GuardSpec,
     /// The direct shear stage (defaults in scene files written before it existed).
     #[serde(default)]
     pub shear: ShearSpec,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, DocumentedFields)]
 #[serde(deny_unknown_fields)]
 pub struct MixtureSpec {
     /// Size ratio DL / DS.
@@ -49,13 +61,14 @@ pub struct MixtureSpec {
     /// interpolated in P; only for the paper's alpha in 2D) or "fill" (total solid measure =
     /// fill_fraction x box measure B^d).
     pub count_rule: CountRule,
+    /// Solid measure / B^d for the fill rule.
     pub fill_fraction: f64,
     /// Override the total count (0 = use the count rule).
     #[serde(default)]
     pub n_total: usize,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, DocumentedFields)]
 #[serde(deny_unknown_fields)]
 pub struct BoxSpec {
     /// Width B of the square (2D) / cubic (3D) box; the sample fills about B high.
@@ -64,9 +77,10 @@ pub struct BoxSpec {
     pub generation_fraction: f64,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, DocumentedFields)]
 #[serde(deny_unknown_fields)]
 pub struct MaterialSpec {
+    /// Particle density (Table 3: 2650 kg/m^3).
     pub density: Quantity<Density>,
     /// The contact force law: "linear" (PFC's linear model, the paper's; kn/ks from the stiffness
     /// rule) or "hertz_mindlin" (3D only: Hertz normal force, Mindlin no-slip tangential stiffness
@@ -76,13 +90,19 @@ pub struct MaterialSpec {
     /// "particle": kn, ks are particle stiffnesses combined in series (PFC2D, Table 3).
     /// "contact_modulus": kn = 4 Ec R_min, ks = kn / kn_ks_ratio (the paper's PFC3D rule).
     pub stiffness_rule: StiffnessRuleSpec,
+    /// Particle normal stiffness; Table 3 prints 1.5e7 under kN/m, read as N/m (README).
     pub kn: Quantity<Stiffness>,
+    /// Particle shear stiffness.
     pub ks: Quantity<Stiffness>,
+    /// Ec of the contact_modulus rule (paper 3D: 1e7 Pa).
     pub contact_modulus: Quantity<Pressure>,
+    /// kn / ks of the contact_modulus rule (paper: 1).
     pub kn_ks_ratio: f64,
+    /// Wall normal stiffness (Table 3: 1.3e9), in series with the particle's.
     pub wall_kn: Quantity<Stiffness>,
+    /// Wall shear stiffness.
     pub wall_ks: Quantity<Stiffness>,
-    /// Young's modulus of particles and walls (hertz_mindlin only).
+    /// Young's modulus of particles and walls (hertz_mindlin only; default glass-like 70 GPa).
     #[serde(default = "young_modulus")]
     pub young_modulus: Quantity<Pressure>,
     /// Poisson's ratio of particles and walls (hertz_mindlin only).
@@ -132,29 +152,35 @@ pub enum MassSpec {
     Sphere,
 }
 
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, DocumentedFields)]
 #[serde(deny_unknown_fields)]
 pub struct FrictionSpec {
+    /// Friction coefficient of large-large contacts during preparation (paper: 0).
     pub ll: f64,
+    /// Friction coefficient of large-small contacts during preparation (paper: 0).
     pub ls: f64,
+    /// Friction coefficient of small-small contacts during preparation (paper: 0).
     pub ss: f64,
+    /// Friction coefficient of particle-wall contacts (Table 3: 0).
     pub wall: f64,
 }
 
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, DocumentedFields)]
 #[serde(deny_unknown_fields)]
 pub struct DampingSpec {
     /// PFC local non-viscous damping coefficient (Table 3: 0.7).
     pub local: f64,
-    /// Viscous contact damping as a fraction of critical (0 = off).
+    /// Viscous contact damping as a fraction of critical (0 = off); hertz_mindlin: beta of
+    /// gamma = 2 sqrt(5/6) beta sqrt(m* S) (LIGGGHTS' form, beta = -ln e / sqrt(ln^2 e + pi^2)).
     pub viscous_ratio: f64,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, DocumentedFields)]
 #[serde(deny_unknown_fields)]
 pub struct IntegrationSpec {
     /// Timestep as a fraction of the critical estimate sqrt(m_min / k_max).
     pub dt_fraction: f64,
+    /// Gravitational acceleration (-y in 2D, -z in 3D); the deposition multiplies it by deposit.gravity_factor.
     pub gravity: Quantity<Acceleration>,
     /// Verlet skin as a fraction of the nominal small diameter.
     pub skin_fraction: f64,
@@ -162,7 +188,7 @@ pub struct IntegrationSpec {
     pub check_interval: u64,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, DocumentedFields)]
 #[serde(deny_unknown_fields)]
 pub struct DepositSpec {
     /// Settled when the mean unbalanced force ratio falls below this ...
@@ -175,6 +201,7 @@ pub struct DepositSpec {
     /// steps go"). (Defaults to 0 in scene files written before it existed.)
     #[serde(default)]
     pub max_floating_fraction: f64,
+    /// Step budget of the deposition; past it the stage stops with what it reached.
     pub max_steps: u64,
     /// Gravity during deposition as a multiple of integration.gravity: a number, or "auto". The
     /// fall of near-rigid grains under local damping is the same motion on a time scale
@@ -188,6 +215,7 @@ pub struct DepositSpec {
     /// Impact overlap, fraction of the small radius, that "auto" aims at.
     #[serde(default = "impact_overlap")]
     pub impact_overlap: f64,
+    /// "auto": never more than this.
     #[serde(default = "max_gravity_factor")]
     pub max_gravity_factor: f64,
 }
@@ -243,17 +271,20 @@ impl<'de> Deserialize<'de> for GravityFactor {
     }
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, DocumentedFields)]
 #[serde(deny_unknown_fields)]
 pub struct CompressSpec {
+    /// Stress the top-wall servo holds (paper: 100 kPa).
     pub target_stress: Quantity<Pressure>,
     /// PFC servo relaxation factor: v = g (sigma0 - sigma), g = gain A / (sum k_wall dt).
     pub servo_gain: f64,
+    /// Servo speed limit.
     pub max_wall_speed: Quantity<Velocity>,
     /// Equilibrium: |sigma - sigma0| / sigma0 below this ...
     pub stress_tolerance: f64,
     /// ... and the mean unbalanced force ratio below this.
     pub unbalanced_tolerance: f64,
+    /// Step budget of the compression; past it the stage stops with what it reached.
     pub max_steps: u64,
     /// PFC's density scaling for this quasi-static stage: inertial masses x this (weights
     /// unchanged), timestep x sqrt(this); 1 = off. (1 in scene files written before it existed.)
@@ -269,7 +300,7 @@ pub struct CompressSpec {
     pub friction_after_servo: bool,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, DocumentedFields)]
 #[serde(deny_unknown_fields)]
 pub struct MeasureSpec {
     /// Distance of the measurement circle / sphere from every wall, in nominal large diameters
@@ -280,12 +311,12 @@ pub struct MeasureSpec {
     pub rattler_min_contacts: u32,
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, DocumentedFields)]
 #[serde(deny_unknown_fields)]
 pub struct ShearSpec {
     /// Speed of the lower half (paper: 0.005 m/s).
     pub speed: Quantity<Velocity>,
-    /// Shear displacement run by default, as a fraction of the box side B.
+    /// Shear displacement run by default, as a fraction of the box side B (--displacement-mm overrides).
     pub displacement_fraction: f64,
     /// Height of the shear plane as a fraction of the sample height (the box's split: 0.5).
     pub split_fraction: f64,
@@ -307,7 +338,7 @@ impl Default for ShearSpec {
     }
 }
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq, DocumentedFields)]
 #[serde(deny_unknown_fields)]
 pub struct GuardSpec {
     /// Refuse a run whose timestep exceeds this multiple of the critical estimate.
