@@ -285,7 +285,7 @@ fn liggghts_reads_back_what_bimix_exported() {
         let rho = spec.density;
         for (a, r) in atoms.iter().zip(&rows) {
             assert_eq!(a[0] as usize, r.id + 1, "ids are bimix's + 1");
-            let large = r.kind == "large";
+            let large = r.kind == bimix::model::Kind::Large;
             assert_eq!(a[1] as u32, if large { 2 } else { 1 }, "type of {}", r.id);
             assert_eq!(a[2], r.radius, "radius of {}", r.id);
             let m = if dim == 2 { rho * std::f64::consts::PI * r.radius.powi(2) } else { rho * 4.0 / 3.0 * std::f64::consts::PI * r.radius.powi(3) };

@@ -12,7 +12,7 @@ use std::path::Path;
 
 /// Per-atom density that gives LIGGGHTS (which in 2D takes m = rho pi r^2) the scene's mass.
 fn density_for(spec: &ExportSpec, r: f64) -> f64 {
-    if spec.dim == 2 && spec.mass == "sphere" {
+    if spec.dim == 2 && spec.mass == crate::model::MassConvention::Sphere {
         spec.density * 4.0 / 3.0 * r
     } else {
         spec.density

@@ -16,7 +16,7 @@ use crate::io::write_atomic;
 use crate::model::{Law, StiffnessRule};
 use crate::protocol::build::build;
 use crate::record::Assembly;
-use crate::scene::{MassSpec, Scene};
+use crate::scene::{MassConvention, Scene};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -70,7 +70,7 @@ pub struct ExportSpec {
     pub alpha: f64,
     pub p_percent: f64,
     /// "disk" (m = rho pi r^2, I = m r^2 / 2) or "sphere" (m = 4/3 rho pi r^3, I = 2/5 m r^2).
-    pub mass: String,
+    pub mass: MassConvention,
     pub density: f64,
     /// Magnitude; gravity points along -y (2D) or -z (3D).
     pub gravity: f64,
@@ -148,10 +148,7 @@ impl ExportSpec {
             seed: s.seed,
             alpha: s.mixture.alpha,
             p_percent: s.mixture.p_percent,
-            mass: match s.material.mass {
-                MassSpec::Disk => "disk".into(),
-                MassSpec::Sphere => "sphere".into(),
-            },
+            mass: s.material.mass,
             density: s.material.density.value(),
             gravity: s.integration.gravity.value(),
             dt: sim.dt,

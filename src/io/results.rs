@@ -19,7 +19,7 @@ use std::path::Path;
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ParticleRow {
     pub id: usize,
-    pub kind: String,
+    pub kind: Kind,
     pub radius: f64,
     pub x: f64,
     pub y: f64,
@@ -31,7 +31,7 @@ pub struct ParticleRow {
 struct ContactRow {
     i: usize,
     j: usize,
-    kind: String,
+    kind: ContactType,
     overlap: f64,
     #[serde(rename = "fn")]
     fn_: f64,
@@ -55,7 +55,7 @@ pub fn particle_rows(a: &Assembly) -> Vec<ParticleRow> {
     (0..a.pos.len())
         .map(|i| ParticleRow {
             id: i,
-            kind: a.kind[i].name().into(),
+            kind: a.kind[i],
             radius: a.radius[i],
             x: a.pos[i][0],
             y: a.pos[i][1],
@@ -73,7 +73,7 @@ pub fn write_prepared(dir: &Path, p: &Prepared) -> Result<()> {
     let contacts = a.contacts.iter().map(|c| ContactRow {
         i: c.i,
         j: c.j,
-        kind: c.kind.name().into(),
+        kind: c.kind,
         overlap: c.overlap,
         fn_: c.fn_,
         ft: c.ft,
@@ -95,9 +95,6 @@ pub fn read_particles(path: &Path) -> Result<Vec<ParticleRow>> {
     let mut out = Vec::new();
     for (line, row) in r.deserialize::<ParticleRow>().enumerate() {
         let row = row.map_err(|e| input_err(path, format!("row {}: {e}", line + 1)))?;
-        if Kind::parse(&row.kind).is_none() {
-            return Err(input_err(path, format!("row {}: kind `{}` is neither small nor large", line + 1, row.kind)));
-        }
         if !(row.radius.is_finite() && row.radius > 0.0) {
             return Err(input_err(path, format!("row {}: radius {} is not positive", line + 1, row.radius)));
         }
@@ -115,14 +112,7 @@ pub fn read_contacts(path: &Path) -> Result<Vec<ContactRecord>> {
     let mut out = Vec::new();
     for (line, row) in r.deserialize::<ContactRow>().enumerate() {
         let row = row.map_err(|e| input_err(path, format!("row {}: {e}", line + 1)))?;
-        let kind = match row.kind.as_str() {
-            "LL" => ContactType::LL,
-            "LS" => ContactType::LS,
-            "SS" => ContactType::SS,
-            "PW" => ContactType::PW,
-            k => return Err(input_err(path, format!("row {}: contact kind `{k}` unknown", line + 1))),
-        };
-        out.push(ContactRecord { i: row.i, j: row.j, kind, overlap: row.overlap, fn_: row.fn_, ft: row.ft });
+        out.push(ContactRecord { i: row.i, j: row.j, kind: row.kind, overlap: row.overlap, fn_: row.fn_, ft: row.ft });
     }
     Ok(out)
 }

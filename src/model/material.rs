@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 /// Small or large: the two populations of a binary mixture.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
 #[repr(u8)]
 pub enum Kind {
     Small = 0,
@@ -20,17 +21,10 @@ impl Kind {
             Kind::Large => "large",
         }
     }
-    pub fn parse(s: &str) -> Option<Kind> {
-        match s {
-            "small" => Some(Kind::Small),
-            "large" => Some(Kind::Large),
-            _ => None,
-        }
-    }
 }
 
-/// The contact types whose friction Table 2 sets separately.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+/// The contact types whose friction Table 2 sets separately (spelled LL, LS, SS, PW in files).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub enum ContactType {
     SS,
     LS,

@@ -117,7 +117,7 @@ pub fn simulation_from_rows<D: Dim>(s: &Scene, rows: &[crate::io::ParticleRow], 
         if D::D == 3 && r.z.is_none() {
             return Err(BimixError::Input { what: "particles.csv".into(), detail: format!("row {} has no z", r.id) });
         }
-        p.push(Kind::parse(&r.kind).expect("checked by read_particles"), r.radius, D::from_slice(&c), s.material.density.value(), conv);
+        p.push(r.kind, r.radius, D::from_slice(&c), s.material.density.value(), conv);
     }
     let walls = box_walls::<D>(width, height);
     let skin = s.integration.skin_fraction * s.mixture.d_small.value();
@@ -204,7 +204,7 @@ pub fn dump_to_particles(dump: &Path, csv_path: &Path, dim: u32, large_type: i64
         }
         rows.push(crate::io::ParticleRow {
             id: f[0] as usize - 1,
-            kind: if f[1] as i64 == large_type { "large".into() } else { "small".into() },
+            kind: if f[1] as i64 == large_type { Kind::Large } else { Kind::Small },
             radius: f[2],
             x: f[3],
             y: f[4],

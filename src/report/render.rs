@@ -52,7 +52,7 @@ impl Picture {
         let disks = rows
             .iter()
             .map(|p| {
-                let large = p.kind == "large";
+                let large = p.kind == crate::model::Kind::Large;
                 match (scene.dim, p.z) {
                     (3, Some(z)) => {
                         let d = p.y - cut;

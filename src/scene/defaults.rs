@@ -50,7 +50,7 @@ impl Scene {
                 wall_ks: Quantity::new(1.3e9, "N/m"),
                 young_modulus: young_modulus(),
                 poisson_ratio: poisson_ratio(),
-                mass: if three { MassSpec::Sphere } else { MassSpec::Disk },
+                mass: if three { MassConvention::Sphere } else { MassConvention::Disk },
             },
             friction: FrictionSpec { ll: 0.0, ls: 0.0, ss: 0.0, wall: 0.0 },
             damping: DampingSpec { local: 0.7, viscous_ratio: 0.0 },

@@ -2,7 +2,7 @@
 //! table, viscous damping), the 2D mass convention and the mixture's counts, as every stage and
 //! study builds them.
 
-use super::{LawName, MassSpec, Scene, StiffnessRuleSpec};
+use super::{LawName, Scene, StiffnessRuleSpec};
 use crate::error::{BimixError, Result};
 use crate::mixture::{mean_measure_of, table1, CountRule, MixturePlan};
 use crate::model::{ContactModel, FrictionTable, HertzMindlin, Law, MassConvention, StiffnessRule};
@@ -34,10 +34,7 @@ impl Scene {
     }
 
     pub fn mass_convention(&self) -> MassConvention {
-        match self.material.mass {
-            MassSpec::Disk => MassConvention::Disk,
-            MassSpec::Sphere => MassConvention::Sphere,
-        }
+        self.material.mass
     }
 
     /// The mixture's counts from the count rule and the mass fraction P.

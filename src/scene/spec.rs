@@ -7,6 +7,7 @@ use documented::DocumentedFields;
 use serde::{Deserialize, Serialize};
 
 pub use crate::mixture::{CountRule, SizeShape};
+pub use crate::model::MassConvention;
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq, DocumentedFields)]
 #[serde(deny_unknown_fields)]
@@ -110,7 +111,7 @@ pub struct MaterialSpec {
     pub poisson_ratio: f64,
     /// 2D only: "disk" (unit-thickness disk: m = rho pi r^2, I = m r^2/2; PFC2D) or "sphere"
     /// (sphere held in the plane: m = 4/3 rho pi r^3, I = 2/5 m r^2).
-    pub mass: MassSpec,
+    pub mass: MassConvention,
 }
 
 #[derive(Clone, Copy, Debug, Default, Serialize, Deserialize, PartialEq, Eq)]
@@ -143,13 +144,6 @@ pub(super) fn poisson_ratio() -> f64 {
 pub enum StiffnessRuleSpec {
     Particle,
     ContactModulus,
-}
-
-#[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, Eq)]
-#[serde(rename_all = "lowercase")]
-pub enum MassSpec {
-    Disk,
-    Sphere,
 }
 
 #[derive(Clone, Copy, Debug, Serialize, Deserialize, PartialEq, DocumentedFields)]

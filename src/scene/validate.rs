@@ -107,7 +107,7 @@ impl Scene {
                 "Hertz's law is the contact of two spheres; disks (a cylinder's line contact) have no Hertz law: use dim = 3, or \"linear\"",
             ));
         }
-        if self.dim == 3 && mt.mass == MassSpec::Disk {
+        if self.dim == 3 && mt.mass == MassConvention::Disk {
             return Err(bad("material.mass", "disk", "3D particles are spheres; use \"sphere\""));
         }
         for (f, v) in [

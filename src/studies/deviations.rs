@@ -23,7 +23,7 @@ use crate::measure::recount::Packing;
 use crate::model::Kind;
 use crate::paper;
 use crate::protocol::Silent;
-use crate::scene::{units::Quantity, MassSpec, Scene};
+use crate::scene::{units::Quantity, MassConvention, Scene};
 use crate::stats::mean_std;
 use crate::sweep::curves::zl_levels;
 use crate::sweep::{run_sweeps, SweepSpec};
@@ -121,7 +121,7 @@ pub fn run_readings() -> Vec<RunReading> {
         r("size_normal", "12.5 % as the bounds of a normal of sd 6.25 % cut at +-2 sd", Scope::All, None, |s| {
             s.mixture.distribution = crate::scene::SizeShape::Normal
         }),
-        r("mass_sphere", "2D mass of a sphere held in the plane instead of a unit-thickness disk", Scope::TwoDAlphaOne, Some(2), |s| s.material.mass = MassSpec::Sphere),
+        r("mass_sphere", "2D mass of a sphere held in the plane instead of a unit-thickness disk", Scope::TwoDAlphaOne, Some(2), |s| s.material.mass = MassConvention::Sphere),
         r("box_table1", "Table 1's boxes (alpha 1: 50 mm, alpha 2: 100 mm), circle 4 DL from the walls", Scope::Table1Boxes, None, |_| {}),
     ]
 }
@@ -166,7 +166,7 @@ struct Counted {
 /// Count the finished case in `dir` whose summary is `sum` under every count reading.
 fn count_case(dir: &Path, sum: &Summary) -> Result<Counted> {
     let rows = read_particles(&dir.join("particles.csv"))?;
-    let kind: Vec<Kind> = rows.iter().map(|r| Kind::parse(&r.kind).expect("checked on read")).collect();
+    let kind: Vec<Kind> = rows.iter().map(|r| r.kind).collect();
     let radius: Vec<f64> = rows.iter().map(|r| r.radius).collect();
     let pos: Vec<[f64; 3]> = rows.iter().map(|r| [r.x, r.y, r.z.unwrap_or(0.0)]).collect();
     let dim = sum.dim as usize;

@@ -17,7 +17,7 @@ use crate::export::Code;
 use crate::io::read_summary;
 use crate::plot::{Chart, Series};
 use crate::protocol::Monitor;
-use crate::scene::{units::Quantity, CaseOptions, MassSpec, Scene};
+use crate::scene::{units::Quantity, CaseOptions, MassConvention, Scene};
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
@@ -155,9 +155,9 @@ fn grid(base: &Scene) -> Vec<Variant> {
                 v.push(variant(TABLE1_BOX, format!("B {mm} mm (Table 1)"), move |s| s.box_.width = Quantity::new(mm, "mm")));
             }
         }
-        v.push(variant("mass", "sphere-in-plane mass", |s| s.material.mass = MassSpec::Sphere));
+        v.push(variant("mass", "sphere-in-plane mass", |s| s.material.mass = MassConvention::Sphere));
     } else {
-        v.push(variant("mass", "disk-like mass", |s| s.material.mass = MassSpec::Disk));
+        v.push(variant("mass", "disk-like mass", |s| s.material.mass = MassConvention::Disk));
     }
     let mut two = variant("threads", "2 threads", |_| {});
     two.threads = 2;
