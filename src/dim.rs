@@ -282,3 +282,22 @@ mod tests {
         assert_relative_eq!(v2.y, v3.y);
     }
 }
+
+/// Run `$body` with the type `$D` bound to the dimension `$dim` names: D2 for 2, D3 otherwise
+/// (a scene's validation refuses any other number). The one place a runtime `dim` becomes a type.
+#[macro_export]
+macro_rules! with_dim {
+    ($dim:expr, $D:ident => $body:expr) => {
+        match $dim {
+            2 => {
+                type $D = $crate::dim::D2;
+                $body
+            }
+            _ => {
+                type $D = $crate::dim::D3;
+                $body
+            }
+        }
+    };
+}
+

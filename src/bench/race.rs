@@ -10,7 +10,7 @@
 
 use super::{bench_scene, rate};
 use crate::crosscheck::peers;
-use crate::dim::{Dim, D2, D3};
+use crate::dim::Dim;
 use crate::error::{BimixError, Result};
 use crate::export::{export_prepared_for_race, Code};
 use crate::protocol::{load::load_prepared, Monitor};
@@ -147,10 +147,7 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
         }
         if o.threads.iter().any(|&t| !have(&rows, &rs.name, "bimix", t)) {
             rows.retain(|r| !(r.scene == rs.name && r.code == "bimix"));
-            let new = match rs.dim {
-                2 => run_bimix::<D2>(&dir, &rs.name, o.steps, &o.threads)?,
-                _ => run_bimix::<D3>(&dir, &rs.name, o.steps, &o.threads)?,
-            };
+            let new = crate::with_dim!(rs.dim, D => run_bimix::<D>(&dir, &rs.name, o.steps, &o.threads)?);
             rows.extend(new);
             save(&mut rows)?;
         }

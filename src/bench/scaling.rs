@@ -13,7 +13,7 @@
 
 use super::race::{settled_scene, RaceScene};
 use super::rate;
-use crate::dim::{Dim, D2, D3};
+use crate::dim::Dim;
 use crate::error::Result;
 use crate::io::{read_particles, read_summary, ParticleRow};
 use crate::protocol::load::{load_scene, simulation_from_rows};
@@ -117,10 +117,7 @@ where
 }
 
 fn time_one(dir: &Path, study: &str, k: usize, threads: usize) -> Result<ScalingRow> {
-    match load_scene(dir)?.dim {
-        2 => time_tiled::<D2>(dir, study, k, threads),
-        _ => time_tiled::<D3>(dir, study, k, threads),
-    }
+    crate::with_dim!(load_scene(dir)?.dim, D => time_tiled::<D>(dir, study, k, threads))
 }
 
 /// Both studies on `threads` threads; rows also go to OUT/scaling.csv, charts beside it. The

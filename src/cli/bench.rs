@@ -2,7 +2,6 @@
 
 use super::progress::with_progress;
 use crate::error::{BimixError, Result};
-use crate::dim::{D2, D3};
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -75,19 +74,11 @@ impl BenchArgs {
         }
         let rows = if let Some(dir) = from {
             let s = crate::protocol::load::load_scene(&dir)?;
-            if s.dim == 2 {
-                bench_sim::<D2>(&crate::protocol::load::load_prepared(&dir)?.1, steps, uniform_grid)?
-            } else {
-                bench_sim::<D3>(&crate::protocol::load::load_prepared(&dir)?.1, steps, uniform_grid)?
-            }
+            crate::with_dim!(s.dim, D => bench_sim::<D>(&crate::protocol::load::load_prepared(&dir)?.1, steps, uniform_grid)?)
         } else {
             let s = crate::bench::bench_scene(dim, alpha, n)?;
             eprintln!("settling a {dim}D packing of ~{n} particles (alpha {alpha}) ...");
-            if dim == 2 {
-                bench_sim::<D2>(&crate::bench::settled::<D2>(&s)?, steps, uniform_grid)?
-            } else {
-                bench_sim::<D3>(&crate::bench::settled::<D3>(&s)?, steps, uniform_grid)?
-            }
+            crate::with_dim!(dim, D => bench_sim::<D>(&crate::bench::settled::<D>(&s)?, steps, uniform_grid)?)
         };
         if let Some(o) = out {
             crate::io::write_atomic(&o, serde_json::to_string_pretty(&rows).unwrap().as_bytes())?;

@@ -8,7 +8,7 @@
 
 pub mod liggghts;
 
-use crate::dim::{Dim, D2, D3};
+use crate::dim::Dim;
 use crate::engine::Simulation;
 use crate::error::{BimixError, Result};
 use crate::io::results::particle_rows;
@@ -190,10 +190,7 @@ impl ExportSpec {
 
 /// Write the generated (not yet deposited) scene for `code` into `out`.
 pub fn export_scene(s: &Scene, code: Code, out: &Path) -> Result<ExportSpec> {
-    match s.dim {
-        2 => export_in::<D2>(s, code, out),
-        _ => export_in::<D3>(s, code, out),
-    }
+    crate::with_dim!(s.dim, D => export_in::<D>(s, code, out))
 }
 
 /// Write a prepared assembly (a `prepare` output folder: scene.toml, particles.csv, summary.json)
@@ -212,16 +209,10 @@ pub fn export_prepared_for_race(dir: &Path, code: Code, out: &Path) -> Result<Ex
 
 fn export_prepared_as(dir: &Path, code: Code, out: &Path, race: bool) -> Result<ExportSpec> {
     let s = crate::protocol::load::load_scene(dir)?;
-    match s.dim {
-        2 => {
-            let (s, sim) = crate::protocol::load::load_prepared::<D2>(dir)?;
-            write_export(&s, &sim, code, out, true, race)
-        }
-        _ => {
-            let (s, sim) = crate::protocol::load::load_prepared::<D3>(dir)?;
-            write_export(&s, &sim, code, out, true, race)
-        }
-    }
+    crate::with_dim!(s.dim, D => {
+        let (s, sim) = crate::protocol::load::load_prepared::<D>(dir)?;
+        write_export(&s, &sim, code, out, true, race)
+    })
 }
 
 fn export_in<D: Dim>(s: &Scene, code: Code, out: &Path) -> Result<ExportSpec> {

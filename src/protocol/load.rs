@@ -166,10 +166,7 @@ pub fn measure_peer(dir: &Path) -> Result<crate::record::Summary> {
         let lt = run.large_type.unwrap_or(2.0) as i64;
         dump_to_particles(&dir.join("atoms.dump"), &dir.join("particles.csv"), s.dim, lt)?;
     }
-    match s.dim {
-        2 => measure_peer_in::<crate::dim::D2>(dir, &run),
-        _ => measure_peer_in::<crate::dim::D3>(dir, &run),
-    }
+    crate::with_dim!(s.dim, D => measure_peer_in::<D>(dir, &run))
 }
 
 fn measure_peer_in<D: Dim>(dir: &Path, run: &PeerRun) -> Result<crate::record::Summary> {

@@ -4,7 +4,7 @@ use super::build::{build, TOP};
 use super::compress::{compress, top_area};
 use super::deposit::deposit;
 use super::Monitor;
-use crate::dim::{Dim, Linear, D2, D3};
+use crate::dim::{Dim, Linear};
 use crate::engine::Simulation;
 use crate::record::{Assembly, Prepared, Summary};
 use crate::error::{BimixError, Result};
@@ -25,10 +25,7 @@ pub fn prepare(scene: &Scene, threads: usize, monitor: &dyn Monitor) -> Result<P
 pub fn prepare_on_current_pool(scene: &Scene, monitor: &dyn Monitor) -> Result<Prepared> {
     scene.validate()?;
     let used = rayon::current_num_threads();
-    match scene.dim {
-        2 => prepare_in::<D2>(scene, used, monitor),
-        _ => prepare_in::<D3>(scene, used, monitor),
-    }
+    crate::with_dim!(scene.dim, D => prepare_in::<D>(scene, used, monitor))
 }
 
 fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Result<Prepared> {

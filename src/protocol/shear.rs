@@ -263,10 +263,7 @@ pub fn shear_prepared_on_current_pool(dir: &Path, case: u32, displacement: Optio
     let friction = table2_case(case)?;
     let s = super::load::load_scene(dir)?;
     let used = rayon::current_num_threads();
-    match s.dim {
-        2 => shear_in::<crate::dim::D2>(dir, case, friction, displacement, used, monitor),
-        _ => shear_in::<crate::dim::D3>(dir, case, friction, displacement, used, monitor),
-    }
+    crate::with_dim!(s.dim, D => shear_in::<D>(dir, case, friction, displacement, used, monitor))
 }
 
 fn shear_in<D: Dim>(
