@@ -4,6 +4,7 @@ use crate::dim::{Dim, Linear};
 use crate::engine::{Guard, Particles, Simulation, Wall};
 use crate::error::Result;
 use crate::mixture::random_cloud;
+use crate::model::Kind;
 use crate::scene::Scene;
 
 /// Wall indices of the box, as written in contacts.csv (`j` of `PW` rows).
@@ -50,14 +51,21 @@ pub fn build<D: Dim>(s: &Scene) -> Result<Simulation<D>> {
         k
     };
     order.sort_by_cached_key(|&i| (key(i), i));
+    let r_max = radii.iter().cloned().fold(0.0, f64::max);
+    simulation_for::<D>(s, order.iter().map(|&i| (sizes[i].0, sizes[i].1, pos[i])), width, height + r_max)
+}
+
+/// The scene's simulation of these particles (kind, radius, position) in a box `width` wide with
+/// its top wall at `top`: the scene's model, gravity, damping, guard and timestep. What a generated
+/// cloud (`build`) and a prepared folder read back (`load`) both start from.
+pub fn simulation_for<D: Dim>(s: &Scene, particles: impl IntoIterator<Item = (Kind, f64, D::Vec)>, width: f64, top: f64) -> Result<Simulation<D>> {
     let conv = s.mass_convention();
     let mut p = Particles::<D>::new();
-    for &i in &order {
-        p.push(sizes[i].0, sizes[i].1, pos[i], s.material.density.value(), conv);
+    for (kind, radius, x) in particles {
+        p.push(kind, radius, x, s.material.density.value(), conv);
     }
-    let r_max = radii.iter().cloned().fold(0.0, f64::max);
-    let walls = box_walls::<D>(width, height + r_max);
-    let skin = s.integration.skin_fraction * plan.d_small;
+    let walls = box_walls::<D>(width, top);
+    let skin = s.integration.skin_fraction * s.mixture.d_small.value();
     let mut sim = Simulation::new(p, walls, s.contact_model(), skin);
     sim.gravity = D::unit(D::D - 1) * -s.integration.gravity.value();
     sim.local_damping = s.damping.local;

@@ -1,10 +1,10 @@
 //! Rebuild a simulation from a `prepare` output folder (scene.toml + particles.csv + summary.json):
 //! the starting point of later stages (shear, export, benchmarks).
 
-use super::build::{box_walls, guard, TOP};
+use super::build::TOP;
 use super::compress::top_area;
 use crate::dim::Dim;
-use crate::engine::{Particles, Servo, Simulation};
+use crate::engine::{Servo, Simulation};
 use crate::error::{BimixError, Result};
 use crate::io::{read_particles, read_summary};
 use crate::model::Kind;
@@ -110,22 +110,11 @@ fn check_rows(path: &Path, s: &Scene, rows: &[crate::io::ParticleRow], height: f
 /// The particles `rows` in a box `width` wide (square in 3D) with its top wall at `height`, with
 /// the scene's model and the servo holding its target stress.
 pub fn simulation_from_rows<D: Dim>(s: &Scene, rows: &[crate::io::ParticleRow], width: f64, height: f64) -> Result<Simulation<D>> {
-    let conv = s.mass_convention();
-    let mut p = Particles::<D>::new();
-    for r in rows {
-        let c = [r.x, r.y, r.z.unwrap_or(0.0)];
-        if D::D == 3 && r.z.is_none() {
-            return Err(BimixError::Input { what: "particles.csv".into(), detail: format!("row {} has no z", r.id) });
-        }
-        p.push(r.kind, r.radius, D::from_slice(&c), s.material.density.value(), conv);
+    if let Some(r) = rows.iter().find(|r| D::D == 3 && r.z.is_none()) {
+        return Err(BimixError::Input { what: "particles.csv".into(), detail: format!("row {} has no z", r.id) });
     }
-    let walls = box_walls::<D>(width, height);
-    let skin = s.integration.skin_fraction * s.mixture.d_small.value();
-    let mut sim = Simulation::new(p, walls, s.contact_model(), skin);
-    sim.gravity = D::unit(D::D - 1) * -s.integration.gravity.value();
-    sim.local_damping = s.damping.local;
-    sim.guard = guard(s);
-    sim.set_timestep_fraction(s.integration.dt_fraction)?;
+    let particles = rows.iter().map(|r| (r.kind, r.radius, D::from_slice(&[r.x, r.y, r.z.unwrap_or(0.0)])));
+    let mut sim = super::build::simulation_for::<D>(s, particles, width, height)?;
     sim.servo = Some(Servo {
         wall: TOP,
         target: s.compress.target_stress.value(),
