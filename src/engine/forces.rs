@@ -82,7 +82,7 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
     nl: &mut NeighbourList<D>,
     model: &ContactModel,
     dt: f64,
-    out: SlotsMut<'_, D>,
+    mut out: SlotsMut<'_, D>,
 ) -> OverlapPeak {
     let np = nl.pairs.len();
     assert!(out.f.len() == np && out.t.len() == if L::TANGENTIAL { np } else { 0 }, "pair slots of another length");
@@ -133,11 +133,27 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
     };
     if L::TANGENTIAL {
         nl.shear.resize(np, D::Vec::ZERO);
+    }
+    over_slots::<D, L>(&mut out, &mut nl.shear, 1, compute)
+}
+
+/// The one parallel driver of both passes: `compute(k, shear, force, torques, peak)` for every
+/// slot k, in fixed chunks (candidate order inside each), the peaks reduced deterministically.
+/// A law without torques gets scratch shear and torque cells (its slots hold forces only).
+/// `min_chunks`: chunks per task at the least (the walls' few candidates share a task).
+fn over_slots<D: Dim, L: ContactLaw<D>>(
+    out: &mut SlotsMut<'_, D>,
+    shear: &mut [D::Vec],
+    min_chunks: usize,
+    compute: impl Fn(usize, &mut D::Vec, &mut D::Vec, &mut (D::Spin, D::Spin), &mut OverlapPeak) + Sync,
+) -> OverlapPeak {
+    if L::TANGENTIAL {
         out.f
             .par_chunks_mut(CHUNK)
             .zip(out.t.par_chunks_mut(CHUNK))
-            .zip(nl.shear.par_chunks_mut(CHUNK))
+            .zip(shear.par_chunks_mut(CHUNK))
             .enumerate()
+            .with_min_len(min_chunks)
             .map(|(c, ((fs, ts), shears))| {
                 let mut peak = OverlapPeak::default();
                 for m in 0..fs.len() {
@@ -150,6 +166,7 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
         out.f
             .par_chunks_mut(CHUNK)
             .enumerate()
+            .with_min_len(min_chunks)
             .map(|(c, fs)| {
                 let mut peak = OverlapPeak::default();
                 let (mut sh, mut t) = (D::Vec::ZERO, (D::Spin::ZERO, D::Spin::ZERO));
@@ -229,7 +246,7 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
     walls: &mut [Wall<D>],
     model: &ContactModel,
     dt: f64,
-    out: SlotsMut<'_, D>,
+    mut out: SlotsMut<'_, D>,
 ) -> OverlapPeak {
     let nw = nl.wall_pairs.len();
     assert!(out.f.len() == nw && out.t.len() == if L::TANGENTIAL { nw } else { 0 }, "wall slots of another length");
@@ -240,17 +257,15 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
     let mu = model.friction.get(ContactType::PW);
     let wp = &nl.wall_pairs;
     let walls_ro: &[Wall<D>] = walls;
-    let compute = |k: usize, shear: Option<&mut D::Vec>, f: &mut D::Vec, t: Option<&mut (D::Spin, D::Spin)>, peak: &mut OverlapPeak| {
+    let compute = |k: usize, shear: &mut D::Vec, f: &mut D::Vec, t: &mut (D::Spin, D::Spin), peak: &mut OverlapPeak| {
         let (i, w) = (wp[k].0 as usize, wp[k].1 as usize);
         let wall = &walls_ro[w];
         let r = p.radius[i];
         let Some((normal, overlap, lever)) = wall.touch(p.pos[i], r) else {
             *f = D::Vec::ZERO;
-            if let Some(t) = t {
+            if L::TANGENTIAL {
                 *t = (D::Spin::ZERO, D::Spin::ZERO);
-            }
-            if let Some(s) = shear {
-                *s = D::Vec::ZERO;
+                *shear = D::Vec::ZERO;
             }
             return;
         };
@@ -267,42 +282,13 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
         };
         let m_eff = if p.inv_mass[i] > 0.0 { 1.0 / p.inv_mass[i] } else { 0.0 };
         let c = PairInput { n, overlap, ri: r, rj: WALL_RADIUS, mu, dv, m_eff, beta: model.viscous_ratio };
-        let mut dummy = D::Vec::ZERO;
-        let o = law.force(&c, shear.unwrap_or(&mut dummy), dt);
+        let o = law.force(&c, shear, dt);
         *f = o.force_on_i(n);
-        if let Some(t) = t {
+        if L::TANGENTIAL {
             *t = (D::torque(n, o.fs) * a, D::Spin::ZERO);
         }
     };
-    let peak = if L::TANGENTIAL {
-        out.f
-            .par_chunks_mut(CHUNK)
-            .zip(out.t.par_chunks_mut(CHUNK))
-            .zip(nl.wall_shear.par_chunks_mut(CHUNK))
-            .enumerate()
-            .with_min_len(WALL_CHUNKS_PER_TASK)
-            .map(|(c, ((fs, ts), sh))| {
-                let mut peak = OverlapPeak::default();
-                for m in 0..fs.len() {
-                    compute(c * CHUNK + m, Some(&mut sh[m]), &mut fs[m], Some(&mut ts[m]), &mut peak);
-                }
-                peak
-            })
-            .reduce(OverlapPeak::default, OverlapPeak::max)
-    } else {
-        out.f
-            .par_chunks_mut(CHUNK)
-            .enumerate()
-            .with_min_len(WALL_CHUNKS_PER_TASK)
-            .map(|(c, fs)| {
-                let mut peak = OverlapPeak::default();
-                for (m, f) in fs.iter_mut().enumerate() {
-                    compute(c * CHUNK + m, None, f, None, &mut peak);
-                }
-                peak
-            })
-            .reduce(OverlapPeak::default, OverlapPeak::max)
-    };
+    let peak = over_slots::<D, L>(&mut out, &mut nl.wall_shear, WALL_CHUNKS_PER_TASK, compute);
     for w in walls.iter_mut() {
         w.force = D::Vec::ZERO;
         w.stiffness_sum = 0.0;
