@@ -1,0 +1,156 @@
+//! One finished case counted under every count reading, and the report's rows (Z, thresholds,
+//! distance to the paper) from a reading's cases.
+
+use super::readings::*;
+use crate::analysis::thresholds::crossing;
+use crate::error::Result;
+use crate::io::read_particles;
+use crate::record::Summary;
+use crate::measure::recount::Packing;
+use crate::model::Kind;
+use crate::paper;
+use crate::stats::mean_std;
+use crate::sweep::curves::zl_levels;
+use serde::Serialize;
+use std::path::Path;
+/// One finished case under every count reading: (Z, ZL) per `Count::all()` entry.
+#[derive(Clone, Debug)]
+pub(super) struct Counted {
+    pub(super) p_percent: f64,
+    pub(super) seed: u64,
+    pub(super) z_zl: Vec<(f64, f64)>,
+    /// The case's own wall time (s), for the cost column.
+    pub(super) wall_seconds: f64,
+}
+
+/// Count the finished case in `dir` whose summary is `sum` under every count reading.
+pub(super) fn count_case(dir: &Path, sum: &Summary) -> Result<Counted> {
+    let rows = read_particles(&dir.join("particles.csv"))?;
+    let kind: Vec<Kind> = rows.iter().map(|r| r.kind).collect();
+    let radius: Vec<f64> = rows.iter().map(|r| r.radius).collect();
+    let pos: Vec<[f64; 3]> = rows.iter().map(|r| [r.x, r.y, r.z.unwrap_or(0.0)]).collect();
+    let dim = sum.dim as usize;
+    let (width, height) = (sum.box_mm * 1e-3, sum.sample_height_mm * 1e-3);
+    let packing = Packing { dim, kind: &kind, radius: &radius, pos: &pos, width, height };
+    let ds = crate::scene::Scene::from_toml(&crate::io::read_text(&dir.join("scene.toml"))?)?.mixture.d_small.value();
+    let mut centre = [0.5 * width; 3];
+    centre[dim - 1] = 0.5 * height;
+    if dim == 2 {
+        centre[2] = 0.0;
+    }
+    let z_zl = Count::all()
+        .iter()
+        .map(|c| match c {
+            Count::Overlap => (sum.z, sum.zl),
+            Count::Gap(g) => {
+                let k = packing.coordination_within(g * ds, dim as u32 + 1);
+                (k.z, k.zl)
+            }
+            Count::Circle => packing.coordination_inside(0.0, centre, sum.measure_radius_mm * 1e-3),
+            Count::NoRattlers => (sum.z_nr, sum.zl_nr),
+        })
+        .collect();
+    Ok(Counted { p_percent: sum.p_percent, seed: sum.seed, z_zl, wall_seconds: sum.wall_seconds })
+}
+
+/// One number of the report: a reading's value against the paper's.
+#[derive(Clone, Debug, Serialize)]
+pub struct Row {
+    pub run: String,
+    pub count: String,
+    pub quantity: String,
+    pub dim: u32,
+    pub alpha: f64,
+    pub box_mm: f64,
+    pub paper: Option<f64>,
+    /// From the mean curve (thresholds) or the mean over seeds (Z).
+    pub value: Option<f64>,
+    pub seed_std: Option<f64>,
+    pub seeds: usize,
+    /// value - paper (percentage points for thresholds).
+    pub distance: Option<f64>,
+}
+
+/// The paper's value of a quantity: thresholds from Tables 6-7; Z at alpha 1 as their PL implies.
+pub(super) fn paper_value(quantity: &str, dim: u32, alpha: f64) -> Option<f64> {
+    let (lv_l, _) = zl_levels(dim);
+    if dim == 2 {
+        let t = paper::table6().ok()?;
+        match quantity {
+            "Z" => paper::lookup(&t.alpha, &t.plm_zl2, 1.0).map(|p| lv_l / (p / 100.0)),
+            "PL" => paper::lookup(&t.alpha, &t.plm_zl2, alpha),
+            _ => paper::lookup(&t.alpha, &t.psm_zl1, alpha),
+        }
+    } else {
+        let t = paper::table7().ok()?;
+        match quantity {
+            "Z" => paper::lookup(&t.alpha, &t.p_zl3, 1.0).map(|p| lv_l / (p / 100.0)),
+            "PL" => paper::lookup(&t.alpha, &t.p_zl3, alpha),
+            _ => paper::lookup(&t.alpha, &t.p_zl15, alpha),
+        }
+    }
+}
+
+/// Z (alpha 1 only), PL and PS of one mixture's counted cases under count reading `k`.
+pub(super) fn rows_for(run: &str, m: &Mixture, cases: &[Counted], k: usize) -> Vec<Row> {
+    let count = Count::all()[k].name();
+    let mut seeds: Vec<u64> = cases.iter().map(|c| c.seed).collect();
+    seeds.sort();
+    seeds.dedup();
+    let curve = |seed: Option<u64>| -> (Vec<f64>, Vec<f64>, Vec<f64>) {
+        let mut ps: Vec<f64> = cases.iter().map(|c| c.p_percent).collect();
+        ps.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        ps.dedup();
+        let mut out = (vec![], vec![], vec![]);
+        for p in ps {
+            let g: Vec<&Counted> = cases.iter().filter(|c| c.p_percent == p && seed.map_or(true, |s| c.seed == s)).collect();
+            if g.is_empty() {
+                continue;
+            }
+            out.0.push(p);
+            out.1.push(mean_std(&g.iter().map(|c| c.z_zl[k].0).collect::<Vec<_>>()).0);
+            out.2.push(mean_std(&g.iter().map(|c| c.z_zl[k].1).collect::<Vec<_>>()).0);
+        }
+        out
+    };
+    let row = |quantity: &str, value: Option<f64>, per_seed: &[f64]| {
+        let paper = paper_value(quantity, m.dim, m.alpha);
+        Row {
+            run: run.into(),
+            count: count.clone(),
+            quantity: quantity.into(),
+            dim: m.dim,
+            alpha: m.alpha,
+            box_mm: m.box_mm,
+            paper,
+            value,
+            seed_std: (per_seed.len() > 1).then(|| mean_std(per_seed).1),
+            seeds: per_seed.len(),
+            distance: value.zip(paper).map(|(v, p)| v - p),
+        }
+    };
+    let mut out = vec![];
+    if m.alpha == 1.0 {
+        // Z does not depend on P at alpha 1 (one size class): the mean over each seed's packings
+        // with particles, then over seeds.
+        let per_seed: Vec<f64> = seeds
+            .iter()
+            .map(|&s| mean_std(&cases.iter().filter(|c| c.seed == s).map(|c| c.z_zl[k].0).collect::<Vec<_>>()).0)
+            .collect();
+        out.push(row("Z", Some(mean_std(&per_seed).0), &per_seed));
+    }
+    let (lv_l, lv_s) = zl_levels(m.dim);
+    let (p, _, zl) = curve(None);
+    for (q, level) in [("PL", lv_l), ("PS", lv_s)] {
+        let per_seed: Vec<f64> = seeds
+            .iter()
+            .filter_map(|&s| {
+                let (p, _, zl) = curve(Some(s));
+                crossing(&p, &zl, level)
+            })
+            .collect();
+        out.push(row(q, crossing(&p, &zl, level), &per_seed));
+    }
+    out
+}
+
