@@ -224,11 +224,7 @@ fn write_export<D: Dim>(s: &Scene, sim: &Simulation<D>, code: Code, out: &Path, 
     let mut spec = ExportSpec::of(s, sim, code)?;
     spec.prepared = prepared;
     let a = Assembly::of(sim, vec![]);
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in particle_rows(&a) {
-        w.serialize(r).map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })?;
-    }
-    write_atomic(&out.join("particles.csv"), &w.into_inner().expect("in memory"))?;
+    crate::io::write_csv(&out.join("particles.csv"), particle_rows(&a))?;
     write_atomic(&out.join("scene.toml"), s.to_toml().as_bytes())?;
     if code == Code::Liggghts {
         liggghts::write_inputs(&spec, &a, out, race)?;

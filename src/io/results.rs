@@ -38,17 +38,20 @@ struct ContactRow {
     ft: f64,
 }
 
-fn csv_bytes<T: Serialize>(rows: impl IntoIterator<Item = T>) -> Result<Vec<u8>> {
+/// Write `rows` as CSV (the header from the fields' names) to `path`, atomically: every table
+/// bimix writes goes through here.
+pub fn write_csv<T: Serialize>(path: &Path, rows: impl IntoIterator<Item = T>) -> Result<()> {
+    let bad = |e: &dyn std::fmt::Display| BimixError::Input { what: path.display().to_string(), detail: e.to_string() };
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in rows {
-        w.serialize(r).map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })?;
+        w.serialize(r).map_err(|e| bad(&e))?;
     }
-    w.into_inner().map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })
+    write_atomic(path, &w.into_inner().map_err(|e| bad(&e))?)
 }
 
 /// A stage history (`bimix prepare --trace`): one row per convergence check, every stage.
 pub fn write_trace(path: &Path, rows: &[crate::record::Probe]) -> Result<()> {
-    write_atomic(path, &csv_bytes(rows)?)
+    write_csv(path, rows)
 }
 
 pub fn particle_rows(a: &Assembly) -> Vec<ParticleRow> {
@@ -69,7 +72,7 @@ pub fn particle_rows(a: &Assembly) -> Vec<ParticleRow> {
 pub fn write_prepared(dir: &Path, p: &Prepared) -> Result<()> {
     let a = &p.assembly;
     write_atomic(&dir.join("scene.toml"), p.scene.to_toml().as_bytes())?;
-    write_atomic(&dir.join("particles.csv"), &csv_bytes(particle_rows(a))?)?;
+    write_csv(&dir.join("particles.csv"), particle_rows(a))?;
     let contacts = a.contacts.iter().map(|c| ContactRow {
         i: c.i,
         j: c.j,
@@ -78,7 +81,7 @@ pub fn write_prepared(dir: &Path, p: &Prepared) -> Result<()> {
         fn_: c.fn_,
         ft: c.ft,
     });
-    write_atomic(&dir.join("contacts.csv"), &csv_bytes(contacts)?)?;
+    write_csv(&dir.join("contacts.csv"), contacts)?;
     write_atomic(&dir.join("particles.vtk"), polydata(a).as_bytes())?;
     let json = serde_json::to_string_pretty(&p.summary).expect("summary serialises");
     write_atomic(&dir.join("summary.json"), json.as_bytes())?;
@@ -124,7 +127,7 @@ pub fn read_summary(path: &Path) -> Result<Summary> {
 
 /// Write a shear test into `dir`: shear.csv (the series), the charts, summary.json last.
 pub fn write_shear(dir: &Path, o: &crate::record::ShearOutcome) -> Result<()> {
-    write_atomic(&dir.join("shear.csv"), &csv_bytes(&o.rows)?)?;
+    write_csv(&dir.join("shear.csv"), &o.rows)?;
     shear_charts(dir, o)?;
     let json = serde_json::to_string_pretty(&o.summary).expect("summary serialises");
     write_atomic(&dir.join("summary.json"), json.as_bytes())

@@ -198,9 +198,5 @@ pub fn dump_to_particles(dump: &Path, csv_path: &Path, dim: u32, large_type: i64
         });
     }
     rows.sort_by_key(|r| r.id);
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r).map_err(|e| bad(e.to_string()))?;
-    }
-    crate::io::write_atomic(csv_path, &w.into_inner().expect("in memory"))
+    crate::io::write_csv(csv_path, rows)
 }

@@ -203,11 +203,7 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
     let md = page::markdown(plan, out, &judgements, (&t6, &t7), shear.is_some(), &runs6, &runs7, fig13, &pictures, wall_seconds)?;
     write_atomic(&out.join("REPORT.md"), md.as_bytes())?;
     write_atomic(&out.join("report.html"), html::to_html(&md, out, "bimix: the paper regenerated")?.as_bytes())?;
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for j in &judgements {
-        w.serialize(j).map_err(|e| BimixError::Input { what: "verdicts.csv".into(), detail: e.to_string() })?;
-    }
-    write_atomic(&out.join("verdicts.csv"), &w.into_inner().expect("in memory"))?;
+    crate::io::write_csv(&out.join("verdicts.csv"), &judgements)?;
     Ok(Report { judgements, markdown: md, wall_seconds })
 }
 

@@ -362,7 +362,7 @@ pub fn run(o: &Options) -> Result<Vec<EquivRow>> {
     }
     let results = run_jobs(&tasks, o.jobs, "{bar:30} {pos}/{len} runs [{elapsed_precise}, eta {eta}]", |(c, p, s, d)| run_one(s, d, c, p))?;
     let runs: Vec<RunRow> = results.into_iter().collect::<Result<_>>()?;
-    crate::io::write_atomic(&o.out.join("runs.csv"), &csv_bytes(&runs)?)?;
+    crate::io::write_csv(&o.out.join("runs.csv"), &runs)?;
     let mut rows = vec![];
     for c in &o.cases {
         let of = |p: &str| runs.iter().filter(|r| r.case == c.label && r.protocol == p).collect::<Vec<_>>();
@@ -371,19 +371,12 @@ pub fn run(o: &Options) -> Result<Vec<EquivRow>> {
             rows.extend(compare(&c.label, &base, &of(&cand.label)));
         }
     }
-    crate::io::write_atomic(&o.out.join("equivalence.csv"), &csv_bytes(&rows)?)?;
+    crate::io::write_csv(&o.out.join("equivalence.csv"), &rows)?;
     crate::io::write_atomic(&o.out.join("equivalence.md"), report(&rows, &runs, o).as_bytes())?;
     charts(&o.out, &rows)?;
     Ok(rows)
 }
 
-fn csv_bytes<T: Serialize>(rows: &[T]) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r).map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })?;
-    }
-    w.into_inner().map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })
-}
 
 fn report(rows: &[EquivRow], runs: &[RunRow], o: &Options) -> String {
     let mut md = String::new();

@@ -274,11 +274,7 @@ pub fn stability_map(out: &Path, monitor: &dyn Monitor) -> Result<Vec<MapRow>> {
 }
 
 fn write(rows: &[MapRow], out: &Path) -> Result<()> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r).map_err(|e| BimixError::Input { what: "stability.csv".into(), detail: e.to_string() })?;
-    }
-    crate::io::write_atomic(&out.join("stability.csv"), &w.into_inner().expect("in memory"))?;
+    crate::io::write_csv(&out.join("stability.csv"), rows)?;
     use std::fmt::Write;
     let mut md = String::from("# Stability map\n\nWritten by `bimix stability`; rows in stability.csv. `refused` = a scene with this value is refused at validation (the row is a hand-built engine).\n\n| family | parameter | value | outcome | refused | metric | value of metric | detail |\n|---|---|---|---|---|---|---|---|\n");
     for r in rows {

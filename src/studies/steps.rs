@@ -127,11 +127,7 @@ pub fn run(out: &Path, protocols: &[Protocol]) -> Result<Vec<StepAccount>> {
             rows.push(account(&case, &proto.label, &s, &trace, &m));
         }
     }
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in &rows {
-        w.serialize(r).map_err(|e| BimixError::Input { what: "steps.csv".into(), detail: e.to_string() })?;
-    }
-    crate::io::write_atomic(&out.join("steps.csv"), &w.into_inner().expect("in memory"))?;
+    crate::io::write_csv(&out.join("steps.csv"), &rows)?;
     crate::io::write_atomic(&out.join("steps.md"), report(&rows).as_bytes())?;
     Ok(rows)
 }

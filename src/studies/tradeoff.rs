@@ -432,11 +432,7 @@ pub fn errors(rows: &mut [TradeoffRow]) {
 }
 
 fn write(rows: &[TradeoffRow], o: &TradeoffOptions) -> Result<()> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r).map_err(|e| BimixError::Input { what: "tradeoff.csv".into(), detail: e.to_string() })?;
-    }
-    crate::io::write_atomic(&o.out.join("tradeoff.csv"), &w.into_inner().expect("in memory"))?;
+    crate::io::write_csv(&o.out.join("tradeoff.csv"), rows)?;
     let s = &o.base;
     let case = format!("{}D alpha {} P {} %, B {} mm, {} seeds", s.dim, s.mixture.alpha, s.mixture.p_percent, s.box_.width.value() * 1e3, o.seeds);
     let r0 = &rows[0];

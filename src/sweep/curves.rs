@@ -1,8 +1,7 @@
 //! Curves over P: per-case rows, per-P means with seed spread, and their charts.
 
 use crate::stats::mean_std;
-use crate::error::{BimixError, Result};
-use crate::io::write_atomic;
+use crate::error::Result;
 use crate::paper;
 use crate::plot::{Chart, Series};
 use crate::record::Summary;
@@ -59,13 +58,6 @@ pub fn mean_curve(rows: &[Summary]) -> Vec<CurvePoint> {
         .collect()
 }
 
-fn csv_text<T: Serialize>(rows: &[T]) -> Result<Vec<u8>> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.serialize(r).map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })?;
-    }
-    w.into_inner().map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })
-}
 
 /// The ZL levels the paper reads thresholds at: (PL level, PS level).
 pub fn zl_levels(dim: u32) -> (f64, f64) {
@@ -90,9 +82,9 @@ pub fn paper_thresholds(dim: u32, alpha: f64) -> Option<(f64, f64)> {
 pub fn write_curves(out: &Path, rows: &[Summary]) -> Result<()> {
     let mut rows = rows.to_vec();
     rows.sort_by(|a, b| (a.p_percent, a.seed).partial_cmp(&(b.p_percent, b.seed)).unwrap());
-    write_atomic(&out.join("curves.csv"), &csv_text(&rows)?)?;
+    crate::io::write_csv(&out.join("curves.csv"), &rows)?;
     let mean = mean_curve(&rows);
-    write_atomic(&out.join("curve_mean.csv"), &csv_text(&mean)?)?;
+    crate::io::write_csv(&out.join("curve_mean.csv"), &mean)?;
     let Some(first) = rows.first() else { return Ok(()) };
     let (dim, alpha) = (first.dim, first.alpha);
     charts(out, dim, &[(alpha, mean)])

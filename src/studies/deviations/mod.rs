@@ -119,11 +119,7 @@ pub fn run(o: &Options) -> Result<Outcome> {
     }
     let wall_seconds = t0.elapsed().as_secs_f64();
     let markdown = render(&rows, &complete, &cost, o, wall_seconds);
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in &rows {
-        w.serialize(r).map_err(|e| BimixError::Input { what: "deviations.csv".into(), detail: e.to_string() })?;
-    }
-    write_atomic(&o.out.join("deviations.csv"), &w.into_inner().expect("in memory"))?;
+    crate::io::write_csv(&o.out.join("deviations.csv"), &rows)?;
     write_atomic(&o.out.join("deviations.md"), markdown.as_bytes())?;
     chart(&rows, &o.out)?;
     Ok(Outcome { rows, markdown, wall_seconds })
