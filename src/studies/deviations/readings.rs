@@ -2,7 +2,7 @@
 //! its scope), the count readings.
 
 use crate::analysis::tables::{geometry, Scale};
-use crate::scene::{MassConvention, Scene};
+use crate::scene::{units::Quantity, MassConvention, Scene};
 
 /// A mixture the study sweeps over P: dimension, alpha, box (mm), circle clearance (DL).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -93,7 +93,16 @@ pub fn run_readings() -> Vec<RunReading> {
         r("size_normal", "12.5 % as the bounds of a normal of sd 6.25 % cut at +-2 sd", Scope::All, None, |s| {
             s.mixture.distribution = crate::scene::SizeShape::Normal
         }),
-        r("mass_sphere", "2D mass of a sphere held in the plane instead of a unit-thickness disk", Scope::TwoDAlphaOne, Some(2), |s| s.material.mass = MassConvention::Sphere),
+        r("mass_sphere", "2D mass of a sphere held in the plane instead of a unit-thickness disk", Scope::TwoDAlphaOne, Some(2), |s| {
+            // The same per-metre contact forces on a mass 1/1500 of the disk's: a force chain's
+            // release moves grains sqrt(1500) ~ 39 times faster (v ~ F / sqrt(k m)), so the guard's
+            // speed bound is scaled with it (at 10 m/s it stopped P 0 seed 1 at 10.05 m/s; at
+            // 1000 m/s the same case finishes, its fastest grain at 11.4 m/s, disk mass: 1.05 m/s).
+            let r = 0.5 * s.mixture.d_small.value();
+            let speedup = (MassConvention::Disk.mass_inertia(1.0, r).0 / MassConvention::Sphere.mass_inertia(1.0, r).0).sqrt();
+            s.guard.max_speed = Quantity::new(s.guard.max_speed.value() * speedup, "m/s");
+            s.material.mass = MassConvention::Sphere
+        }),
         r("box_table1", "Table 1's boxes (alpha 1: 50 mm, alpha 2: 100 mm), circle 4 DL from the walls", Scope::Table1Boxes, None, |_| {}),
     ]
 }
