@@ -118,10 +118,10 @@ pub(super) fn render(rows: &[Row], complete: &[&RunReading], cost: &[(&str, u64,
     }
     let _ = writeln!(
         md,
-        "\nSeeds: at most {} per point (each reading's count above; a sweep grows its seeds in place when asked for more). Mixtures: 2D alpha 1, 2, 5 in B = 25, 40, 50 mm; \
+        "\nSeeds per point: each reading's count above (this call asked for {}; a sweep grows its seeds in place when asked for more). Mixtures: 2D alpha 1, 2, 5 in B = 25, 40, 50 mm; \
          3D alpha 1, 1.4 in B = 9, 13 mm (Tables 6-7's reduced boxes); kn_x100 covers alpha 1 only (10x the steps), \
          kn_per_mm 2D alpha 1 only (32x), mass_sphere 2D alpha 1 only (a 1 mm sphere weighs 1/1500 of a unit-thickness disk: \
-         39x the steps), box_table1 2D alpha 1 and 2 only (the other cells: not run). This call: {wall_seconds:.0} s.",
+         68x the steps at P = 0, and the guard's speed bound x39 with the grains' speeds), box_table1 2D alpha 1 and 2 only (the other cells: not run). This call: {wall_seconds:.0} s.",
         o.seeds
     );
     md
