@@ -65,6 +65,9 @@ fn bad_input_gets_a_clear_error_naming_field_and_value() {
     fails_with(&["prepare", "--dim", "2", "--alpha", "0.3", "--p", "50"], &["--alpha", "0.3"]);
     fails_with(&["prepare", "--dim", "2", "--alpha", "2", "--p", "50", "--box-mm", "3"], &["box.width", "3 mm"]);
     fails_with(&["prepare", "--dim", "2", "--alpha", "2", "--p", "50", "--kn=-5"], &["material.kn", "-5"]);
+    // One set of case flags for every command: a list of P is for sweep, one P elsewhere.
+    fails_with(&["prepare", "--dim", "2", "--alpha", "2", "--p", "10,20"], &["--p", "10,20", "sweep"]);
+    fails_with(&["sweep", "--dim", "2", "--alpha", "2", "--p", "10,150", "--box-mm", "24", "--plan"], &["150"]);
     let dir = tempfile::tempdir().unwrap();
     let bad = dir.path().join("bad.toml");
     let scene = String::from_utf8(bimix(&["scene", "--dim", "2", "--alpha", "1", "--p", "50"]).stdout).unwrap();

@@ -5,22 +5,23 @@ use crate::error::{BimixError, Result};
 use crate::scene::{CaseOptions, Scene};
 use std::path::PathBuf;
 
-#[derive(clap::Args)]
+#[derive(clap::Args, Clone)]
 pub(super) struct CaseArgs {
     #[arg(long)]
     pub(super) dim: Option<u32>,
     /// Size ratio DL/DS.
     #[arg(long)]
     pub(super) alpha: Option<f64>,
-    /// Large content by mass, percent.
-    #[arg(long)]
-    pub(super) p: Option<f64>,
+    /// Large content by mass, percent (`sweep`: a comma-separated list, default 0,10,...,100).
+    #[arg(long, value_delimiter = ',')]
+    pub(super) p: Vec<f64>,
     /// Box side B in mm.
     #[arg(long = "box-mm")]
     pub(super) box_mm: Option<f64>,
     /// Particle normal stiffness in N/m (replaces the 3D 4 Ec R rule).
     #[arg(long)]
     pub(super) kn: Option<f64>,
+    /// Seed of the random streams (`sweep`: the first of --seeds).
     #[arg(long)]
     pub(super) seed: Option<u64>,
 }
@@ -31,7 +32,7 @@ impl CaseArgs {
         CaseArgs {
             dim: self.dim.or(d.dim),
             alpha: self.alpha.or(d.alpha),
-            p: self.p.or(d.p_percent),
+            p: if self.p.is_empty() { d.p_percent.into_iter().collect() } else { self.p },
             box_mm: self.box_mm.or(d.box_mm),
             kn: self.kn.or(d.kn),
             seed: self.seed.or(d.seed),
@@ -43,7 +44,11 @@ impl CaseArgs {
             Some(f) => Some(crate::io::read_text(f).and_then(|t| Scene::from_toml(&t)).map_err(|e| with_flag("--scene", e))?),
             None => None,
         };
-        let case = CaseOptions { dim: self.dim, alpha: self.alpha, p_percent: self.p, box_mm: self.box_mm, kn: self.kn, seed: self.seed };
+        if self.p.len() > 1 {
+            let list = self.p.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(",");
+            return Err(BimixError::invalid("--p", list, "takes one value here (a list of P is for `bimix sweep`)"));
+        }
+        let case = CaseOptions { dim: self.dim, alpha: self.alpha, p_percent: self.p.first().copied(), box_mm: self.box_mm, kn: self.kn, seed: self.seed };
         Scene::for_case(base, &case, "--")
     }
 }

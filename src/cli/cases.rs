@@ -17,7 +17,7 @@ impl DemoArgs {
     pub(super) fn run(self) -> Result<()> {
         let DemoArgs { out } = self;
         for (dim, alpha, b) in [(2u32, 2.0, Some(40.0)), (3, 1.4, None)] {
-            let case = CaseArgs { dim: Some(dim), alpha: Some(alpha), p: Some(50.0), box_mm: b, kn: None, seed: None };
+            let case = CaseArgs { dim: Some(dim), alpha: Some(alpha), p: vec![50.0], box_mm: b, kn: None, seed: None };
             let dir = out.join(format!("{dim}d_alpha{alpha}_p50"));
             eprintln!("demo: bimix prepare --dim {dim} --alpha {alpha} --p 50{}", b.map(|b| format!(" --box-mm {b}")).unwrap_or_default());
             prepare_case(&case.scene(None)?, 0, &dir, true)?;
@@ -46,7 +46,7 @@ impl ExportArgs {
         let ExportArgs { to, from, case, scene, out } = self;
         let spec = match from {
             Some(dir) => {
-                if case.dim.is_some() || case.alpha.is_some() || case.p.is_some() || scene.is_some() {
+                if case.dim.is_some() || case.alpha.is_some() || !case.p.is_empty() || scene.is_some() {
                     return Err(BimixError::invalid("--from", dir.display(), "takes the scene from the folder: drop --dim/--alpha/--p/--scene"));
                 }
                 crate::export::export_prepared(&dir, to, &out)?

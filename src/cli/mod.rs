@@ -99,9 +99,11 @@ impl Cmd {
     /// `run` and for `check_args` alike; `None` for the other commands and for `--rejudge`.
     fn sweep_spec(&self) -> Result<Option<crate::sweep::SweepSpec>> {
         Ok(Some(match self {
-            Cmd::Sweep(SweepArgs { dim, alpha, p_list, box_mm, kn, seed, seeds, scene, .. }) => {
-                let case = CaseArgs { dim: *dim, alpha: *alpha, p: p_list.first().copied(), box_mm: *box_mm, kn: *kn, seed: *seed };
-                crate::sweep::SweepSpec::new(case.scene(scene.as_ref())?, p_list.clone(), *seeds)?
+            Cmd::Sweep(SweepArgs { case, seeds, scene, .. }) => {
+                // The paper's grid unless --p lists the P values; the scene is built at the first.
+                let p_list = if case.p.is_empty() { crate::analysis::tables::paper_p_grid() } else { case.p.clone() };
+                let first = CaseArgs { p: vec![p_list[0]], ..case.clone() };
+                crate::sweep::SweepSpec::new(first.scene(scene.as_ref())?, p_list, *seeds)?
             }
             Cmd::Crosscheck(CrosscheckArgs { dim, alpha, p_list, box_mm, kn, seed, seeds, rejudge: None, .. }) => {
                 crate::sweep::SweepSpec::new(crate::crosscheck::scene(*dim, *alpha, *box_mm, *kn, *seed)?, p_list.clone(), *seeds)?

@@ -65,20 +65,9 @@ impl RenderArgs {
 
 #[derive(clap::Args)]
 pub(super) struct SweepArgs {
-    #[arg(long)]
-    pub(super) dim: Option<u32>,
-    #[arg(long)]
-    pub(super) alpha: Option<f64>,
-    /// P values in percent, comma-separated.
-    #[arg(long = "p", value_delimiter = ',', default_value = "0,10,20,30,40,50,60,70,80,90,100")]
-    pub(super) p_list: Vec<f64>,
-    #[arg(long = "box-mm")]
-    pub(super) box_mm: Option<f64>,
-    #[arg(long)]
-    pub(super) kn: Option<f64>,
-    /// First seed.
-    #[arg(long)]
-    pub(super) seed: Option<u64>,
+    /// The case; `--p` a list of P, `--seed` the first seed.
+    #[command(flatten)]
+    pub(super) case: super::case::CaseArgs,
     /// Seeds per P (seed, seed + 1, ...).
     #[arg(long, default_value_t = 1)]
     pub(super) seeds: u64,
