@@ -294,15 +294,15 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
         w.stiffness_sum = 0.0;
         w.contacts = 0;
     }
-    let linear = matches!(model.law, crate::model::Law::Linear(_));
+    let needs_overlap = model.law.stiffness_needs_overlap();
     for (k, &(i, w)) in nl.wall_pairs.iter().enumerate() {
         let f = out.f[k];
         if f != D::Vec::ZERO {
             let wall = &mut walls[w as usize];
             wall.force -= f;
-            // The servo's gain divides by the walls' tangent stiffness (only Hertz's needs the overlap).
+            // The servo's gain divides by the walls' tangent stiffness.
             let r = p.radius[i as usize];
-            let overlap = if linear { 0.0 } else { wall.touch(p.pos[i as usize], r).map_or(0.0, |t| t.1) };
+            let overlap = if needs_overlap { wall.touch(p.pos[i as usize], r).map_or(0.0, |t| t.1) } else { 0.0 };
             wall.stiffness_sum += model.law.stiffness(r, WALL_RADIUS, overlap).0;
             wall.contacts += 1;
         }

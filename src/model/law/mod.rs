@@ -103,6 +103,11 @@ impl Law {
         }
     }
 
+    /// Whether [`Law::stiffness`] depends on the overlap (callers may then skip computing it).
+    pub fn stiffness_needs_overlap(&self) -> bool {
+        !matches!(self, Law::Linear(_))
+    }
+
     /// Elastic energy stored in the normal spring at `overlap`.
     pub fn normal_energy(&self, ri: f64, rj: f64, overlap: f64) -> f64 {
         match self {
