@@ -18,6 +18,7 @@ pub mod analysis;
 pub mod atomic;
 pub mod bench;
 pub mod cli;
+pub mod code;
 pub mod crosscheck;
 pub mod dim;
 pub mod export;

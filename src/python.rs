@@ -334,7 +334,8 @@ fn crosscheck(
     jobs: usize,
     out: Option<PathBuf>,
 ) -> PyResult<Py<PyAny>> {
-    let list = crate::export::Code::peers(&codes, "codes").map_err(to_py)?;
+    let codes = codes.iter().map(|c| crate::code::Code::parse(c, "codes")).collect::<crate::Result<Vec<_>>>().map_err(to_py)?;
+    let list = crate::code::Code::peers(&codes);
     let s = crate::crosscheck::scene(dim, alpha, box_mm, kn, seed).map_err(to_py)?;
     let spec = SweepSpec::new(s, p, seeds).map_err(to_py)?;
     let out = out.unwrap_or_else(|| crate::crosscheck::default_out(dim, alpha));

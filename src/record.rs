@@ -12,7 +12,7 @@ use serde::{Deserialize, Serialize};
 /// What `bimix prepare` reports in summary.json (SI units unless a name says otherwise).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Summary {
-    pub code: String,
+    pub code: crate::code::Code,
     pub dim: u32,
     pub alpha: f64,
     pub p_percent: f64,
@@ -213,7 +213,7 @@ pub struct ShearRow {
 /// What `bimix shear` reports in summary.json (SI units unless a name says otherwise).
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ShearSummary {
-    pub code: String,
+    pub code: crate::code::Code,
     pub dim: u32,
     pub alpha: f64,
     pub p_percent: f64,

@@ -162,7 +162,7 @@ fn the_law_is_named_in_the_scene_and_refused_where_it_does_not_apply() {
     assert!(e.contains("material.law"), "{e}");
     // The peers' drivers run the linear law: an export says so, and writes nothing.
     let out = std::env::temp_dir().join(format!("bimix_hertz_export_{}", std::process::id()));
-    let e = bimix::export::export_scene(&s, bimix::export::Code::Liggghts, &out).unwrap_err().to_string();
+    let e = bimix::export::export_scene(&s, bimix::code::Peer::Liggghts, &out).unwrap_err().to_string();
     assert!(e.contains("material.law") && e.contains("linear"), "{e}");
     assert!(!out.exists(), "a refused export left {}", out.display());
 }

@@ -7,7 +7,8 @@
 
 use bimix::crosscheck::{read_rows, verdicts, Row};
 use bimix::stats::Verdict;
-use bimix::export::{export_scene, Code};
+use bimix::code::{Code, Peer};
+use bimix::export::export_scene;
 use bimix::sweep::SweepSpec;
 use std::path::Path;
 use std::process::Command;
@@ -46,9 +47,9 @@ fn offline(name: &str, spec: SweepSpec) {
         judged.deserialize().map(|r| r.unwrap()).filter(|v: &bimix::crosscheck::Verdict| v.verdict == Verdict::Agree).collect();
     let out = tempfile::tempdir().unwrap();
     spec.claim(out.path()).unwrap();
-    let mut rows: Vec<Row> = recorded.iter().filter(|r| r.code != "bimix").cloned().collect();
+    let mut rows: Vec<Row> = recorded.iter().filter(|r| r.code != Code::Bimix).cloned().collect();
     for c in spec.cases() {
-        let s = bimix::crosscheck::run_case(&spec, out.path(), &c, None).unwrap();
+        let s = bimix::crosscheck::run_case(&spec, out.path(), &c, Code::Bimix).unwrap();
         rows.push(Row::of(c.index, &s));
     }
     let v = verdicts(&rows);
@@ -117,7 +118,7 @@ fn yade_reads_back_what_bimix_exported() {
         let s = tiny_scene(dim);
         let dir = tempfile::tempdir().unwrap();
         let ex = dir.path().join("export");
-        let spec = export_scene(&s, Code::Yade, &ex).unwrap();
+        let spec = export_scene(&s, Peer::Yade, &ex).unwrap();
         let out = dir.path().join("probe");
         let driver = concat!(env!("CARGO_MANIFEST_DIR"), "/yade_scripts/prepare.py");
         let o = Command::new("yade").args(["-n", "-x", driver]).arg(&ex).arg(&out).args(["--steps", "0"]).output().unwrap();
@@ -168,7 +169,7 @@ fn yade_and_bimix_follow_the_same_early_trajectory() {
         s.integration.dt_fraction = dt_fraction;
         let dir = tempfile::tempdir().unwrap();
         let ex = dir.path().join("export");
-        export_scene(&s, Code::Yade, &ex).unwrap();
+        export_scene(&s, Peer::Yade, &ex).unwrap();
         let out = dir.path().join("probe");
         let driver = concat!(env!("CARGO_MANIFEST_DIR"), "/yade_scripts/prepare.py");
         let o = Command::new("yade").args(["-n", "-x", driver]).arg(&ex).arg(&out).args(["--steps", &steps.to_string()]).output().unwrap();
@@ -203,7 +204,7 @@ fn live_three_code_equivalence_on_a_small_case() {
     let s = tiny_scene(2);
     let spec = SweepSpec::new(s, vec![50.0], 12).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let (rows, v) = bimix::crosscheck::run(&spec, dir.path(), &[Code::Yade, Code::Liggghts], 2).unwrap();
+    let (rows, v) = bimix::crosscheck::run(&spec, dir.path(), &[Peer::Yade, Peer::Liggghts], 2).unwrap();
     assert_eq!(rows.len(), 36);
     for r in &rows {
         assert!((r.stress_top_pa - 1e5).abs() < 2e3, "{}: stress {}", r.code, r.stress_top_pa);
@@ -238,7 +239,7 @@ fn peers_measure_a_bimix_packing_as_bimix_does() {
     s.mixture.p_percent = 50.0;
     let p = bimix::protocol::prepare::prepare(&s, 2, &bimix::protocol::Silent).unwrap();
     bimix::io::write_prepared(&prep, &p).unwrap();
-    for code in [Code::Yade, Code::Liggghts] {
+    for code in [Peer::Yade, Peer::Liggghts] {
         let export = dir.path().join(format!("{code:?}/export"));
         let res = dir.path().join(format!("{code:?}/result"));
         let spec = bimix::export::export_prepared(&prep, code, &export).unwrap();
@@ -268,7 +269,7 @@ fn liggghts_reads_back_what_bimix_exported() {
         s.mixture.p_percent = 50.0;
         s.measure.clearance_large_diameters = 0.0;
         s.box_.width = bimix::scene::units::Quantity::new(if dim == 2 { 24.0 } else { 9.0 }, "mm");
-        let spec = export_scene(&s, Code::Liggghts, &ex).unwrap();
+        let spec = export_scene(&s, Peer::Liggghts, &ex).unwrap();
         std::fs::create_dir_all(&out).unwrap();
         let deck = Path::new(env!("CARGO_MANIFEST_DIR")).join("liggghts_inputs/readback.in");
         let st = Command::new("liggghts")
@@ -312,14 +313,14 @@ fn race_runs_the_same_scene_in_all_three_codes() {
     let out = tempfile::tempdir().unwrap();
     let opts = RaceOptions {
         scenes: vec![RaceScene::new(2, 2.0, 1000)],
-        peers: vec![Code::Yade, Code::Liggghts],
+        peers: vec![Peer::Yade, Peer::Liggghts],
         threads: vec![1, 2],
         steps: 300,
         out: out.path().to_path_buf(),
     };
     let rows = race(&opts, &bimix::protocol::Silent).unwrap();
     assert_eq!(rows.len(), 6, "{rows:#?}");
-    let bimix_d = rows.iter().find(|r| r.code == "bimix" && r.threads == 1).unwrap().max_displacement_m;
+    let bimix_d = rows.iter().find(|r| r.code == Code::Bimix && r.threads == 1).unwrap().max_displacement_m;
     assert!(bimix_d > 1e-7, "the packing should creep a little: {bimix_d}");
     for r in &rows {
         assert_eq!(r.particles, rows[0].particles, "{r:?}");
@@ -350,8 +351,8 @@ fn a_signalled_liggghts_run_writes_no_restart_file() {
     let dir = tempfile::tempdir().unwrap();
     let ex = dir.path().join("export");
     let s = bimix::crosscheck::scene(2, 2.0, Some(60.0), None, 1).unwrap();
-    export_scene(&s, Code::Liggghts, &ex).unwrap();
-    let (exe, driver) = bimix::crosscheck::peers::locate(Code::Liggghts).unwrap();
+    export_scene(&s, Peer::Liggghts, &ex).unwrap();
+    let (exe, driver) = bimix::crosscheck::peers::locate(Peer::Liggghts).unwrap();
     let out = dir.path().join("res");
     std::fs::create_dir_all(&out).unwrap();
     let drivers = driver.parent().unwrap();

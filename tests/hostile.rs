@@ -143,7 +143,7 @@ fn corrupt(file: &str, f: impl Fn(String) -> String, names: &[&str]) {
     std::fs::write(case.join(file), f(text)).unwrap();
     let load = bimix::protocol::load::load_prepared::<bimix::dim::D2>(&case).map(|_| ());
     let shear = bimix::protocol::shear::shear_prepared(&case, 2, None, 1, &bimix::protocol::Silent).map(|_| ());
-    let export = bimix::export::export_prepared(&case, bimix::export::Code::Yade, &dir.path().join("x")).map(|_| ());
+    let export = bimix::export::export_prepared(&case, bimix::code::Peer::Yade, &dir.path().join("x")).map(|_| ());
     for (what, r) in [("load", load), ("shear", shear), ("export", export)] {
         let m = r.err().unwrap_or_else(|| panic!("{what} accepted a corrupt {file}")).to_string();
         assert!(names.iter().all(|n| m.contains(n)), "{what}: the message does not name {names:?}: {m}");

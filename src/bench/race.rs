@@ -12,7 +12,8 @@ use super::{bench_scene, rate};
 use crate::crosscheck::peers;
 use crate::dim::Dim;
 use crate::error::{BimixError, Result};
-use crate::export::{export_prepared_for_race, Code};
+use crate::code::{Code, Peer};
+use crate::export::export_prepared_for_race;
 use crate::protocol::{load::load_prepared, Monitor};
 use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
@@ -52,8 +53,7 @@ pub fn default_scenes() -> Vec<RaceScene> {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct RaceRow {
     pub scene: String,
-    /// "bimix", "yade" or "liggghts".
-    pub code: String,
+    pub code: crate::code::Code,
     /// Threads (bimix, YADE) or MPI ranks (LIGGGHTS).
     pub threads: usize,
     pub particles: usize,
@@ -71,7 +71,7 @@ pub struct RaceRow {
 
 pub struct RaceOptions {
     pub scenes: Vec<RaceScene>,
-    pub peers: Vec<Code>,
+    pub peers: Vec<Peer>,
     pub threads: Vec<usize>,
     pub steps: u64,
     pub out: PathBuf,
@@ -106,7 +106,7 @@ where
         }
         rows.push(RaceRow {
             scene: name.into(),
-            code: "bimix".into(),
+            code: crate::code::Code::Bimix,
             threads: t,
             particles: r.particles,
             steps,
@@ -132,7 +132,7 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
     }
     let json = o.out.join("bench.json");
     let mut rows: Vec<RaceRow> = read_rows(&json).into_iter().filter(|r| r.steps == o.steps).collect();
-    let have = |rows: &[RaceRow], scene: &str, code: &str, t: usize| rows.iter().any(|r| r.scene == scene && r.code == code && r.threads == t);
+    let have = |rows: &[RaceRow], scene: &str, code: Code, t: usize| rows.iter().any(|r| r.scene == scene && r.code == code && r.threads == t);
     let save = |rows: &mut Vec<RaceRow>| -> Result<()> {
         fill_ratios(rows);
         crate::io::write_atomic(&json, serde_json::to_string_pretty(rows).expect("json").as_bytes())
@@ -145,8 +145,8 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
         if !was_settled {
             rows.retain(|r| r.scene != rs.name);
         }
-        if o.threads.iter().any(|&t| !have(&rows, &rs.name, "bimix", t)) {
-            rows.retain(|r| !(r.scene == rs.name && r.code == "bimix"));
+        if o.threads.iter().any(|&t| !have(&rows, &rs.name, Code::Bimix, t)) {
+            rows.retain(|r| !(r.scene == rs.name && r.code == Code::Bimix));
             let new = crate::with_dim!(rs.dim, D => run_bimix::<D>(&dir, &rs.name, o.steps, &o.threads)?);
             rows.extend(new);
             save(&mut rows)?;
@@ -156,7 +156,7 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
             let export = o.out.join("runs").join(&rs.name).join(cname).join("export");
             export_prepared_for_race(&dir, code, &export)?;
             for &t in &o.threads {
-                if have(&rows, &rs.name, cname, t) {
+                if have(&rows, &rs.name, code.code(), t) {
                     continue;
                 }
                 monitor.tick(0, &format!("{cname} on {t} thread(s)"));
@@ -164,7 +164,7 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
                 let r = peers::race(code, &export, &run_dir, o.steps, t)?;
                 rows.push(RaceRow {
                     scene: rs.name.clone(),
-                    code: cname.into(),
+                    code: code.code(),
                     threads: t,
                     particles: r.particles,
                     steps: o.steps,
@@ -185,7 +185,7 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
 /// ratio_vs_bimix = bimix's rate / the row's rate, same scene and thread count.
 pub fn fill_ratios(rows: &mut [RaceRow]) {
     let base: Vec<(String, usize, f64)> =
-        rows.iter().filter(|r| r.code == "bimix").map(|r| (r.scene.clone(), r.threads, r.particle_steps_per_second)).collect();
+        rows.iter().filter(|r| r.code == Code::Bimix).map(|r| (r.scene.clone(), r.threads, r.particle_steps_per_second)).collect();
     for r in rows.iter_mut() {
         let b = base.iter().find(|b| b.0 == r.scene && b.1 == r.threads).map(|b| b.2);
         r.ratio_vs_bimix = b.map_or(f64::NAN, |b| b / r.particle_steps_per_second);
@@ -204,10 +204,10 @@ pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
     );
     let _ = writeln!(s, "| scene | code | particles | steps | 1 thread | 2 threads | bimix / code (1) | bimix / code (2) | x2 | max displacement (m) |");
     let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
-    let mut keys: Vec<(String, String)> = vec![];
+    let mut keys: Vec<(String, Code)> = vec![];
     for r in rows {
-        if !keys.contains(&(r.scene.clone(), r.code.clone())) {
-            keys.push((r.scene.clone(), r.code.clone()));
+        if !keys.contains(&(r.scene.clone(), r.code)) {
+            keys.push((r.scene.clone(), r.code));
         }
     }
     for (scene, code) in keys {

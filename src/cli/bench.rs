@@ -27,7 +27,7 @@ pub(super) struct BenchArgs {
     /// Race these peers (yade, liggghts) on the three scenes (or the --dim/--alpha/--n
     /// one with --single); settled scenes and runs are kept under --dir, and the race resumes.
     #[arg(long, value_delimiter = ',')]
-    pub(super) vs: Vec<String>,
+    pub(super) vs: Vec<crate::code::Code>,
     /// Thread (rank) counts for the race and the scaling study.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub(super) threads: Vec<usize>,
@@ -64,7 +64,7 @@ impl BenchArgs {
             return Ok(());
         }
         if !vs.is_empty() {
-            let peers = crate::export::Code::peers(&vs, "--vs")?;
+            let peers = crate::code::Code::peers(&vs);
             let scenes = if single { vec![crate::bench::race::RaceScene::new(dim, alpha, n)] } else { crate::bench::race::default_scenes() };
             let opts = crate::bench::race::RaceOptions { scenes, peers, threads, steps, out: bench_dir.clone() };
             with_progress(|bar| crate::bench::race::race(&opts, bar))?;

@@ -29,7 +29,7 @@ impl DemoArgs {
 #[derive(clap::Args)]
 pub(super) struct ExportArgs {
     #[arg(long, value_enum)]
-    pub(super) to: crate::export::Code,
+    pub(super) to: crate::code::Peer,
     /// Export a prepared assembly (a `prepare` output folder) instead of a generated cloud.
     #[arg(long)]
     pub(super) from: Option<PathBuf>,

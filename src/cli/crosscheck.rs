@@ -22,7 +22,7 @@ pub(super) struct CrosscheckArgs {
     pub(super) seeds: u64,
     /// Codes besides bimix (always run).
     #[arg(long, value_delimiter = ',', default_value = "yade,liggghts")]
-    pub(super) codes: Vec<String>,
+    pub(super) codes: Vec<crate::code::Code>,
     #[arg(long, default_value_t = 2)]
     pub(super) jobs: usize,
     #[arg(long)]
@@ -43,7 +43,7 @@ impl CrosscheckArgs {
             println!("-> {} ({} comparisons)", dir.join("crosscheck.csv").display(), v.len());
         return Ok(());
         }
-        let list = crate::export::Code::peers(&codes, "--codes")?;
+        let list = crate::code::Code::peers(&codes);
         let spec = spec.expect("a crosscheck has a sweep spec");
         let out = out.unwrap_or_else(|| crate::crosscheck::default_out(dim, alpha));
         let (_, v) = crate::crosscheck::run(&spec, &out, &list, jobs)?;

@@ -171,10 +171,7 @@ where
                 cmd.sweep_spec()?.into_iter().map(|spec| spec.scene).collect()
             }
             Cmd::Bench(BenchArgs { dim, alpha, n, from: None, vs, scaling: false, .. }) if vs.is_empty() => vec![crate::bench::bench_scene(*dim, *alpha, *n)?],
-            Cmd::Crosscheck(CrosscheckArgs { codes, .. }) => {
-                crate::export::Code::peers(codes, "--codes")?;
-                cmd.sweep_spec()?.into_iter().map(|spec| spec.scene).collect()
-            }
+            Cmd::Crosscheck(_) => cmd.sweep_spec()?.into_iter().map(|spec| spec.scene).collect(),
             _ => vec![],
         })
     };

@@ -24,7 +24,7 @@ pub(super) struct TradeoffArgs {
     pub(super) shear_case: Option<u32>,
     /// Put these peer codes (yade, liggghts) on the chart: the same case, their full protocol.
     #[arg(long, value_delimiter = ',')]
-    pub(super) peers: Vec<String>,
+    pub(super) peers: Vec<crate::code::Code>,
     #[arg(long, default_value = "out/tradeoff")]
     pub(super) out: PathBuf,
 }
@@ -37,7 +37,7 @@ impl TradeoffArgs {
             case = case.or(&tr::default_case());
         }
         let base = case.scene(scene.as_ref())?;
-        let opts = tr::TradeoffOptions { base, seeds, families, shear_case, peers: crate::export::Code::peers(&peers, "--peers")?, out: out.clone() };
+        let opts = tr::TradeoffOptions { base, seeds, families, shear_case, peers: crate::code::Code::peers(&peers), out: out.clone() };
         opts.check()?;
         let rows = with_progress(|bar| tr::tradeoff(&opts, bar))?;
         print!("{}", tr::table_text(&rows));
@@ -52,13 +52,13 @@ pub(super) struct MethodsArgs {
     pub(super) out: PathBuf,
     /// Peer codes for the chart and the race (empty: bimix only).
     #[arg(long, value_delimiter = ',', default_value = "yade,liggghts")]
-    pub(super) peers: Vec<String>,
+    pub(super) peers: Vec<crate::code::Code>,
 }
 
 impl MethodsArgs {
     pub(super) fn run(self) -> Result<()> {
         let MethodsArgs { out, peers } = self;
-        let peers = crate::export::Code::peers(&peers, "--peers")?;
+        let peers = crate::code::Code::peers(&peers);
         with_progress(|bar| {
             crate::studies::stability::stability_map(&out.join("stability"), bar)?;
             use crate::studies::equivalence as eq;

@@ -13,7 +13,8 @@ pub mod peers;
 
 use crate::stats::mean_std;
 use crate::error::{BimixError, Result};
-use crate::export::{export_scene, Code};
+use crate::code::{Code, Peer};
+use crate::export::export_scene;
 use crate::io::{read_summary, write_atomic, write_prepared};
 use crate::plot::{Chart, Series};
 use crate::protocol::load::measure_peer;
@@ -32,7 +33,7 @@ pub struct Row {
     pub case: usize,
     pub p_percent: f64,
     pub seed: u64,
-    pub code: String,
+    pub code: crate::code::Code,
     pub porosity: f64,
     pub porosity_bulk: f64,
     pub zl: f64,
@@ -67,18 +68,18 @@ impl Row {
 }
 
 /// Run one case in one code (reusing a finished result), returning bimix's measurement of it.
-pub fn run_case(spec: &SweepSpec, out: &Path, case: &crate::sweep::Case, code: Option<Code>) -> Result<Summary> {
+pub fn run_case(spec: &SweepSpec, out: &Path, case: &crate::sweep::Case, code: Code) -> Result<Summary> {
     run_case_with(spec, out, case, code, &Silent)
 }
 
 /// `run_case` with a monitor: a bimix run stops at its next check when cancelled (a peer run
 /// in progress is left to finish: its result is kept for the resume).
-pub fn run_case_with(spec: &SweepSpec, out: &Path, case: &crate::sweep::Case, code: Option<Code>, monitor: &dyn Monitor) -> Result<Summary> {
+pub fn run_case_with(spec: &SweepSpec, out: &Path, case: &crate::sweep::Case, code: Code, monitor: &dyn Monitor) -> Result<Summary> {
     let scene = spec.case_scene(case);
     let base = spec.case_dir(out, case);
-    match code {
+    match code.peer() {
         None => {
-            let dir = base.join("bimix");
+            let dir = base.join(code.name());
             if dir.join("summary.json").exists() {
                 return read_summary(&dir.join("summary.json"));
             }
@@ -109,7 +110,7 @@ pub const MARGINS: [(&str, f64); 3] = [("porosity", 0.005), ("zl", 0.1), ("z", 0
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Verdict {
     pub p_percent: f64,
-    pub code: String,
+    pub code: crate::code::Code,
     pub quantity: String,
     pub seeds_bimix: usize,
     pub seeds_peer: usize,
@@ -141,15 +142,15 @@ pub fn verdicts(rows: &[Row]) -> Vec<Verdict> {
     let mut ps: Vec<f64> = rows.iter().map(|r| r.p_percent).collect();
     ps.sort_by(|a, b| a.partial_cmp(b).unwrap());
     ps.dedup();
-    let mut codes: Vec<String> = rows.iter().map(|r| r.code.clone()).filter(|c| c != "bimix").collect();
+    let mut codes: Vec<Code> = rows.iter().map(|r| r.code).filter(|&c| c != Code::Bimix).collect();
     codes.sort();
     codes.dedup();
     let mut out = vec![];
     for &p in &ps {
-        let col = |code: &str, q: &str| -> Vec<f64> { rows.iter().filter(|r| r.p_percent == p && r.code == code).map(|r| quantity(r, q)).collect() };
+        let col = |code: Code, q: &str| -> Vec<f64> { rows.iter().filter(|r| r.p_percent == p && r.code == code).map(|r| quantity(r, q)).collect() };
         for c in &codes {
             for (q, margin) in MARGINS {
-                let (b, x) = (col("bimix", q), col(c, q));
+                let (b, x) = (col(Code::Bimix, q), col(*c, q));
                 if b.is_empty() || x.is_empty() {
                     continue;
                 }
@@ -157,7 +158,7 @@ pub fn verdicts(rows: &[Row]) -> Vec<Verdict> {
                 let ((mb, sb), (mx, sx)) = (mean_std(&b), mean_std(&x));
                 out.push(Verdict {
                     p_percent: p,
-                    code: c.clone(),
+                    code: *c,
                     quantity: q.into(),
                     seeds_bimix: b.len(),
                     seeds_peer: x.len(),
@@ -229,7 +230,7 @@ pub fn report(rows: &[Row], v: &[Verdict], title: &str) -> String {
         count(crate::stats::Verdict::Differ),
         count(crate::stats::Verdict::Inconclusive)
     );
-    let mut codes: Vec<&str> = rows.iter().map(|r| r.code.as_str()).collect();
+    let mut codes: Vec<Code> = rows.iter().map(|r| r.code).collect();
     codes.sort();
     codes.dedup();
     let _ = writeln!(md, "\n| code | cases | total wall s | mean particle-steps/s |");
@@ -244,25 +245,25 @@ pub fn report(rows: &[Row], v: &[Verdict], title: &str) -> String {
 }
 
 pub fn charts(out: &Path, rows: &[Row], dim: u32, verdicts: &[Verdict]) -> Result<()> {
-    let mut codes: Vec<String> = rows.iter().map(|r| r.code.clone()).collect();
+    let mut codes: Vec<Code> = rows.iter().map(|r| r.code).collect();
     codes.sort();
     codes.dedup();
     let series = |f: fn(&Row) -> f64| -> Vec<Series> {
         codes
             .iter()
             .map(|c| {
-                let mut ps: Vec<f64> = rows.iter().filter(|r| &r.code == c).map(|r| r.p_percent).collect();
+                let mut ps: Vec<f64> = rows.iter().filter(|r| r.code == *c).map(|r| r.p_percent).collect();
                 ps.sort_by(|a, b| a.partial_cmp(b).unwrap());
                 ps.dedup();
                 let pts = ps
                     .iter()
                     .map(|&p| {
-                        let v: Vec<f64> = rows.iter().filter(|r| &r.code == c && r.p_percent == p).map(f).collect();
+                        let v: Vec<f64> = rows.iter().filter(|r| r.code == *c && r.p_percent == p).map(f).collect();
                         let (m, s) = mean_std(&v);
                         (p, m, s)
                     })
                     .collect();
-                Series { name: c.clone(), points: pts, line: true, hollow: c != "bimix" }
+                Series { name: c.to_string(), points: pts, line: true, hollow: *c != Code::Bimix }
             })
             .collect()
     };
@@ -285,7 +286,7 @@ pub fn charts(out: &Path, rows: &[Row], dim: u32, verdicts: &[Verdict]) -> Resul
     }
     .save(&out.join("crosscheck_porosity_vs_p"))?;
     // The verdicts: each peer's difference from bimix with its 90 % interval, against the margins.
-    let peers: Vec<&String> = codes.iter().filter(|c| *c != "bimix").collect();
+    let peers: Vec<Code> = codes.iter().copied().filter(|&c| c != Code::Bimix).collect();
     for (q, margin) in MARGINS {
         let series = peers
             .iter()
@@ -293,7 +294,7 @@ pub fn charts(out: &Path, rows: &[Row], dim: u32, verdicts: &[Verdict]) -> Resul
             .map(|(k, c)| {
                 // Side by side: each code shifted a little in P so the bars do not cover each other.
                 let shift = (k as f64 - (peers.len() as f64 - 1.0) / 2.0) * 1.5;
-                let pts = verdicts.iter().filter(|v| &&v.code == c && v.quantity == q).map(|v| (v.p_percent + shift, v.diff, 0.5 * (v.hi - v.lo))).collect();
+                let pts = verdicts.iter().filter(|v| v.code == *c && v.quantity == q).map(|v| (v.p_percent + shift, v.diff, 0.5 * (v.hi - v.lo))).collect();
                 Series { name: format!("{c} - bimix (90 % CI)"), points: pts, line: false, hollow: k % 2 == 1 }
             })
             .collect();
@@ -320,22 +321,22 @@ pub fn charts(out: &Path, rows: &[Row], dim: u32, verdicts: &[Verdict]) -> Resul
 /// Run every case in every code (bimix always), `jobs` processes at a time, and write
 /// crosscheck_runs.csv (one row per case and code), crosscheck.csv (the verdicts), crosscheck.md
 /// and the overlay charts.
-pub fn run(spec: &SweepSpec, out: &Path, codes: &[Code], jobs: usize) -> Result<(Vec<Row>, Vec<Verdict>)> {
+pub fn run(spec: &SweepSpec, out: &Path, codes: &[Peer], jobs: usize) -> Result<(Vec<Row>, Vec<Verdict>)> {
     run_with(spec, out, codes, jobs, &Silent)
 }
 
 /// `run` with a monitor for cancellation (finished runs stay on disk; a rerun resumes).
-pub fn run_with(spec: &SweepSpec, out: &Path, codes: &[Code], jobs: usize, monitor: &dyn Monitor) -> Result<(Vec<Row>, Vec<Verdict>)> {
+pub fn run_with(spec: &SweepSpec, out: &Path, codes: &[Peer], jobs: usize, monitor: &dyn Monitor) -> Result<(Vec<Row>, Vec<Verdict>)> {
     for &c in codes {
         peers::locate(c)?;
     }
     spec.claim(out)?;
     let cases = spec.cases();
-    let mut tasks: Vec<(usize, Option<Code>)> = vec![];
+    let mut tasks: Vec<(usize, Code)> = vec![];
     for c in &cases {
-        tasks.push((c.index, None));
+        tasks.push((c.index, Code::Bimix));
         for &code in codes {
-            tasks.push((c.index, Some(code)));
+            tasks.push((c.index, code.code()));
         }
     }
     let results: Vec<Result<Row>> = run_jobs(&tasks, jobs, "crosscheck [{elapsed_precise}] {bar:30} {pos}/{len} runs", |&(k, code)| {
@@ -345,7 +346,7 @@ pub fn run_with(spec: &SweepSpec, out: &Path, codes: &[Code], jobs: usize, monit
         run_case_with(spec, out, &cases[k], code, monitor).map(|s| Row::of(k, &s)).map_err(|e| match e {
             e @ BimixError::Interrupted { .. } => e,
             e => BimixError::Input {
-                what: format!("case {k} (P = {}%, seed {}) in {}", cases[k].p_percent, cases[k].seed, code.map_or("bimix", Code::name)),
+                what: format!("case {k} (P = {}%, seed {}) in {}", cases[k].p_percent, cases[k].seed, code),
                 detail: e.to_string(),
             },
         })
@@ -397,12 +398,12 @@ pub fn default_out(dim: u32, alpha: f64) -> PathBuf {
 mod tests {
     use super::*;
 
-    fn row(code: &str, p: f64, seed: u64, por: f64, zl: f64) -> Row {
+    fn row(code: Code, p: f64, seed: u64, por: f64, zl: f64) -> Row {
         Row {
             case: 0,
             p_percent: p,
             seed,
-            code: code.into(),
+            code,
             porosity: por,
             porosity_bulk: por,
             zl,
@@ -426,10 +427,10 @@ mod tests {
         // the old 99 % t-tolerance called this "within"; the 90 % interval spans +-0.016 and
         // +-0.2, wider than the margins, so nothing can be concluded from two seeds.
         let rows = vec![
-            row("bimix", 50.0, 1, 0.115, 1.45),
-            row("bimix", 50.0, 2, 0.123, 1.55),
-            row("yade", 50.0, 1, 0.116, 1.50),
-            row("yade", 50.0, 2, 0.122, 1.58),
+            row(Code::Bimix, 50.0, 1, 0.115, 1.45),
+            row(Code::Bimix, 50.0, 2, 0.123, 1.55),
+            row(Code::Yade, 50.0, 1, 0.116, 1.50),
+            row(Code::Yade, 50.0, 2, 0.122, 1.58),
         ];
         let v = verdicts(&rows);
         assert_eq!(v.len(), 3, "porosity, ZL and Z");
@@ -450,8 +451,8 @@ mod tests {
         let mut rows = vec![];
         for k in 0..16u64 {
             let e = if k % 2 == 0 { 0.003 } else { -0.003 };
-            rows.push(row("bimix", 0.0, k, 0.120 + e, 0.0));
-            rows.push(row("liggghts", 0.0, k, 0.121 - e, 0.0));
+            rows.push(row(Code::Bimix, 0.0, k, 0.120 + e, 0.0));
+            rows.push(row(Code::Liggghts, 0.0, k, 0.121 - e, 0.0));
         }
         let v = verdicts(&rows);
         let x = verdict(&v, "porosity");
@@ -459,7 +460,7 @@ mod tests {
         assert!((x.diff - 0.001).abs() < 1e-12 && x.hi < 0.005 && x.lo > -0.005, "{x:?}");
         assert_eq!(x.seeds_to_decide, None);
         // The same spreads 0.02 apart: the whole interval beyond the margin.
-        for r in rows.iter_mut().filter(|r| r.code == "liggghts") {
+        for r in rows.iter_mut().filter(|r| r.code == Code::Liggghts) {
             r.porosity += 0.019;
         }
         let x = verdict(&verdicts(&rows), "porosity").clone();

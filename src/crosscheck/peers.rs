@@ -5,7 +5,7 @@
 //! (`bimix_scene.py` / `setup.in`).
 
 use crate::error::{BimixError, Result};
-use crate::export::Code;
+use crate::code::Peer;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 
@@ -22,7 +22,7 @@ pub enum Driver {
 }
 
 /// The executable and the driver file for `code`, or an error saying how to install it.
-pub fn locate(code: Code) -> Result<(PathBuf, PathBuf)> {
+pub fn locate(code: Peer) -> Result<(PathBuf, PathBuf)> {
     locate_driver(code, Driver::Prepare)
 }
 
@@ -62,13 +62,13 @@ fn embedded_root() -> Result<PathBuf> {
     Ok(root)
 }
 
-pub fn locate_driver(code: Code, driver: Driver) -> Result<(PathBuf, PathBuf)> {
+pub fn locate_driver(code: Peer, driver: Driver) -> Result<(PathBuf, PathBuf)> {
     let root = driver_root()?;
     let (exe, file, env) = match (code, driver) {
-        (Code::Yade, Driver::Prepare) => ("yade", "yade_scripts/prepare.py", "BIMIX_YADE_DRIVER"),
-        (Code::Liggghts, Driver::Prepare) => ("liggghts", "liggghts_inputs/prepare.in", "BIMIX_LIGGGHTS_DRIVER"),
-        (Code::Yade, Driver::Race) => ("yade", "yade_scripts/race.py", "BIMIX_YADE_RACE"),
-        (Code::Liggghts, Driver::Race) => ("liggghts", "liggghts_inputs/race.in", "BIMIX_LIGGGHTS_RACE"),
+        (Peer::Yade, Driver::Prepare) => ("yade", "yade_scripts/prepare.py", "BIMIX_YADE_DRIVER"),
+        (Peer::Liggghts, Driver::Prepare) => ("liggghts", "liggghts_inputs/prepare.in", "BIMIX_LIGGGHTS_DRIVER"),
+        (Peer::Yade, Driver::Race) => ("yade", "yade_scripts/race.py", "BIMIX_YADE_RACE"),
+        (Peer::Liggghts, Driver::Race) => ("liggghts", "liggghts_inputs/race.in", "BIMIX_LIGGGHTS_RACE"),
     };
     let driver = std::env::var_os(env).map(PathBuf::from).unwrap_or_else(|| root.join(file));
     let exe_path = on_path(exe).ok_or_else(|| BimixError::External {
@@ -82,13 +82,13 @@ pub fn locate_driver(code: Code, driver: Driver) -> Result<(PathBuf, PathBuf)> {
 }
 
 /// The command line of `driver` for `code` on `threads` threads (YADE -j) or MPI ranks (LIGGGHTS).
-fn command(code: Code, driver: Driver, export: &Path, out: &Path, threads: usize, steps: u64) -> Result<(PathBuf, Command)> {
+fn command(code: Peer, driver: Driver, export: &Path, out: &Path, threads: usize, steps: u64) -> Result<(PathBuf, Command)> {
     let (exe, file) = locate_driver(code, driver)?;
     // Absolute paths: the peer runs with its output folder as working directory.
     let absolute = |p: &Path| std::path::absolute(p).map_err(|e| BimixError::io(p, e));
     let (export, out, file) = (&absolute(export)?, &absolute(out)?, &absolute(&file)?);
     let cmd = match code {
-        Code::Yade => {
+        Peer::Yade => {
             let mut c = Command::new(&exe);
             c.arg("-n").arg(format!("-j{threads}")).arg("-x").arg(&file).arg(export).arg(out);
             if driver == Driver::Race {
@@ -96,7 +96,7 @@ fn command(code: Code, driver: Driver, export: &Path, out: &Path, threads: usize
             }
             c
         }
-        Code::Liggghts => {
+        Peer::Liggghts => {
             // stdbuf keeps the error message when LIGGGHTS calls MPI_Abort (peers.md).
             let mut c = Command::new("stdbuf");
             c.args(["-oL", "-eL"]);
@@ -158,7 +158,7 @@ fn driver_output(exe: &Path, path: &Path, log: &Path) -> Result<serde_json::Valu
 }
 
 /// Run the peer's protocol driver on an export folder; stdout and stderr go to `log`.
-pub fn run(code: Code, export: &Path, out: &Path, log: &Path) -> Result<()> {
+pub fn run(code: Peer, export: &Path, out: &Path, log: &Path) -> Result<()> {
     let (exe, cmd) = command(code, Driver::Prepare, export, out, 1, 0)?;
     let secs = run_logged(&exe, cmd, out, log)?;
     let run = out.join("run.json");
@@ -175,7 +175,7 @@ pub fn run(code: Code, export: &Path, out: &Path, log: &Path) -> Result<()> {
 /// What a peer's race driver reports (race.json).
 #[derive(Clone, Debug, serde::Deserialize, serde::Serialize)]
 pub struct RaceRun {
-    pub code: String,
+    pub code: crate::code::Code,
     pub version: String,
     pub threads: usize,
     pub particles: usize,
@@ -186,7 +186,7 @@ pub struct RaceRun {
 }
 
 /// Time `steps` steps of the exported scene in `code` on `threads` threads/ranks.
-pub fn race(code: Code, export: &Path, out: &Path, steps: u64, threads: usize) -> Result<RaceRun> {
+pub fn race(code: Peer, export: &Path, out: &Path, steps: u64, threads: usize) -> Result<RaceRun> {
     let log = out.join("race.log");
     let _ = std::fs::remove_file(out.join("race.json"));
     let (exe, cmd) = command(code, Driver::Race, export, out, threads, steps)?;

@@ -8,6 +8,7 @@
 
 pub mod liggghts;
 
+use crate::code::{Code, Peer};
 use crate::dim::Dim;
 use crate::engine::Simulation;
 use crate::error::{BimixError, Result};
@@ -19,37 +20,6 @@ use crate::record::Assembly;
 use crate::scene::{MassConvention, Scene};
 use serde::{Deserialize, Serialize};
 use std::path::Path;
-
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
-pub enum Code {
-    Yade,
-    Liggghts,
-}
-
-impl Code {
-    /// The code's name as the CLI, the output folders and the result rows spell it.
-    pub fn name(self) -> &'static str {
-        match self {
-            Code::Yade => "yade",
-            Code::Liggghts => "liggghts",
-        }
-    }
-
-    /// The peer codes named in a list, as the CLI and Python take them (bimix itself always runs,
-    /// so its name is accepted and skipped); an unknown name is an error naming `field`.
-    pub fn peers(names: &[String], field: &str) -> crate::error::Result<Vec<Code>> {
-        let mut list = vec![];
-        for c in names {
-            match c.as_str() {
-                "bimix" => {}
-                "yade" => list.push(Code::Yade),
-                "liggghts" => list.push(Code::Liggghts),
-                other => return Err(crate::error::BimixError::invalid(field, other, "known codes: bimix, yade, liggghts")),
-            }
-        }
-        Ok(list)
-    }
-}
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct WallSpec {
@@ -63,7 +33,7 @@ pub struct WallSpec {
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct ExportSpec {
     pub format: String,
-    pub code: String,
+    pub code: Code,
     pub dim: u32,
     pub n_particles: usize,
     pub seed: u64,
@@ -114,7 +84,7 @@ pub struct ExportSpec {
 }
 
 impl ExportSpec {
-    pub fn of<D: Dim>(s: &Scene, sim: &Simulation<D>, code: Code) -> Result<Self> {
+    pub fn of<D: Dim>(s: &Scene, sim: &Simulation<D>, code: Peer) -> Result<Self> {
         let (pair_kn, pair_ks, wall_kn, wall_ks) = match sim.model.law {
             Law::Linear(rule @ StiffnessRule::Particle { .. }) => {
                 let (kn, ks) = rule.pair(1.0, 1.0);
@@ -139,10 +109,7 @@ impl ExportSpec {
         };
         Ok(ExportSpec {
             format: "bimix-export-1".into(),
-            code: match code {
-                Code::Yade => "yade".into(),
-                Code::Liggghts => "liggghts".into(),
-            },
+            code: code.code(),
             dim: s.dim,
             n_particles: sim.particles.len(),
             seed: s.seed,
@@ -189,7 +156,7 @@ impl ExportSpec {
 }
 
 /// Write the generated (not yet deposited) scene for `code` into `out`.
-pub fn export_scene(s: &Scene, code: Code, out: &Path) -> Result<ExportSpec> {
+pub fn export_scene(s: &Scene, code: Peer, out: &Path) -> Result<ExportSpec> {
     crate::with_dim!(s.dim, D => export_in::<D>(s, code, out))
 }
 
@@ -197,17 +164,17 @@ pub fn export_scene(s: &Scene, code: Code, out: &Path) -> Result<ExportSpec> {
 /// for `code`: the particles where `prepare` left them, the box with its top wall at the measured
 /// height. The drivers then run the same stages from there (deposition ends at once, compression
 /// re-equilibrates), which is how the peers measure bimix's own packing.
-pub fn export_prepared(dir: &Path, code: Code, out: &Path) -> Result<ExportSpec> {
+pub fn export_prepared(dir: &Path, code: Peer, out: &Path) -> Result<ExportSpec> {
     export_prepared_as(dir, code, out, false)
 }
 
 /// `export_prepared` for the race (`bimix bench --vs`): the lid stays fixed where it is, so the
 /// LIGGGHTS box ends just above it instead of leaving headroom for a released packing.
-pub fn export_prepared_for_race(dir: &Path, code: Code, out: &Path) -> Result<ExportSpec> {
+pub fn export_prepared_for_race(dir: &Path, code: Peer, out: &Path) -> Result<ExportSpec> {
     export_prepared_as(dir, code, out, true)
 }
 
-fn export_prepared_as(dir: &Path, code: Code, out: &Path, race: bool) -> Result<ExportSpec> {
+fn export_prepared_as(dir: &Path, code: Peer, out: &Path, race: bool) -> Result<ExportSpec> {
     let s = crate::protocol::load::load_scene(dir)?;
     crate::with_dim!(s.dim, D => {
         let (s, sim) = crate::protocol::load::load_prepared::<D>(dir)?;
@@ -215,18 +182,18 @@ fn export_prepared_as(dir: &Path, code: Code, out: &Path, race: bool) -> Result<
     })
 }
 
-fn export_in<D: Dim>(s: &Scene, code: Code, out: &Path) -> Result<ExportSpec> {
+fn export_in<D: Dim>(s: &Scene, code: Peer, out: &Path) -> Result<ExportSpec> {
     let sim = build::<D>(s)?;
     write_export(s, &sim, code, out, false, false)
 }
 
-fn write_export<D: Dim>(s: &Scene, sim: &Simulation<D>, code: Code, out: &Path, prepared: bool, race: bool) -> Result<ExportSpec> {
+fn write_export<D: Dim>(s: &Scene, sim: &Simulation<D>, code: Peer, out: &Path, prepared: bool, race: bool) -> Result<ExportSpec> {
     let mut spec = ExportSpec::of(s, sim, code)?;
     spec.prepared = prepared;
     let a = Assembly::of(sim, vec![]);
     crate::io::write_csv(&out.join("particles.csv"), particle_rows(&a))?;
     write_atomic(&out.join("scene.toml"), s.to_toml().as_bytes())?;
-    if code == Code::Liggghts {
+    if code == Peer::Liggghts {
         liggghts::write_inputs(&spec, &a, out, race)?;
     }
     write_atomic(&out.join("export.json"), serde_json::to_string_pretty(&spec).expect("serialises").as_bytes())?;

@@ -128,7 +128,7 @@ pub fn simulation_from_rows<D: Dim>(s: &Scene, rows: &[crate::io::ParticleRow], 
 /// What a peer driver reports beside its particles (run.json).
 #[derive(Clone, Debug, serde::Deserialize, serde::Serialize)]
 pub struct PeerRun {
-    pub code: String,
+    pub code: crate::code::Code,
     pub version: String,
     pub command: String,
     pub steps_deposit: u64,

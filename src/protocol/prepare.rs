@@ -110,7 +110,7 @@ pub fn measure<D: Dim>(
     let steps = steps_deposit + steps_compress;
     let n = p.len();
     let summary = Summary {
-        code: "bimix".into(),
+        code: crate::code::Code::Bimix,
         dim: D::D as u32,
         alpha: s.mixture.alpha,
         p_percent: s.mixture.p_percent,

@@ -315,7 +315,7 @@ fn shear_in<D: Dim>(
     let wall_seconds = t0.elapsed().as_secs_f64();
     let n = sim.particles.len();
     let summary = ShearSummary {
-        code: "bimix".into(),
+        code: crate::code::Code::Bimix,
         dim: D::D as u32,
         alpha: s.mixture.alpha,
         p_percent: s.mixture.p_percent,

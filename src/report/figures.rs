@@ -79,7 +79,7 @@ pub fn size_distributions(runs: &[AlphaRun], stem: &Path) -> Result<()> {
 
 /// A peer's recorded curve for this alpha and box, if reference/crosscheck holds one:
 /// (code, [(P, mean, std)]) for `quantity` "zl" or "porosity".
-pub fn recorded_peers(dim: u32, alpha: f64, box_mm: f64, quantity: &str) -> Vec<(String, Vec<(f64, f64, f64)>)> {
+pub fn recorded_peers(dim: u32, alpha: f64, box_mm: f64, quantity: &str) -> Vec<(crate::code::Peer, Vec<(f64, f64, f64)>)> {
     let path = paper::reference_dir().join("crosscheck").join(format!("{dim}d_alpha{alpha}_b{box_mm}")).join("crosscheck_runs.csv");
     let Ok(mut r) = csv::Reader::from_path(&path) else { return vec![] };
     let Ok(headers) = r.headers().cloned() else { return vec![] };
@@ -92,10 +92,10 @@ pub fn recorded_peers(dim: u32, alpha: f64, box_mm: f64, quantity: &str) -> Vec<
         .filter_map(|x| Some((x.get(ic)?.to_string(), x.get(ip)?.parse().ok()?, x.get(iq)?.parse().ok()?)))
         .collect();
     let mut out = vec![];
-    for code in ["yade", "liggghts"] {
-        let pts = per_p(&rows.iter().filter(|r| r.0 == code).map(|r| (r.1, r.2)).collect::<Vec<_>>());
+    for code in [crate::code::Peer::Yade, crate::code::Peer::Liggghts] {
+        let pts = per_p(&rows.iter().filter(|r| r.0 == code.name()).map(|r| (r.1, r.2)).collect::<Vec<_>>());
         if !pts.is_empty() {
-            out.push((code.to_string(), pts));
+            out.push((code, pts));
         }
     }
     out

@@ -13,7 +13,7 @@
 //! unchanged), so an interrupted study resumes; tradeoff.csv and the charts are rewritten at the end.
 
 use crate::error::{BimixError, Result};
-use crate::export::Code;
+use crate::code::Peer;
 use crate::io::read_summary;
 use crate::plot::{Chart, Series};
 use crate::protocol::Monitor;
@@ -198,7 +198,7 @@ pub struct TradeoffOptions {
     pub seeds: u64,
     pub families: Vec<String>,
     pub shear_case: Option<u32>,
-    pub peers: Vec<Code>,
+    pub peers: Vec<Peer>,
     pub out: PathBuf,
 }
 
@@ -394,7 +394,7 @@ pub fn tradeoff(o: &TradeoffOptions, monitor: &dyn Monitor) -> Result<Vec<Tradeo
             let mut samples = vec![];
             for case in spec.cases() {
                 monitor.stage(&format!("{code:?} seed {}", case.seed));
-                let m = crate::crosscheck::run_case_with(&spec, &o.out.join("peers"), &case, Some(code), monitor)?;
+                let m = crate::crosscheck::run_case_with(&spec, &o.out.join("peers"), &case, code.code(), monitor)?;
                 samples.push(Sample { wall: m.wall_seconds, steps: m.steps as f64, porosity: m.porosity, zl: m.zl, phi: f64::NAN });
             }
             rows.push(row_of("peer", &format!("{} (same case, default settings)", code.name()), 1, &samples));

@@ -1,0 +1,113 @@
+//! The codes by name: bimix itself and the two peers it is checked against. One enum for the CLI
+//! (clap value lists), Python, the runners and every result row (serde spells them lowercase, as
+//! the recorded files always have).
+
+use crate::error::{BimixError, Result};
+use serde::{Deserialize, Serialize};
+
+/// A code whose results bimix reads. Declared in alphabetical order so that sorted lists (the
+/// cross-check's tables, the race's rows) come out as they did when codes were strings.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Code {
+    Bimix,
+    Liggghts,
+    Yade,
+}
+
+/// A peer code: one bimix exports scenes to and runs as an external process.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum Peer {
+    Liggghts,
+    Yade,
+}
+
+impl Code {
+    /// The name the CLI, the output folders and the result rows use.
+    pub fn name(self) -> &'static str {
+        match self {
+            Code::Bimix => "bimix",
+            Code::Liggghts => "liggghts",
+            Code::Yade => "yade",
+        }
+    }
+
+    /// The peer this code is, if it is one.
+    pub fn peer(self) -> Option<Peer> {
+        match self {
+            Code::Bimix => None,
+            Code::Liggghts => Some(Peer::Liggghts),
+            Code::Yade => Some(Peer::Yade),
+        }
+    }
+
+    /// The peers in a list of codes (bimix always runs, so naming it adds nothing), each once.
+    pub fn peers(codes: &[Code]) -> Vec<Peer> {
+        let mut list: Vec<Peer> = vec![];
+        for p in codes.iter().filter_map(|c| c.peer()) {
+            if !list.contains(&p) {
+                list.push(p);
+            }
+        }
+        list
+    }
+
+    /// A code from its name, as Python passes it; an unknown name is an error naming `field`.
+    pub fn parse(name: &str, field: &str) -> Result<Code> {
+        <Code as clap::ValueEnum>::from_str(name, false).map_err(|_| BimixError::invalid(field, name, "known codes: bimix, yade, liggghts"))
+    }
+}
+
+impl Peer {
+    pub fn name(self) -> &'static str {
+        self.code().name()
+    }
+
+    pub fn code(self) -> Code {
+        match self {
+            Peer::Liggghts => Code::Liggghts,
+            Peer::Yade => Code::Yade,
+        }
+    }
+}
+
+impl std::fmt::Display for Code {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::fmt::Display for Peer {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_round_trip_through_serde_clap_and_parse() {
+        for c in [Code::Bimix, Code::Liggghts, Code::Yade] {
+            assert_eq!(serde_json::to_string(&c).unwrap(), format!("\"{}\"", c.name()));
+            assert_eq!(serde_json::from_str::<Code>(&format!("\"{c}\"")).unwrap(), c);
+            assert_eq!(Code::parse(c.name(), "codes").unwrap(), c);
+            assert_eq!(c.peer().map(Peer::code).unwrap_or(Code::Bimix), c);
+        }
+        let e = Code::parse("lammps", "codes").unwrap_err().to_string();
+        assert!(e.contains("codes") && e.contains("lammps") && e.contains("yade"), "{e}");
+        assert_eq!(Code::peers(&[Code::Yade, Code::Bimix, Code::Yade, Code::Liggghts]), vec![Peer::Yade, Peer::Liggghts]);
+    }
+
+    #[test]
+    fn sorted_codes_keep_the_order_of_their_names() {
+        let mut codes = vec![Code::Yade, Code::Bimix, Code::Liggghts];
+        codes.sort();
+        let names: Vec<&str> = codes.iter().map(|c| c.name()).collect();
+        let mut sorted = names.clone();
+        sorted.sort();
+        assert_eq!(names, sorted);
+    }
+}
