@@ -103,7 +103,7 @@ mod tests {
 
     #[test]
     fn sorted_codes_keep_the_order_of_their_names() {
-        let mut codes = vec![Code::Yade, Code::Bimix, Code::Liggghts];
+        let mut codes = [Code::Yade, Code::Bimix, Code::Liggghts];
         codes.sort();
         let names: Vec<&str> = codes.iter().map(|c| c.name()).collect();
         let mut sorted = names.clone();

@@ -239,6 +239,24 @@ pub fn sphere_sphere_volume(r1: f64, r2: f64, d: f64) -> f64 {
     PI * s * s * (d * d + 2.0 * d * (r1 + r2) - 3.0 * (r1 - r2) * (r1 - r2)) / (12.0 * d)
 }
 
+/// Run `$body` with the type `$D` bound to the dimension `$dim` names: D2 for 2, D3 otherwise
+/// (a scene's validation refuses any other number). The one place a runtime `dim` becomes a type.
+#[macro_export]
+macro_rules! with_dim {
+    ($dim:expr, $D:ident => $body:expr) => {
+        match $dim {
+            2 => {
+                type $D = $crate::dim::D2;
+                $body
+            }
+            _ => {
+                type $D = $crate::dim::D3;
+                $body
+            }
+        }
+    };
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -281,23 +299,5 @@ mod tests {
         assert_relative_eq!(v2.x, v3.x);
         assert_relative_eq!(v2.y, v3.y);
     }
-}
-
-/// Run `$body` with the type `$D` bound to the dimension `$dim` names: D2 for 2, D3 otherwise
-/// (a scene's validation refuses any other number). The one place a runtime `dim` becomes a type.
-#[macro_export]
-macro_rules! with_dim {
-    ($dim:expr, $D:ident => $body:expr) => {
-        match $dim {
-            2 => {
-                type $D = $crate::dim::D2;
-                $body
-            }
-            _ => {
-                type $D = $crate::dim::D3;
-                $body
-            }
-        }
-    };
 }
 

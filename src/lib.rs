@@ -14,6 +14,9 @@
 //! - [`analysis`]: thresholds, fits, the paper's tables side by side; [`paper`]: its equations;
 //! - [`plot`]: PNG/SVG charts; [`stats`]: seed spreads, Student quantiles, equivalence tests.
 
+// `!(x > 0.0)` is how the validation catches NaN along with the out-of-range values: on purpose.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+
 pub mod analysis;
 pub mod atomic;
 pub mod bench;

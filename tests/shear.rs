@@ -21,6 +21,7 @@ const KN: f64 = 1.5e7;
 
 /// Two rows of N equal disks filling the box width exactly, one in each half, spins blocked
 /// (PFC's "fix rotation"), no gravity: shearing can only slide the upper row over the lower one.
+#[allow(clippy::modulo_one)] // N is a knob of the test, 1 today
 fn block(mu: f64) -> (Simulation<D2>, ShearSetup) {
     let balls: Vec<(f64, DVec2)> = (0..2 * N).map(|k| (R, DVec2::new(R + 2.0 * R * (k % N) as f64, R + 2.0 * R * (k / N) as f64))).collect();
     let mut s = sim::<D2>(&balls, bimix::protocol::build::box_walls::<D2>(2.0 * R * N as f64, 4.0 * R), model(KN, 0.0, 0.0));

@@ -137,7 +137,7 @@ fn a_settled_packing_stays_at_rest_below_the_limit_and_blows_up_caught_above() {
         let (r, _) = packing(&p, f, time, Some(&x0)).unwrap();
         assert_eq!(r.outcome, "stable", "{f}: {}", r.message);
         assert!(r.metric < 1e-9, "{f}: drift {}", r.metric);
-        assert_eq!(r.refused_by_scene, false);
+        assert!(!r.refused_by_scene);
     }
     let (r, _) = packing(&p, 2.0, time, Some(&x0)).unwrap();
     assert_eq!(r.outcome, "caught", "{}", r.message);

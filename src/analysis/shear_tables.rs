@@ -122,7 +122,7 @@ pub fn run_shear_tables(table: u32, plan: &TablePlan, shear_p: Option<&[f64]>, o
     // One assembly per case, as the paper: seed 1.
     let mut tasks: Vec<(usize, Case, u32)> = vec![];
     for (a, spec) in specs.iter().enumerate() {
-        for c in spec.cases().into_iter().filter(|c| c.seed == 1 && shear_p.map_or(true, |ps| ps.contains(&c.p_percent))) {
+        for c in spec.cases().into_iter().filter(|c| c.seed == 1 && shear_p.is_none_or(|ps| ps.contains(&c.p_percent))) {
             tasks.extend((1..=4).map(|k| (a, c.clone(), k)));
         }
     }
@@ -173,7 +173,7 @@ pub fn run_shear_tables(table: u32, plan: &TablePlan, shear_p: Option<&[f64]>, o
     let ps: Vec<f64> = shear_p.map(|p| p.to_vec()).unwrap_or_else(|| plan.p_percent.clone());
     let mut md4 = String::new();
     let _ = writeln!(md4, "# Table 4 (2D): peak friction angle phi_max (deg), bimix (paper), {scale:?} scale\n");
-    let _ = writeln!(md4, "Boxes as Table 6 at this scale; shear displacement {}; a `*` marks a peak at the end of the run.\n", "shear.displacement_fraction x B (default 6 %)");
+    let _ = writeln!(md4, "Boxes as Table 6 at this scale; shear displacement shear.displacement_fraction x B (default 6 %); a `*` marks a peak at the end of the run.\n");
     let _ = writeln!(md4, "| alpha | case | {} |", ps.iter().map(|p| format!("P {p}")).collect::<Vec<_>>().join(" | "));
     let _ = writeln!(md4, "|---|---|{}", "---|".repeat(ps.len()));
     for &alpha in &list {

@@ -72,7 +72,7 @@ pub struct TablePlan {
 impl TablePlan {
     /// The table's alphas (or `only` of them) on the paper's P grid at a scale.
     pub fn new(table: u32, scale: Scale, seeds: u64, only: Option<&[f64]>) -> Result<TablePlan> {
-        let list: Vec<f64> = alphas(table).iter().cloned().filter(|a| only.map_or(true, |o| o.contains(a))).collect();
+        let list: Vec<f64> = alphas(table).iter().cloned().filter(|a| only.is_none_or(|o| o.contains(a))).collect();
         if list.is_empty() {
             return Err(BimixError::invalid("--alphas", format!("{only:?}"), &format!("Table {table} covers alpha {:?}", alphas(table))));
         }

@@ -54,7 +54,7 @@ impl Row {
             case,
             p_percent: s.p_percent,
             seed: s.seed,
-            code: s.code.clone(),
+            code: s.code,
             porosity: s.porosity,
             porosity_bulk: s.porosity_bulk,
             zl: s.zl,

@@ -90,7 +90,7 @@ fn command(code: Peer, driver: Driver, export: &Path, out: &Path, threads: usize
     let cmd = match code {
         Peer::Yade => {
             let mut c = Command::new(&exe);
-            c.arg("-n").arg(format!("-j{threads}")).arg("-x").arg(&file).arg(export).arg(out);
+            c.arg("-n").arg(format!("-j{threads}")).arg("-x").arg(file).arg(export).arg(out);
             if driver == Driver::Race {
                 c.arg(steps.to_string());
             }
@@ -107,7 +107,7 @@ fn command(code: Peer, driver: Driver, export: &Path, out: &Path, threads: usize
                 })?;
                 c.arg(mpirun).args(["--allow-run-as-root", "--oversubscribe", "-np"]).arg(threads.to_string());
             }
-            c.arg(&exe).arg("-in").arg(&file);
+            c.arg(&exe).arg("-in").arg(file);
             let dir = file.parent().unwrap_or(Path::new("."));
             c.arg("-var").arg("drivers").arg(dir).arg("-var").arg("export").arg(export).arg("-var").arg("out").arg(out);
             if driver == Driver::Race {

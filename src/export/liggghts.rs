@@ -54,7 +54,7 @@ fn top_stl(spec: &ExportSpec, zlo: f64, zhi: f64) -> String {
 /// LIGGGHTS type of each kind: small 1, large 2; with no small particles (P = 100 %) the large
 /// are type 1, since LIGGGHTS requires the types in use to start at 1.
 pub fn large_type(a: &Assembly) -> u32 {
-    if a.kind.iter().any(|&k| k == Kind::Small) {
+    if a.kind.contains(&Kind::Small) {
         2
     } else {
         1

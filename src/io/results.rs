@@ -101,7 +101,7 @@ pub fn read_particles(path: &Path) -> Result<Vec<ParticleRow>> {
         if !(row.radius.is_finite() && row.radius > 0.0) {
             return Err(input_err(path, format!("row {}: radius {} is not positive", line + 1, row.radius)));
         }
-        if !(row.x.is_finite() && row.y.is_finite() && row.z.map_or(true, f64::is_finite)) {
+        if !(row.x.is_finite() && row.y.is_finite() && row.z.is_none_or(f64::is_finite)) {
             return Err(input_err(path, format!("row {}: a coordinate is not finite", line + 1)));
         }
         out.push(row);

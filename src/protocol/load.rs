@@ -163,7 +163,7 @@ fn measure_peer_in<D: Dim>(dir: &Path, run: &PeerRun) -> Result<crate::record::S
     sim.evaluate_forces();
     let n = sim.particles.len() as f64;
     let (mut summary, _) = crate::protocol::prepare::measure(&sim, &s, run.threads, run.steps_deposit, run.steps_compress, run.wall_seconds)?;
-    summary.code = run.code.clone();
+    summary.code = run.code;
     summary.version = run.version.clone();
     summary.dt_s = run.dt_s;
     summary.unbalanced_ratio = run.unbalanced_ratio;

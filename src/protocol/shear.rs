@@ -233,7 +233,7 @@ pub fn run_shear<D: Dim>(sim: &mut Simulation<D>, setup: &ShearSetup, monitor: &
             rows.push(row(sim, sum_l / m, sum_u / m, sum_s / m));
             (sum_l, sum_u, sum_s, n) = (0.0, 0.0, 0.0, 0);
         }
-        if k % setup.check_interval == 0 {
+        if k.is_multiple_of(setup.check_interval) {
             let last = rows.last().expect("one row at least");
             monitor.tick(k, &format!("displacement {:.3} mm, tau/sigma {:.3}", last.displacement_m * 1e3, last.ratio));
             if monitor.cancelled() {

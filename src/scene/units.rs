@@ -64,10 +64,8 @@ impl<U: UnitKind> Quantity<U> {
     }
     pub fn parse(s: &str) -> Result<Self, String> {
         let t = s.trim();
-        let split = t.find(|c: char| c.is_ascii_alphabetic() && c != 'e' && c != 'E').or_else(|| {
-            // "1e7" has an 'e' but no unit; a unit never starts with a bare 'e' here.
-            None
-        });
+        // "1e7" has an 'e' but no unit; a unit never starts with a bare 'e' here.
+        let split = t.find(|c: char| c.is_ascii_alphabetic() && c != 'e' && c != 'E');
         let (num, unit) = match split {
             Some(k) => (t[..k].trim(), t[k..].trim()),
             None => (t, ""),

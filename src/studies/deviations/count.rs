@@ -103,7 +103,7 @@ pub(super) fn rows_for(run: &str, m: &Mixture, cases: &[Counted], k: usize) -> V
         ps.dedup();
         let mut out = (vec![], vec![], vec![]);
         for p in ps {
-            let g: Vec<&Counted> = cases.iter().filter(|c| c.p_percent == p && seed.map_or(true, |s| c.seed == s)).collect();
+            let g: Vec<&Counted> = cases.iter().filter(|c| c.p_percent == p && seed.is_none_or(|s| c.seed == s)).collect();
             if g.is_empty() {
                 continue;
             }
