@@ -306,7 +306,7 @@ impl Chart {
 
     /// The point labels moved apart so that none covers another: in the plot's approximate pixel
     /// space (a 900 x 620 image), each label tries its own height, then one and two text lines
-    /// below and above, and joins a neighbour it would still cover ("a / b") as a last resort.
+    /// above and below, and joins a neighbour it would still cover ("a / b") as a last resort.
     fn placed_labels(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> Vec<(f64, f64, String)> {
         const W: f64 = 800.0;
         const H: f64 = 520.0;
@@ -320,8 +320,10 @@ impl Chart {
             let px = to(*x, x0, x1, self.log_x, W) + 6.0;
             let py = H - to(*y, y0, y1, self.log_y, H);
             let w = 6.2 * text.chars().count() as f64;
-            let hits = |qy: f64, bs: &[(f64, f64, f64, String, f64, f64)]| bs.iter().position(|b| px < b.0 + b.2 && b.0 < px + w && qy < b.1 + LINE && b.1 < qy + LINE);
-            match [0.0, LINE, -LINE, 2.0 * LINE, -2.0 * LINE].iter().map(|d| py + d).find(|&qy| hits(qy, &boxes).is_none()) {
+            // A few pixels of air between labels: "5" beside "9.5" must not read as "59.5".
+            const AIR: f64 = 4.0;
+            let hits = |qy: f64, bs: &[(f64, f64, f64, String, f64, f64)]| bs.iter().position(|b| px < b.0 + b.2 + AIR && b.0 < px + w + AIR && qy < b.1 + LINE && b.1 < qy + LINE);
+            match [0.0, -LINE, LINE, -2.0 * LINE, 2.0 * LINE].iter().map(|d| py + d).find(|&qy| hits(qy, &boxes).is_none()) {
                 Some(qy) => boxes.push((px, qy, w, text.clone(), *x, from(H - qy, y0, y1, self.log_y, H))),
                 None => {
                     let k = hits(py, &boxes).expect("a collision");

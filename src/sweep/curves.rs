@@ -102,19 +102,39 @@ pub fn charts(out: &Path, dim: u32, curves: &[(f64, Vec<CurvePoint>)]) -> Result
             vl.push((ps, format!("paper P at ZL = {lv_s}: {ps}%")));
         }
     }
+    let mut zl_series: Vec<Series> = curves
+        .iter()
+        .map(|(a, c)| Series { name: name(*a), points: c.iter().map(|p| (p.p_percent, p.zl, p.zl_std)).collect(), line: true, hollow: false })
+        .collect();
+    // Several alphas: the paper's thresholds as hollow markers on their levels, each labelled
+    // with its alpha (one alpha has them as vertical lines instead).
+    let mut paper_labels = vec![];
+    if !single {
+        let mut pts = vec![];
+        for (a, _) in curves {
+            if let Some((pl, ps)) = paper_thresholds(dim, *a) {
+                pts.extend([(pl, lv_l, 0.0), (ps, lv_s, 0.0)]);
+                // Above the level line (a label's anchor is its top-left corner).
+                let lift = 0.2;
+                paper_labels.extend([(pl, lv_l + lift, format!("{a}")), (ps, lv_s + lift, format!("{a}"))]);
+            }
+        }
+        if !pts.is_empty() {
+            zl_series.push(Series { name: "paper's P at the levels (label: alpha)".into(), points: pts, line: false, hollow: true });
+        }
+    }
     let zl = Chart {
         title: format!("{dim}D: ZL against P"),
         x_label: "P, large content by mass (%)".into(),
         y_label: "ZL = 2 C_LL / N_L".into(),
-        series: curves
-            .iter()
-            .map(|(a, c)| Series { name: name(*a), points: c.iter().map(|p| (p.p_percent, p.zl, p.zl_std)).collect(), line: true, hollow: false })
-            .collect(),
+        series: zl_series,
         hlines: vec![(lv_l, format!("ZL = {lv_l}")), (lv_s, format!("ZL = {lv_s}"))],
         vlines: vl.clone(),
         log_x: false,
         log_y: false,
-        labels: vec![],
+        labels: paper_labels,
+        // The curves climb through the middle right; below them, at large P, the plot is empty.
+        legend_at: if single { crate::plot::LegendAt::MiddleRight } else { crate::plot::LegendAt::LowerRight },
         ..Default::default()
     };
     zl.save(&out.join("zl_vs_p"))?;
@@ -136,6 +156,9 @@ pub fn charts(out: &Path, dim: u32, curves: &[(f64, Vec<CurvePoint>)]) -> Result
         log_x: false,
         log_y: false,
         labels: vec![],
+        // A mixture's porosity dips in the middle and rises again at P = 100 %: the lower left is
+        // where no curve goes.
+        legend_at: if single { crate::plot::LegendAt::MiddleRight } else { crate::plot::LegendAt::LowerLeft },
         ..Default::default()
     };
     por.save(&out.join("porosity_vs_p"))?;
@@ -152,6 +175,8 @@ pub fn charts(out: &Path, dim: u32, curves: &[(f64, Vec<CurvePoint>)]) -> Result
         log_x: false,
         log_y: false,
         labels: vec![],
+        // High ZL comes with the one-size porosity at P = 100 %, at the right: the upper left is free.
+        legend_at: crate::plot::LegendAt::UpperLeft,
         ..Default::default()
     };
     zp.save(&out.join("zl_vs_porosity"))
