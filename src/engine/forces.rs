@@ -75,11 +75,36 @@ const CHUNK: usize = 1024;
 /// walls do not pay for a fork-join of their own each step.
 const WALL_CHUNKS_PER_TASK: usize = 4;
 
+/// The pair candidates of a neighbour list and their tangential springs (borrowed apart from the
+/// wall candidates, so that the two passes can run side by side).
+pub struct PairCandidates<'a, D: Dim> {
+    pub pairs: &'a [(u32, u32)],
+    pub shear: &'a mut Vec<D::Vec>,
+    /// Particle count the pair indices were built for.
+    pub n_particles: usize,
+}
+
+/// The wall candidates (particle, wall) and their tangential springs.
+pub struct WallCandidates<'a, D: Dim> {
+    pub pairs: &'a [(u32, u32)],
+    pub shear: &'a mut Vec<D::Vec>,
+}
+
+impl<D: Dim> NeighbourList<D> {
+    /// The pair and the wall candidates as two disjoint borrows.
+    pub fn candidates(&mut self) -> (PairCandidates<'_, D>, WallCandidates<'_, D>) {
+        (
+            PairCandidates { pairs: &self.pairs, shear: &mut self.shear, n_particles: self.n_particles },
+            WallCandidates { pairs: &self.wall_pairs, shear: &mut self.wall_shear },
+        )
+    }
+}
+
 /// Particle-particle forces for all candidate pairs.
 pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
     law: &L,
     p: &Particles<D>,
-    nl: &mut NeighbourList<D>,
+    nl: PairCandidates<'_, D>,
     model: &ContactModel,
     dt: f64,
     mut out: SlotsMut<'_, D>,
@@ -88,9 +113,10 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
     assert!(out.f.len() == np && out.t.len() == if L::TANGENTIAL { np } else { 0 }, "pair slots of another length");
     let need_v = law.needs_velocity(model.viscous_ratio);
     if let (Some(rule), false) = (law.linear_normal_only(), need_v) {
-        return frictionless_pair_forces(p, nl, &rule, out.f);
+        return frictionless_pair_forces(p, nl.pairs, nl.n_particles, &rule, out.f);
     }
-    let pairs = &nl.pairs;
+    assert_eq!(nl.n_particles, p.len(), "neighbour lists built for another particle count");
+    let pairs = nl.pairs;
     let compute = |k: usize, shear: &mut D::Vec, f: &mut D::Vec, t: &mut (D::Spin, D::Spin), peak: &mut OverlapPeak| {
         let (i, j) = (pairs[k].0 as usize, pairs[k].1 as usize);
         let (ri, rj) = (p.radius[i], p.radius[j]);
@@ -134,7 +160,7 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
     if L::TANGENTIAL {
         nl.shear.resize(np, D::Vec::ZERO);
     }
-    over_slots::<D, L>(&mut out, &mut nl.shear, 1, compute)
+    over_slots::<D, L>(&mut out, nl.shear, 1, compute)
 }
 
 /// The one parallel driver of both passes: `compute(k, shear, force, torques, peak)` for every
@@ -184,15 +210,15 @@ fn over_slots<D: Dim, L: ContactLaw<D>>(
 /// the stiffness rule decided once per pass instead of per pair and without bounds checks, so the
 /// loop is short enough to keep in flight. Same operations in the same order as the generic path:
 /// the same bits (tests/invariance.rs compares them).
-fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, nl: &NeighbourList<D>, rule: &StiffnessRule, out: &mut [D::Vec]) -> OverlapPeak {
-    assert_eq!(nl.n_particles, p.len(), "neighbour lists built for another particle count");
+fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, pairs: &[(u32, u32)], n_particles: usize, rule: &StiffnessRule, out: &mut [D::Vec]) -> OverlapPeak {
+    assert_eq!(n_particles, p.len(), "neighbour lists built for another particle count");
     let (pos, radius) = (&p.pos[..], &p.radius[..]);
     let (per_particle, ec4) = match *rule {
         StiffnessRule::Particle { kn, .. } => (Some(0.5 * kn), 0.0),
         StiffnessRule::ContactModulus { ec, .. } => (None, 4.0 * ec),
     };
     out.par_chunks_mut(CHUNK)
-        .zip(nl.pairs.par_chunks(CHUNK))
+        .zip(pairs.par_chunks(CHUNK))
         .map(|(fs, ps)| {
             let mut peak = OverlapPeak::default();
             for (f, &(i, j)) in fs.iter_mut().zip(ps) {
@@ -242,20 +268,20 @@ fn effective_mass(inv_a: f64, inv_b: f64) -> f64 {
 pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
     law: &L,
     p: &Particles<D>,
-    nl: &mut NeighbourList<D>,
+    nl: WallCandidates<'_, D>,
     walls: &mut [Wall<D>],
     model: &ContactModel,
     dt: f64,
     mut out: SlotsMut<'_, D>,
 ) -> OverlapPeak {
-    let nw = nl.wall_pairs.len();
+    let nw = nl.pairs.len();
     assert!(out.f.len() == nw && out.t.len() == if L::TANGENTIAL { nw } else { 0 }, "wall slots of another length");
     if L::TANGENTIAL {
-        nl.wall_shear.resize(nw, D::Vec::ZERO);
+        nl.shear.resize(nw, D::Vec::ZERO);
     }
     let need_v = law.needs_velocity(model.viscous_ratio);
     let mu = model.friction.get(ContactType::PW);
-    let wp = &nl.wall_pairs;
+    let wp = nl.pairs;
     let walls_ro: &[Wall<D>] = walls;
     let compute = |k: usize, shear: &mut D::Vec, f: &mut D::Vec, t: &mut (D::Spin, D::Spin), peak: &mut OverlapPeak| {
         let (i, w) = (wp[k].0 as usize, wp[k].1 as usize);
@@ -288,14 +314,14 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
             *t = (D::torque(n, o.fs) * a, D::Spin::ZERO);
         }
     };
-    let peak = over_slots::<D, L>(&mut out, &mut nl.wall_shear, WALL_CHUNKS_PER_TASK, compute);
+    let peak = over_slots::<D, L>(&mut out, nl.shear, WALL_CHUNKS_PER_TASK, compute);
     for w in walls.iter_mut() {
         w.force = D::Vec::ZERO;
         w.stiffness_sum = 0.0;
         w.contacts = 0;
     }
     let needs_overlap = model.law.stiffness_needs_overlap();
-    for (k, &(i, w)) in nl.wall_pairs.iter().enumerate() {
+    for (k, &(i, w)) in wp.iter().enumerate() {
         let f = out.f[k];
         if f != D::Vec::ZERO {
             let wall = &mut walls[w as usize];

@@ -175,9 +175,12 @@ impl<D: Dim> Simulation<D> {
         let nl = &mut self.neighbours;
         self.slots.fit(nl.pairs.len(), nl.wall_pairs.len(), L::TANGENTIAL);
         let (pair_slots, wall_slots) = self.slots.split_mut();
-        let peak = pair_forces(law, &self.particles, nl, &self.model, self.dt, pair_slots);
-        let wpeak = wall_forces(law, &self.particles, nl, &mut self.walls, &self.model, self.dt, wall_slots);
-        (peak, wpeak)
+        let (pairs, wall_candidates) = nl.candidates();
+        let (p, model, dt, walls) = (&self.particles, &self.model, self.dt, &mut self.walls);
+        // Side by side: the wall pass (a few candidates per boundary particle) fills the second
+        // core's idle time at the end of the pair pass instead of costing a fork-join of its own.
+        // Disjoint slots and springs, so the same bits on any number of threads.
+        rayon::join(|| pair_forces(law, p, pairs, model, dt, pair_slots), || wall_forces(law, p, wall_candidates, walls, model, dt, wall_slots))
     }
 
     /// Find contacts and compute their forces for the current positions without moving anything
