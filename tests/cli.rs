@@ -82,3 +82,36 @@ fn bad_input_gets_a_clear_error_naming_field_and_value() {
     );
     assert!(!Path::new(&out).join("summary.json").exists(), "a failed run must not leave results");
 }
+
+#[test]
+fn crosscheck_set_changes_the_scene_of_every_code_and_refuses_unknown_fields() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("xc");
+    let o = bimix(&[
+        "crosscheck", "--dim", "2", "--alpha", "1", "--p", "50", "--box-mm", "12", "--seeds", "1", "--codes", "bimix", "--jobs", "1",
+        "--set", "deposit.max_floating_fraction=0.01", "--set", "compress.max_wall_speed=\"0.04 m/s\"", "--out", out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let scenes: Vec<_> = walk(&out).into_iter().filter(|p| p.ends_with("bimix/scene.toml")).collect();
+    assert_eq!(scenes.len(), 1, "{scenes:?}");
+    let s = bimix::scene::Scene::from_toml(&std::fs::read_to_string(&scenes[0]).unwrap()).unwrap();
+    assert_eq!(s.deposit.max_floating_fraction, 0.01);
+    assert_eq!(s.compress.max_wall_speed.value(), 0.04);
+    fails_with(
+        &["crosscheck", "--dim", "2", "--alpha", "1", "--p", "50", "--codes", "bimix", "--set", "deposit.max_floatin=0.01", "--out", out.to_str().unwrap()],
+        &["deposit.max_floatin", "0.01"],
+    );
+}
+
+fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
+    let mut out = vec![];
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
+}

@@ -23,6 +23,11 @@ pub(super) struct CrosscheckArgs {
     /// Codes besides bimix (always run).
     #[arg(long, value_delimiter = ',', default_value = "yade,liggghts")]
     pub(super) codes: Vec<crate::code::Code>,
+    /// Change one scene field for every code, `field.path=value` as `bimix scene` names it
+    /// (repeatable), e.g. `--set deposit.max_floating_fraction=0.01` to extend a set recorded
+    /// under that protocol. The peers get the change through the export.
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    pub(super) set: Vec<String>,
     #[arg(long, default_value_t = 2)]
     pub(super) jobs: usize,
     #[arg(long)]

@@ -105,8 +105,10 @@ impl Cmd {
                 let first = CaseArgs { p: vec![p_list[0]], ..case.clone() };
                 crate::sweep::SweepSpec::new(first.scene(scene.as_ref())?, p_list, *seeds)?
             }
-            Cmd::Crosscheck(CrosscheckArgs { dim, alpha, p_list, box_mm, kn, seed, seeds, rejudge: None, .. }) => {
-                crate::sweep::SweepSpec::new(crate::crosscheck::scene(*dim, *alpha, *box_mm, *kn, *seed)?, p_list.clone(), *seeds)?
+            Cmd::Crosscheck(CrosscheckArgs { dim, alpha, p_list, box_mm, kn, seed, seeds, set, rejudge: None, .. }) => {
+                let patch = set.iter().map(|a| crate::scene::patch::Assignment::parse(a)).collect::<Result<Vec<_>>>()?;
+                let scene = crate::crosscheck::scene(*dim, *alpha, *box_mm, *kn, *seed)?.patched(&patch)?;
+                crate::sweep::SweepSpec::new(scene, p_list.clone(), *seeds)?
             }
             _ => return Ok(None),
         }))
