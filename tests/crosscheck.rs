@@ -85,7 +85,7 @@ fn recorded_protocol(name: &str, s: bimix::scene::Scene) -> bimix::scene::Scene 
 fn recorded_peers_agree_with_bimix_2d_b40() {
     let s = recorded_protocol("2d_alpha2_b40", bimix::crosscheck::scene(2, 2.0, Some(40.0), None, 1).unwrap());
     assert_eq!(s.deposit.max_floating_fraction, 0.01, "the peers of this set ended their deposits at 1 % floating");
-    offline("2d_alpha2_b40", SweepSpec::new(s, vec![0.0, 20.0, 40.0, 60.0], 8).unwrap());
+    offline("2d_alpha2_b40", SweepSpec::new(s, vec![0.0, 20.0, 40.0, 60.0, 80.0, 100.0], 8).unwrap());
 }
 
 #[test]
