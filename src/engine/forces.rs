@@ -110,12 +110,13 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
     mut out: SlotsMut<'_, D>,
 ) -> OverlapPeak {
     let np = nl.pairs.len();
+    // Both paths index particles by these pairs (the frictionless one unchecked): one check here.
+    assert_eq!(nl.n_particles, p.len(), "neighbour lists built for another particle count");
     assert!(out.f.len() == np && out.t.len() == if L::TANGENTIAL { np } else { 0 }, "pair slots of another length");
     let need_v = law.needs_velocity(model.viscous_ratio);
     if let (Some(rule), false) = (law.linear_normal_only(), need_v) {
-        return frictionless_pair_forces(p, nl.pairs, nl.n_particles, &rule, out.f);
+        return frictionless_pair_forces(p, nl.pairs, &rule, out.f);
     }
-    assert_eq!(nl.n_particles, p.len(), "neighbour lists built for another particle count");
     let pairs = nl.pairs;
     let compute = |k: usize, shear: &mut D::Vec, f: &mut D::Vec, t: &mut (D::Spin, D::Spin), peak: &mut OverlapPeak| {
         let (i, j) = (pairs[k].0 as usize, pairs[k].1 as usize);
@@ -210,8 +211,8 @@ fn over_slots<D: Dim, L: ContactLaw<D>>(
 /// the stiffness rule decided once per pass instead of per pair and without bounds checks, so the
 /// loop is short enough to keep in flight. Same operations in the same order as the generic path:
 /// the same bits (tests/invariance.rs compares them).
-fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, pairs: &[(u32, u32)], n_particles: usize, rule: &StiffnessRule, out: &mut [D::Vec]) -> OverlapPeak {
-    assert_eq!(n_particles, p.len(), "neighbour lists built for another particle count");
+/// Only `pair_forces` calls it, after asserting the lists were built for `p`.
+fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, pairs: &[(u32, u32)], rule: &StiffnessRule, out: &mut [D::Vec]) -> OverlapPeak {
     let (pos, radius) = (&p.pos[..], &p.radius[..]);
     let (per_particle, ec4) = match *rule {
         StiffnessRule::Particle { kn, .. } => (Some(0.5 * kn), 0.0),
@@ -223,7 +224,7 @@ fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, pairs: &[(u32, u32)], n_pa
             let mut peak = OverlapPeak::default();
             for (f, &(i, j)) in fs.iter_mut().zip(ps) {
                 let (i, j) = (i as usize, j as usize);
-                // SAFETY: pair indices are below n_particles (rebuild), which is p.len() (asserted).
+                // SAFETY: pair indices are below n_particles (rebuild), which is p.len() (asserted by pair_forces).
                 let (xi, xj, ri, rj) = unsafe { (*pos.get_unchecked(i), *pos.get_unchecked(j), *radius.get_unchecked(i), *radius.get_unchecked(j)) };
                 let dx = xj - xi;
                 let d2 = dx.norm_sq();
