@@ -25,19 +25,23 @@ pub(super) struct TradeoffArgs {
     /// Put these peer codes (yade, liggghts) on the chart: the same case, their full protocol.
     #[arg(long, value_delimiter = ',')]
     pub(super) peers: Vec<crate::code::Code>,
+    /// One-thread runs at a time, each on its own core (the 2-thread row runs afterwards, alone).
+    /// Costs measured beside another run read a few per cent slower than alone.
+    #[arg(long, default_value_t = 1)]
+    pub(super) jobs: usize,
     #[arg(long, default_value = "out/tradeoff")]
     pub(super) out: PathBuf,
 }
 
 impl TradeoffArgs {
     pub(super) fn run(self) -> Result<()> {
-        let TradeoffArgs { mut case, scene, seeds, families, shear_case, peers, out } = self;
+        let TradeoffArgs { mut case, scene, seeds, families, shear_case, peers, jobs, out } = self;
         use crate::studies::tradeoff as tr;
         if scene.is_none() {
             case = case.or(&tr::default_case());
         }
         let base = case.scene(scene.as_ref())?;
-        let opts = tr::TradeoffOptions { base, seeds, families, shear_case, peers: crate::code::Code::peers(&peers), out: out.clone() };
+        let opts = tr::TradeoffOptions { base, seeds, families, shear_case, peers: crate::code::Code::peers(&peers), jobs, out: out.clone() };
         opts.check()?;
         let rows = with_progress(|bar| tr::tradeoff(&opts, bar))?;
         print!("{}", tr::table_text(&rows));
@@ -67,7 +71,7 @@ impl MethodsArgs {
             let [legacy, default] = protocols;
             eq::run(&eq::Options { cases: eq::standard_cases(), baseline: legacy, candidates: vec![default], seeds: 16, jobs: 2, out: out.join("equivalence") })?;
             let base = Scene::for_case(None, &crate::studies::tradeoff::default_case(), "--")?;
-            let t = crate::studies::tradeoff::TradeoffOptions { base, seeds: 5, families: vec![], shear_case: Some(2), peers: peers.clone(), out: out.join("tradeoff") };
+            let t = crate::studies::tradeoff::TradeoffOptions { base, seeds: 5, families: vec![], shear_case: Some(2), peers: peers.clone(), jobs: 1, out: out.join("tradeoff") };
             crate::studies::tradeoff::tradeoff(&t, bar)?;
             if !peers.is_empty() {
                 let r = crate::bench::race::RaceOptions { scenes: crate::bench::race::default_scenes(), peers: peers.clone(), threads: vec![1, 2], steps: 2000, out: out.join("bench") };

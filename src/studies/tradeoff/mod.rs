@@ -61,6 +61,8 @@ pub struct TradeoffOptions {
     pub families: Vec<String>,
     pub shear_case: Option<u32>,
     pub peers: Vec<Peer>,
+    /// One-thread runs at a time (each on its own core).
+    pub jobs: usize,
     pub out: PathBuf,
 }
 
@@ -179,63 +181,128 @@ fn seed_scene(base: &Scene, k: u64) -> Scene {
     s
 }
 
-/// Run the study; returns the rows (the reference first).
-pub fn tradeoff(o: &TradeoffOptions, monitor: &dyn Monitor) -> Result<Vec<TradeoffRow>> {
-    if o.seeds == 0 {
-        return Err(BimixError::invalid("--seeds", 0, "need at least one seed"));
-    }
-    let mut rows = vec![];
+/// One row of the study before it runs: the reference or a variant, its scene (or why the scene
+/// refuses the choice), its folder and threads.
+struct Planned {
+    family: String,
+    label: String,
+    threads: usize,
+    scene: std::result::Result<Scene, String>,
+    dir: PathBuf,
+}
+
+fn plan(o: &TradeoffOptions) -> Result<Vec<Planned>> {
     let runs = o.out.join("runs");
     let mut refs = o.base.clone();
     reference(&mut refs);
     refs.validate()?;
-    let mut ref_samples = vec![];
-    for k in 0..o.seeds {
-        monitor.stage(&format!("reference {k}"));
-        ref_samples.push(sample(&seed_scene(&refs, k), &runs.join("reference").join(format!("seed{k}")), 1, o.shear_case, monitor)?);
-    }
-    rows.push(row_of("reference", "reference (dt 0.05, tolerances x0.1)", 1, &ref_samples));
+    let mut rows = vec![Planned { family: "reference".into(), label: "reference (dt 0.05, tolerances x0.1)".into(), threads: 1, scene: Ok(refs), dir: runs.join("reference") }];
     for v in variants(&o.base, &o.families) {
         let mut s = o.base.clone();
         (v.apply)(&mut s);
-        if let Err(e) = s.validate() {
-            // A choice the scene refuses is a row of the study (say why), not its end.
-            let mut r = row_of(v.family, &v.label, v.threads, &[Sample { wall: f64::NAN, steps: f64::NAN, porosity: f64::NAN, zl: f64::NAN, phi: f64::NAN }]);
-            r.failed = e.to_string();
-            rows.push(r);
-            continue;
-        }
         let slug: String = v.label.chars().map(|c| if c.is_ascii_alphanumeric() || c == '.' { c } else { '_' }).collect();
-        let mut samples = vec![];
-        let mut failed = String::new();
-        for k in 0..o.seeds {
-            monitor.stage(&format!("{} {k}", v.label));
-            let (sk, dir) = (seed_scene(&s, k), runs.join(&slug).join(format!("seed{k}")));
-            if let Some(m) = recorded_failure(&dir, &sk) {
-                failed = m;
-                break;
-            }
-            match sample(&sk, &dir, v.threads, o.shear_case, monitor) {
-                Ok(x) => samples.push(x),
-                // A choice that makes the method fail is a result of the study, not its end.
-                Err(e @ (BimixError::Unstable { .. } | BimixError::NotConverged { .. })) => {
-                    failed = e.to_string();
+        // A choice the scene refuses is a row of the study (say why), not its end.
+        let scene = s.validate().map(|_| s).map_err(|e| e.to_string());
+        rows.push(Planned { family: v.family.into(), label: v.label, threads: v.threads, scene, dir: runs.join(slug) });
+    }
+    Ok(rows)
+}
+
+/// What one seed of one row gave: a sample, or the method's own stop (a result of the study).
+enum Outcome {
+    Sample(Sample),
+    Stopped(String),
+    Skipped,
+}
+
+/// Run the study; returns the rows (the reference first).
+///
+/// One-thread rows run `o.jobs` seeds at a time (each run on one core, so their costs stay
+/// comparable with each other); rows with more threads run afterwards, alone.
+pub fn tradeoff(o: &TradeoffOptions, monitor: &dyn Monitor) -> Result<Vec<TradeoffRow>> {
+    if o.seeds == 0 {
+        return Err(BimixError::invalid("--seeds", 0, "need at least one seed"));
+    }
+    let planned = plan(o)?;
+    let tasks: Vec<(usize, u64)> = (0..planned.len()).filter(|&i| planned[i].scene.is_ok()).flat_map(|i| (0..o.seeds).map(move |k| (i, k))).collect();
+    // A row stops at its first failing seed: the seeds after it are not worth the time.
+    let first_failure: Vec<std::sync::atomic::AtomicU64> = planned.iter().map(|_| std::sync::atomic::AtomicU64::new(u64::MAX)).collect();
+    let run = |&(i, k): &(usize, u64)| -> Result<Outcome> {
+        use std::sync::atomic::Ordering::SeqCst;
+        let p = &planned[i];
+        if first_failure[i].load(SeqCst) < k {
+            return Ok(Outcome::Skipped);
+        }
+        let (sk, dir) = (seed_scene(p.scene.as_ref().expect("only valid scenes are queued"), k), p.dir.join(format!("seed{k}")));
+        monitor.stage(&format!("{} {k}", p.label));
+        let outcome = match recorded_failure(&dir, &sk) {
+            Some(m) => Outcome::Stopped(m),
+            None => match sample(&sk, &dir, p.threads, o.shear_case, monitor) {
+                Ok(x) => Outcome::Sample(x),
+                Err(e @ (BimixError::Unstable { .. } | BimixError::NotConverged { .. })) => Outcome::Stopped(e.to_string()),
+                Err(e) => return Err(e),
+            },
+        };
+        if matches!(outcome, Outcome::Stopped(_)) {
+            first_failure[i].fetch_min(k, SeqCst);
+        }
+        Ok(outcome)
+    };
+    let (alone, shared): (Vec<usize>, Vec<usize>) = (0..tasks.len()).partition(|&t| planned[tasks[t].0].threads > 1);
+    let mut outcomes: Vec<Option<Result<Outcome>>> = (0..tasks.len()).map(|_| None).collect();
+    for (order, jobs) in [(shared, o.jobs), (alone, 1)] {
+        let picked: Vec<(usize, u64)> = order.iter().map(|&t| tasks[t]).collect();
+        let by_order: Vec<usize> = (0..picked.len()).collect();
+        for (t, r) in order.iter().zip(crate::protocol::run_queue(&picked, &by_order, jobs, run)?) {
+            outcomes[*t] = Some(r);
+        }
+    }
+    let mut per_row: Vec<Vec<(u64, Outcome)>> = planned.iter().map(|_| vec![]).collect();
+    for (&(i, k), r) in tasks.iter().zip(outcomes) {
+        per_row[i].push((k, r.expect("every task ran")?));
+    }
+    let empty = || Sample { wall: f64::NAN, steps: f64::NAN, porosity: f64::NAN, zl: f64::NAN, phi: f64::NAN };
+    let mut rows = vec![];
+    for (p, mut outs) in planned.iter().zip(per_row) {
+        outs.sort_by_key(|(k, _)| *k);
+        let (mut samples, mut failed) = (vec![], String::new());
+        if let Err(e) = &p.scene {
+            failed = e.clone();
+        }
+        for (_, out) in outs {
+            match out {
+                Outcome::Sample(x) => samples.push(x),
+                Outcome::Stopped(m) => {
+                    failed = m;
                     break;
                 }
-                Err(e) => return Err(e),
+                Outcome::Skipped => break,
             }
         }
-        let mut r = if samples.is_empty() { row_of(v.family, &v.label, v.threads, &[Sample { wall: f64::NAN, steps: f64::NAN, porosity: f64::NAN, zl: f64::NAN, phi: f64::NAN }]) } else { row_of(v.family, &v.label, v.threads, &samples) };
+        if p.family == "reference" && !failed.is_empty() {
+            return Err(BimixError::invalid("reference", &p.label, &format!("the converged reference must finish: {failed}")));
+        }
+        if samples.is_empty() {
+            samples.push(empty());
+        }
+        let mut r = row_of(&p.family, &p.label, p.threads, &samples);
         r.failed = failed;
         rows.push(r);
     }
     if !o.peers.is_empty() {
         let spec = crate::sweep::SweepSpec::new(o.base.clone(), vec![o.base.mixture.p_percent], o.seeds)?;
+        let cases = spec.cases();
+        let tasks: Vec<(Peer, usize)> = o.peers.iter().flat_map(|&c| (0..cases.len()).map(move |j| (c, j))).collect();
+        let by_order: Vec<usize> = (0..tasks.len()).collect();
+        let runs = crate::protocol::run_queue(&tasks, &by_order, o.jobs, |&(code, j)| {
+            monitor.stage(&format!("{code:?} seed {}", cases[j].seed));
+            crate::crosscheck::run_case_with(&spec, &o.out.join("peers"), &cases[j], code.code(), monitor)
+        })?;
+        let mut runs = runs.into_iter();
         for &code in &o.peers {
             let mut samples = vec![];
-            for case in spec.cases() {
-                monitor.stage(&format!("{code:?} seed {}", case.seed));
-                let m = crate::crosscheck::run_case_with(&spec, &o.out.join("peers"), &case, code.code(), monitor)?;
+            for _ in 0..cases.len() {
+                let m = runs.next().expect("one run per task")?;
                 samples.push(Sample { wall: m.wall_seconds, steps: m.steps as f64, porosity: m.porosity, zl: m.zl, phi: f64::NAN });
             }
             rows.push(row_of("peer", &format!("{} (same case, default settings)", code.name()), 1, &samples));
