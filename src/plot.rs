@@ -53,6 +53,21 @@ pub struct Chart {
     pub x_ticks: Option<usize>,
     /// Error bars along x instead of y (a point's third component is then an x half-width).
     pub x_errors: bool,
+    /// A key beside the plot, one line each (for crowded charts whose point labels are short
+    /// keys, e.g. "7" for "7  dt 0.3"): the image widens by [`KEY_WIDTH`].
+    pub key: Vec<String>,
+}
+
+/// Width of the key panel, pixels.
+pub const KEY_WIDTH: u32 = 300;
+/// Height of a line in the key panel, pixels.
+const KEY_LINE: i32 = 15;
+
+#[derive(Clone, Copy)]
+enum LegendMark {
+    Line,
+    Filled,
+    Hollow,
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -63,6 +78,9 @@ pub enum LegendAt {
     UpperRight,
     LowerLeft,
     LowerRight,
+    /// The corner (or the middle right) where the legend box covers the fewest points, bars
+    /// and labels.
+    Auto,
 }
 
 impl LegendAt {
@@ -73,11 +91,14 @@ impl LegendAt {
             LegendAt::UpperRight => SeriesLabelPosition::UpperRight,
             LegendAt::LowerLeft => SeriesLabelPosition::LowerLeft,
             LegendAt::LowerRight => SeriesLabelPosition::LowerRight,
+            LegendAt::Auto => SeriesLabelPosition::MiddleRight,
         }
     }
 }
 
-const COLORS: [RGBColor; 8] = [
+/// Twelve distinguishable colours (the first eight are matplotlib's "tab10" order, as before);
+/// series beyond them repeat with hollow markers.
+const COLORS: [RGBColor; 12] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
     RGBColor(44, 160, 44),
@@ -86,6 +107,10 @@ const COLORS: [RGBColor; 8] = [
     RGBColor(140, 86, 75),
     RGBColor(227, 119, 194),
     RGBColor(23, 190, 207),
+    RGBColor(188, 189, 34),
+    RGBColor(0, 0, 128),
+    RGBColor(127, 127, 127),
+    RGBColor(0, 128, 128),
 ];
 
 /// A tick label: short, in scientific notation outside [1e-3, 1e5).
@@ -272,7 +297,7 @@ impl Chart {
                             }
                         }
                     }
-                    let style = if s.hollow { c.stroke_width(2) } else { c.filled() };
+                    let style = if s.hollow || k >= COLORS.len() { c.stroke_width(2) } else { c.filled() };
                     chart
                         .draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 4, style)))
                         .map_err(|e| e.to_string())?
@@ -284,14 +309,17 @@ impl Chart {
                         .draw_series(std::iter::once(Text::new(text, (x, y), ("sans-serif", 11).into_font().color(&RGBColor(60, 60, 60)))))
                         .map_err(|e| e.to_string())?;
                 }
-                chart
-                    .configure_series_labels()
-                    .position(self.legend_at.position())
-                    .background_style(WHITE.mix(0.85))
-                    .border_style(BLACK)
-                    .label_font(("sans-serif", 13))
-                    .draw()
-                    .map_err(|e| e.to_string())?;
+                // With a key panel the legend goes there, under the key (`draw`).
+                if self.key.is_empty() {
+                    chart
+                        .configure_series_labels()
+                        .position(self.legend_place(x0, x1, y0, y1).position())
+                        .background_style(WHITE.mix(0.85))
+                        .border_style(BLACK)
+                        .label_font(("sans-serif", 13))
+                        .draw()
+                        .map_err(|e| e.to_string())?;
+                }
             }};
         }
         match (self.log_x, self.log_y) {
@@ -308,8 +336,7 @@ impl Chart {
     /// space (a 900 x 620 image), each label tries its own height, then one and two text lines
     /// above and below, and joins a neighbour it would still cover ("a / b") as a last resort.
     fn placed_labels(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> Vec<(f64, f64, String)> {
-        const W: f64 = 800.0;
-        const H: f64 = 520.0;
+        let (pw, ph) = self.plot_px();
         const LINE: f64 = 13.0;
         let to = |v: f64, lo: f64, hi: f64, log: bool, len: f64| if log { (v.ln() - lo.ln()) / (hi.ln() - lo.ln()) * len } else { (v - lo) / (hi - lo) * len };
         let from = |p: f64, lo: f64, hi: f64, log: bool, len: f64| if log { (lo.ln() + p / len * (hi.ln() - lo.ln())).exp() } else { lo + p / len * (hi - lo) };
@@ -317,14 +344,14 @@ impl Chart {
         let mut order: Vec<&(f64, f64, String)> = self.labels.iter().filter(|l| !(self.log_y && l.1 <= 0.0) && !(self.log_x && l.0 <= 0.0)).collect();
         order.sort_by(|a, b| a.0.total_cmp(&b.0));
         for (x, y, text) in order {
-            let px = to(*x, x0, x1, self.log_x, W) + 6.0;
-            let py = H - to(*y, y0, y1, self.log_y, H);
+            let px = to(*x, x0, x1, self.log_x, pw) + 6.0;
+            let py = ph - to(*y, y0, y1, self.log_y, ph);
             let w = 6.2 * text.chars().count() as f64;
             // A few pixels of air between labels: "5" beside "9.5" must not read as "59.5".
             const AIR: f64 = 4.0;
             let hits = |qy: f64, bs: &[(f64, f64, f64, String, f64, f64)]| bs.iter().position(|b| px < b.0 + b.2 + AIR && b.0 < px + w + AIR && qy < b.1 + LINE && b.1 < qy + LINE);
             match [0.0, -LINE, LINE, -2.0 * LINE, 2.0 * LINE].iter().map(|d| py + d).find(|&qy| hits(qy, &boxes).is_none()) {
-                Some(qy) => boxes.push((px, qy, w, text.clone(), *x, from(H - qy, y0, y1, self.log_y, H))),
+                Some(qy) => boxes.push((px, qy, w, text.clone(), *x, from(ph - qy, y0, y1, self.log_y, ph))),
                 None => {
                     let k = hits(py, &boxes).expect("a collision");
                     boxes[k].3 = format!("{} / {text}", boxes[k].3);
@@ -333,6 +360,53 @@ impl Chart {
             }
         }
         boxes.into_iter().map(|b| (b.4, b.5, b.3)).collect()
+    }
+
+    /// The plot area in pixels, roughly (the image less the caption, margins and axis labels).
+    fn plot_px(&self) -> (f64, f64) {
+        (800.0, self.size().1 as f64 - 100.0)
+    }
+
+    /// Legend entries (name, colour, filled) in the order plotters draws them; for the key panel.
+    fn legend_entries(&self) -> Vec<(String, RGBColor, LegendMark)> {
+        let dark = RGBColor(70, 70, 70);
+        let mut out: Vec<(String, RGBColor, LegendMark)> = self.hlines.iter().filter(|h| !h.1.is_empty()).map(|h| (h.1.clone(), dark, LegendMark::Line)).collect();
+        out.extend(self.vlines.iter().map(|v| (v.1.clone(), RGBColor(120, 120, 120), LegendMark::Line)));
+        out.extend(self.curves.iter().enumerate().map(|(k, c)| (c.name.clone(), COLORS[COLORS.len() - 1 - k % COLORS.len()], LegendMark::Line)));
+        out.extend(self.series.iter().enumerate().map(|(k, s)| (s.name.clone(), COLORS[k % COLORS.len()], if s.hollow || k >= COLORS.len() { LegendMark::Hollow } else { LegendMark::Filled })));
+        out
+    }
+
+    /// [`LegendAt::Auto`] resolved: in the plot's approximate pixel space (as the labels), the
+    /// place whose legend-sized box holds the fewest points, error-bar ends and labels (first
+    /// of the equals in the order lower right, upper right, lower left, upper left, middle right).
+    fn legend_place(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> LegendAt {
+        if self.legend_at != LegendAt::Auto {
+            return self.legend_at;
+        }
+        let (pw, ph) = self.plot_px();
+        let to = |v: f64, lo: f64, hi: f64, log: bool, len: f64| if log { (v.ln() - lo.ln()) / (hi.ln() - lo.ln()) * len } else { (v - lo) / (hi - lo) * len };
+        let names: Vec<&str> = self.series.iter().chain(&self.curves).map(|s| s.name.as_str()).chain(self.hlines.iter().chain(&self.vlines).map(|h| h.1.as_str())).filter(|n| !n.is_empty()).collect();
+        let (bw, bh) = (40.0 + 7.5 * names.iter().map(|n| n.chars().count()).max().unwrap_or(0) as f64, 12.0 + 17.0 * names.len() as f64);
+        let mut marks: Vec<(f64, f64)> = vec![];
+        let drawable = |x: f64, y: f64| x.is_finite() && y.is_finite() && !(self.log_x && x <= 0.0) && !(self.log_y && y <= 0.0);
+        for p in self.series.iter().chain(&self.curves).flat_map(|s| s.points.iter()) {
+            for y in [p.1, p.1 + p.2, p.1 - p.2, p.1 + 0.5 * p.2, p.1 - 0.5 * p.2] {
+                if drawable(p.0, y) {
+                    marks.push((to(p.0, x0, x1, self.log_x, pw), to(y, y0, y1, self.log_y, ph)));
+                }
+            }
+        }
+        marks.extend(self.labels.iter().filter(|l| drawable(l.0, l.1)).map(|l| (to(l.0, x0, x1, self.log_x, pw) + 10.0, to(l.1, y0, y1, self.log_y, ph))));
+        let boxes = [
+            (LegendAt::LowerRight, (pw - bw, 0.0)),
+            (LegendAt::UpperRight, (pw - bw, ph - bh)),
+            (LegendAt::LowerLeft, (0.0, 0.0)),
+            (LegendAt::UpperLeft, (0.0, ph - bh)),
+            (LegendAt::MiddleRight, (pw - bw, 0.5 * (ph - bh))),
+        ];
+        let covered = |(bx, by): (f64, f64)| marks.iter().filter(|m| m.0 >= bx && m.0 <= bx + bw && m.1 >= by && m.1 <= by + bh).count();
+        boxes.iter().min_by_key(|b| covered(b.1)).map(|b| b.0).unwrap_or(LegendAt::MiddleRight)
     }
 
     /// Write `stem.png` and `stem.svg` (each atomically: drawn to a temporary name, then renamed).
@@ -344,12 +418,41 @@ impl Chart {
 impl Drawing for Chart {
     const KIND: &'static str = "chart";
     fn size(&self) -> (u32, u32) {
-        (900, 620)
+        if self.key.is_empty() {
+            return (900, 620);
+        }
+        // The key, a blank line, then the legend; the chart grows as tall as they need.
+        let lines = self.key.len() + 1 + self.legend_entries().len();
+        (900 + KEY_WIDTH, 620.max(60 + KEY_LINE as u32 * lines as u32))
     }
     fn draw<DB: DrawingBackend>(&self, root: DrawingArea<DB, Shift>) -> std::result::Result<(), String>
     where
         DB::ErrorType: 'static,
     {
-        self.draw_chart(root)
+        if self.key.is_empty() {
+            return self.draw_chart(root);
+        }
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (plot, key) = root.split_horizontally(900);
+        self.draw_chart(plot)?;
+        // The key, one line each from below the title, then the legend.
+        let style = ("sans-serif", 12).into_font().color(&RGBColor(40, 40, 40));
+        let top = 50;
+        for (k, line) in self.key.iter().enumerate() {
+            key.draw(&Text::new(line.clone(), (4, top + KEY_LINE * k as i32), style.clone())).map_err(|e| e.to_string())?;
+        }
+        let top = top + KEY_LINE * (self.key.len() as i32 + 1);
+        for (k, (name, c, mark)) in self.legend_entries().into_iter().enumerate() {
+            let y = top + KEY_LINE * k as i32;
+            let mid = y + 6;
+            match mark {
+                LegendMark::Line => key.draw(&PathElement::new(vec![(6, mid), (24, mid)], c.stroke_width(2))),
+                LegendMark::Filled => key.draw(&Circle::new((15, mid), 4, c.filled())),
+                LegendMark::Hollow => key.draw(&Circle::new((15, mid), 4, c.stroke_width(2))),
+            }
+            .map_err(|e| e.to_string())?;
+            key.draw(&Text::new(name, (32, y), style.clone())).map_err(|e| e.to_string())?;
+        }
+        Ok(())
     }
 }

@@ -92,10 +92,25 @@ pub(super) fn charts(out: &Path, rows: &[EquivRow]) -> Result<()> {
             let (ci, ki) = (cases.iter().position(|c| c == case).unwrap_or(0), cands.iter().position(|c| c == cand).unwrap_or(0));
             ci as f64 + 1.0 + width * (ki as f64 - 0.5 * (cands.len() as f64 - 1.0))
         };
+        // Protocols are long (field=value lists): a letter each in the legend, spelled out in the key.
+        let letter = |k: usize| char::from(b'A' + (k % 26) as u8).to_string();
+        let mut key = vec![];
+        let mut spell = |head: String, protocol: &str| {
+            let mut parts = protocol.split([':', ';']);
+            key.push(format!("{head}  {}", parts.next().unwrap_or("")));
+            key.extend(parts.map(|p| format!("     {p}")));
+        };
+        if let Some(r) = rows.first() {
+            spell("baseline".into(), &r.baseline);
+        }
+        for (k, cand) in cands.iter().enumerate() {
+            spell(letter(k), cand);
+        }
         let series = cands
             .iter()
-            .map(|cand| Series {
-                name: cand.clone(),
+            .enumerate()
+            .map(|(k, cand)| Series {
+                name: letter(k),
                 points: rows.iter().filter(|r| &r.candidate == cand && r.quantity == q && r.pairs > 1).map(|r| (x(&r.case, cand), r.diff, 0.5 * (r.ci90_hi - r.ci90_lo))).collect(),
                 line: false,
                 hollow: false,
@@ -113,7 +128,7 @@ pub(super) fn charts(out: &Path, rows: &[EquivRow]) -> Result<()> {
             series,
             hlines: vec![(margin, format!("margin +{margin}")), (-margin, format!("margin -{margin}")), (0.0, String::new())],
             labels,
-            legend_at: crate::plot::LegendAt::LowerRight,
+            key,
             x_range: Some((0.6, cases.len() as f64 + 0.9)),
             x_ticks: Some(cases.len()),
             ..Default::default()

@@ -56,7 +56,8 @@ pub(super) fn write(rows: &[TradeoffRow], o: &TradeoffOptions) -> Result<()> {
             .iter()
             .map(|f| Series {
                 name: f.to_string(),
-                points: rows[1..].iter().filter(|r| r.family == *f && r.failed.is_empty()).map(|r| (r.wall_seconds, err(r).0.max(floor), err(r).1)).collect(),
+                // (A row without this quantity, e.g. a peer's phi_max: no shear, is not drawn.)
+                points: rows[1..].iter().filter(|r| r.family == *f && r.failed.is_empty() && err(r).0.is_finite()).map(|r| (r.wall_seconds, err(r).0.max(floor), err(r).1)).collect(),
                 line: false,
                 hollow: *f == "peer",
             })
@@ -66,7 +67,14 @@ pub(super) fn write(rows: &[TradeoffRow], o: &TradeoffOptions) -> Result<()> {
         if !front.is_empty() {
             series.push(Series { name: "Pareto front".into(), points: front, line: true, hollow: true });
         }
-        let labels = rows[1..].iter().filter(|r| r.failed.is_empty()).map(|r| (r.wall_seconds, err(r).0.max(floor), r.label.clone())).collect();
+        // Two dozen choices crowd a decade of wall time: each point carries its number, the key
+        // beside the plot its name (the same numbers on every chart of the study).
+        let drawn: Vec<&TradeoffRow> = rows[1..].iter().filter(|r| r.failed.is_empty()).collect();
+        let labels = drawn.iter().enumerate().filter(|(_, r)| err(r).0.is_finite()).map(|(k, r)| (r.wall_seconds, err(r).0.max(floor), (k + 1).to_string())).collect();
+        let mut key: Vec<String> = drawn.iter().enumerate().map(|(k, r)| format!("{:>2}  {}", k + 1, r.label)).collect();
+        key.extend(rows[1..].iter().filter(|r| !r.failed.is_empty()).map(|r| format!(" -  {} (stopped)", r.label)));
+        let times: Vec<f64> = drawn.iter().map(|r| r.wall_seconds).filter(|t| *t > 0.0).collect();
+        let x_range = (!times.is_empty()).then(|| (times.iter().cloned().fold(f64::INFINITY, f64::min) / 1.3, times.iter().cloned().fold(0.0, f64::max) * 1.3));
         Chart {
             title: format!("Speed against accuracy: {case}"),
             x_label: "wall time of one run, s (1 thread unless marked)".into(),
@@ -74,10 +82,14 @@ pub(super) fn write(rows: &[TradeoffRow], o: &TradeoffOptions) -> Result<()> {
             series,
             hlines: vec![(noise, "seed noise (reference s.e.)".into())],
             labels,
+            key,
+            x_range,
             log_x: true,
-            log_y: true,
+            // phi_max errors run from hundredths of a degree to several degrees around a noise
+            // line near 1: read on a linear axis (a log one crossing 1 lost its lower labels).
+            log_y: name != "phi",
             x_ticks: Some(14),
-            legend_at: crate::plot::LegendAt::LowerRight,
+            legend_at: crate::plot::LegendAt::Auto,
             ..Default::default()
         }
         .save(&o.out.join(format!("tradeoff_{name}")))?;
