@@ -298,11 +298,11 @@ impl Chart {
                         }
                     }
                     let style = if s.hollow || k >= COLORS.len() { c.stroke_width(2) } else { c.filled() };
-                    chart
-                        .draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 4, style)))
-                        .map_err(|e| e.to_string())?
-                        .label(s.name.clone())
-                        .legend(move |(x, y)| Circle::new((x + 9, y), 4, style));
+                    let drawn = chart.draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 4, style))).map_err(|e| e.to_string())?;
+                    // A series with nothing to draw (e.g. a quantity one code lacks) stays out of the legend.
+                    if !pts.is_empty() {
+                        drawn.label(s.name.clone()).legend(move |(x, y)| Circle::new((x + 9, y), 4, style));
+                    }
                 }
                 for (x, y, text) in self.placed_labels(x0, x1, y0, y1) {
                     chart
@@ -373,7 +373,13 @@ impl Chart {
         let mut out: Vec<(String, RGBColor, LegendMark)> = self.hlines.iter().filter(|h| !h.1.is_empty()).map(|h| (h.1.clone(), dark, LegendMark::Line)).collect();
         out.extend(self.vlines.iter().map(|v| (v.1.clone(), RGBColor(120, 120, 120), LegendMark::Line)));
         out.extend(self.curves.iter().enumerate().map(|(k, c)| (c.name.clone(), COLORS[COLORS.len() - 1 - k % COLORS.len()], LegendMark::Line)));
-        out.extend(self.series.iter().enumerate().map(|(k, s)| (s.name.clone(), COLORS[k % COLORS.len()], if s.hollow || k >= COLORS.len() { LegendMark::Hollow } else { LegendMark::Filled })));
+        out.extend(
+            self.series
+                .iter()
+                .enumerate()
+                .filter(|(_, s)| s.points.iter().any(|p| !self.log_y || p.1 > 0.0))
+                .map(|(k, s)| (s.name.clone(), COLORS[k % COLORS.len()], if s.hollow || k >= COLORS.len() { LegendMark::Hollow } else { LegendMark::Filled })),
+        );
         out
     }
 
