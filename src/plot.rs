@@ -113,6 +113,20 @@ const COLORS: [RGBColor; 12] = [
     RGBColor(0, 128, 128),
 ];
 
+/// A value's offset along an axis of `len` pixels from `lo` to `hi` (log or linear).
+fn to_px(v: f64, lo: f64, hi: f64, log: bool, len: f64) -> f64 {
+    if log {
+        (v.ln() - lo.ln()) / (hi.ln() - lo.ln()) * len
+    } else {
+        (v - lo) / (hi - lo) * len
+    }
+}
+
+/// The colour of series `k`, and whether its markers are hollow (asked, or past the palette).
+fn series_style(s: &Series, k: usize) -> (RGBColor, bool) {
+    (COLORS[k % COLORS.len()], s.hollow || k >= COLORS.len())
+}
+
 /// A tick label: short, in scientific notation outside [1e-3, 1e5).
 fn tick(v: f64) -> String {
     let a = v.abs();
@@ -267,7 +281,7 @@ impl Chart {
                         .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
                 }
                 for (k, s) in self.series.iter().enumerate() {
-                    let c = COLORS[k % COLORS.len()];
+                    let (c, hollow) = series_style(s, k);
                     let pts: Vec<(f64, f64)> =
                         s.points.iter().filter(|p| !self.log_y || p.1 > 0.0).map(|p| (p.0, p.1)).collect();
                     if s.line {
@@ -297,7 +311,7 @@ impl Chart {
                             }
                         }
                     }
-                    let style = if s.hollow || k >= COLORS.len() { c.stroke_width(2) } else { c.filled() };
+                    let style = if hollow { c.stroke_width(2) } else { c.filled() };
                     let drawn = chart.draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 4, style))).map_err(|e| e.to_string())?;
                     // A series with nothing to draw (e.g. a quantity one code lacks) stays out of the legend.
                     if !pts.is_empty() {
@@ -338,14 +352,13 @@ impl Chart {
     fn placed_labels(&self, x0: f64, x1: f64, y0: f64, y1: f64) -> Vec<(f64, f64, String)> {
         let (pw, ph) = self.plot_px();
         const LINE: f64 = 13.0;
-        let to = |v: f64, lo: f64, hi: f64, log: bool, len: f64| if log { (v.ln() - lo.ln()) / (hi.ln() - lo.ln()) * len } else { (v - lo) / (hi - lo) * len };
         let from = |p: f64, lo: f64, hi: f64, log: bool, len: f64| if log { (lo.ln() + p / len * (hi.ln() - lo.ln())).exp() } else { lo + p / len * (hi - lo) };
         let mut boxes: Vec<(f64, f64, f64, String, f64, f64)> = vec![]; // px, py (top), width, text, x, y
         let mut order: Vec<&(f64, f64, String)> = self.labels.iter().filter(|l| !(self.log_y && l.1 <= 0.0) && !(self.log_x && l.0 <= 0.0)).collect();
         order.sort_by(|a, b| a.0.total_cmp(&b.0));
         for (x, y, text) in order {
-            let px = to(*x, x0, x1, self.log_x, pw) + 6.0;
-            let py = ph - to(*y, y0, y1, self.log_y, ph);
+            let px = to_px(*x, x0, x1, self.log_x, pw) + 6.0;
+            let py = ph - to_px(*y, y0, y1, self.log_y, ph);
             let w = 6.2 * text.chars().count() as f64;
             // A few pixels of air between labels: "5" beside "9.5" must not read as "59.5".
             const AIR: f64 = 4.0;
@@ -378,7 +391,10 @@ impl Chart {
                 .iter()
                 .enumerate()
                 .filter(|(_, s)| s.points.iter().any(|p| !self.log_y || p.1 > 0.0))
-                .map(|(k, s)| (s.name.clone(), COLORS[k % COLORS.len()], if s.hollow || k >= COLORS.len() { LegendMark::Hollow } else { LegendMark::Filled })),
+                .map(|(k, s)| {
+                    let (c, hollow) = series_style(s, k);
+                    (s.name.clone(), c, if hollow { LegendMark::Hollow } else { LegendMark::Filled })
+                }),
         );
         out
     }
@@ -391,19 +407,18 @@ impl Chart {
             return self.legend_at;
         }
         let (pw, ph) = self.plot_px();
-        let to = |v: f64, lo: f64, hi: f64, log: bool, len: f64| if log { (v.ln() - lo.ln()) / (hi.ln() - lo.ln()) * len } else { (v - lo) / (hi - lo) * len };
-        let names: Vec<&str> = self.series.iter().chain(&self.curves).map(|s| s.name.as_str()).chain(self.hlines.iter().chain(&self.vlines).map(|h| h.1.as_str())).filter(|n| !n.is_empty()).collect();
+        let names: Vec<String> = self.legend_entries().into_iter().map(|e| e.0).collect();
         let (bw, bh) = (40.0 + 7.5 * names.iter().map(|n| n.chars().count()).max().unwrap_or(0) as f64, 12.0 + 17.0 * names.len() as f64);
         let mut marks: Vec<(f64, f64)> = vec![];
         let drawable = |x: f64, y: f64| x.is_finite() && y.is_finite() && !(self.log_x && x <= 0.0) && !(self.log_y && y <= 0.0);
         for p in self.series.iter().chain(&self.curves).flat_map(|s| s.points.iter()) {
             for y in [p.1, p.1 + p.2, p.1 - p.2, p.1 + 0.5 * p.2, p.1 - 0.5 * p.2] {
                 if drawable(p.0, y) {
-                    marks.push((to(p.0, x0, x1, self.log_x, pw), to(y, y0, y1, self.log_y, ph)));
+                    marks.push((to_px(p.0, x0, x1, self.log_x, pw), to_px(y, y0, y1, self.log_y, ph)));
                 }
             }
         }
-        marks.extend(self.labels.iter().filter(|l| drawable(l.0, l.1)).map(|l| (to(l.0, x0, x1, self.log_x, pw) + 10.0, to(l.1, y0, y1, self.log_y, ph))));
+        marks.extend(self.labels.iter().filter(|l| drawable(l.0, l.1)).map(|l| (to_px(l.0, x0, x1, self.log_x, pw) + 10.0, to_px(l.1, y0, y1, self.log_y, ph))));
         let boxes = [
             (LegendAt::LowerRight, (pw - bw, 0.0)),
             (LegendAt::UpperRight, (pw - bw, ph - bh)),
