@@ -102,6 +102,13 @@ fn recorded_peers_agree_with_bimix_3d() {
     offline("3d_alpha1_b6", SweepSpec::new(s, vec![0.0, 50.0, 100.0], 4).unwrap());
 }
 
+/// The large 3D set: alpha 1.4, B 14 mm (1,573-2,793 spheres), 8 seeds per P per code.
+#[test]
+fn recorded_peers_agree_with_bimix_3d_b14() {
+    let s = recorded_protocol("3d_alpha1.4_b14", bimix::crosscheck::scene(3, 1.4, Some(14.0), None, 1).unwrap());
+    offline("3d_alpha1.4_b14", SweepSpec::new(s, vec![20.0, 40.0, 60.0, 80.0], 8).unwrap());
+}
+
 fn tiny_scene(dim: u32) -> bimix::scene::Scene {
     if dim == 2 {
         bimix::crosscheck::scene(2, 1.0, Some(12.0), None, 1).unwrap()
