@@ -88,12 +88,12 @@ fn recorded_peers_agree_with_bimix_2d_b40() {
     offline("2d_alpha2_b40", SweepSpec::new(s, vec![0.0, 20.0, 40.0, 60.0, 80.0, 100.0], 8).unwrap());
 }
 
-/// 2D alpha 5 in Table 6's reduced box (B 50 mm, circle 2 DL from the walls), 8 seeds per P per code.
+/// 2D alpha 5 in Table 6's reduced box (B 50 mm, circle 2 DL from the walls), 24 seeds per P per code.
 #[test]
 fn recorded_peers_agree_with_bimix_2d_alpha5() {
     let s = recorded_protocol("2d_alpha5_b50", bimix::crosscheck::scene(2, 5.0, Some(50.0), None, 1).unwrap());
     assert_eq!(s.measure.clearance_large_diameters, 2.0, "the reduced box's circle, as Table 6 measures it");
-    offline("2d_alpha5_b50", SweepSpec::new(s, vec![40.0, 60.0, 70.0, 80.0], 8).unwrap());
+    offline("2d_alpha5_b50", SweepSpec::new(s, vec![40.0, 60.0, 70.0, 80.0], 24).unwrap());
 }
 
 #[test]

@@ -29,14 +29,14 @@ fn peers_section(md: &mut String, runs: &[AlphaRun]) {
             let p: Vec<f64> = pts.iter().map(|x| x.0).collect();
             let zl: Vec<f64> = pts.iter().map(|x| x.1).collect();
             let at = |lv: f64| crate::analysis::thresholds::crossing(&p, &zl, lv).map(|x| format!("{x:.1}")).unwrap_or_else(|| format!("not reached by P {} %", p.last().copied().unwrap_or(0.0)));
-            let n = pts.len();
-            lines.push(format!("| {code} | {} | {} | {} | {} | P {:?} % ({n} points) |", run.alpha, run.box_mm, at(lv_l), at(lv_s), p));
+            let (n, seeds) = (pts.len(), figures::recorded_seeds(run.dim, run.alpha, run.box_mm, code));
+            lines.push(format!("| {code} | {} | {} | {} | {} | P {:?} % ({n} points, {seeds} seeds each) |", run.alpha, run.box_mm, at(lv_l), at(lv_s), p));
         }
     }
     if lines.is_empty() {
         return;
     }
-    let _ = writeln!(md, "The recorded peer runs at the same box (reference/crosscheck/, 8 seeds per P per code), read the same way:\n");
+    let _ = writeln!(md, "The recorded peer runs at the same box (reference/crosscheck/), read the same way:\n");
     let _ = writeln!(md, "| code | alpha | box (mm) | P at ZL = 2 (%) | P at ZL = 1 (%) | recorded |");
     let _ = writeln!(md, "|---|---|---|---|---|---|");
     for l in lines {
