@@ -51,6 +51,8 @@ pub struct Chart {
     /// Fixed x range (else from the data), and a number of x ticks (else plotters' choice).
     pub x_range: Option<(f64, f64)>,
     pub x_ticks: Option<usize>,
+    /// Fixed y range (else from the data, the lines and some padding).
+    pub y_range: Option<(f64, f64)>,
     /// Error bars along x instead of y (a point's third component is then an x half-width).
     pub x_errors: bool,
     /// A key beside the plot, one line each (for crowded charts whose point labels are short
@@ -232,6 +234,7 @@ impl Chart {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let (x0, x1, y0, y1) = self.bounds();
         let (x0, x1) = self.x_range.unwrap_or((x0, x1));
+        let (y0, y1) = self.y_range.unwrap_or((y0, y1));
         // A tick within round-off of zero is zero (not "-1e-17").
         let (xspan, yspan) = ((x1 - x0).abs(), (y1 - y0).abs());
         let snap = |v: f64, span: f64| if v.abs() < 1e-9 * span { 0.0 } else { v };

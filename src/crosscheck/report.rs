@@ -100,7 +100,7 @@ pub fn charts(out: &Path, rows: &[Row], dim: u32, verdicts: &[Verdict]) -> Resul
     Chart {
         title: format!("{dim}D: porosity against P, three codes"),
         x_label: "P (%)".into(),
-        y_label: "porosity (measurement ball)".into(),
+        y_label: format!("porosity (measurement {})", if dim == 2 { "circle" } else { "sphere" }),
         series: series(|r| r.porosity),
         ..Default::default()
     }
@@ -129,8 +129,15 @@ pub fn charts(out: &Path, rows: &[Row], dim: u32, verdicts: &[Verdict]) -> Resul
             y_label: format!("difference in {name}"),
             series,
             hlines: vec![(margin, format!("+{margin}")), (-margin, format!("-{margin}")), (0.0, String::new())],
-            // Below the lower margin at small P: where the intervals are not (P = 0 has no LL pairs).
+            // The legend in a band of its own below the lower margin and the lowest interval, so it
+            // covers neither (an interval may reach past the margin).
             legend_at: crate::plot::LegendAt::LowerLeft,
+            y_range: {
+                let ivs = verdicts.iter().filter(|v| v.quantity == q);
+                let lo = ivs.clone().map(|v| v.lo).fold(-margin, f64::min);
+                let hi = ivs.map(|v| v.hi).fold(margin, f64::max);
+                Some((lo - 0.45 * (hi - lo), hi + 0.08 * (hi - lo)))
+            },
             ..Default::default()
         }
         .save(&out.join(format!("crosscheck_diff_{q}")))?;
