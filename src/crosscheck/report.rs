@@ -100,7 +100,7 @@ pub fn charts(out: &Path, rows: &[Row], dim: u32, verdicts: &[Verdict]) -> Resul
     Chart {
         title: format!("{dim}D: porosity against P, three codes"),
         x_label: "P (%)".into(),
-        y_label: format!("porosity (measurement {})", if dim == 2 { "circle" } else { "sphere" }),
+        y_label: format!("porosity (measurement {})", crate::measure::porosity::ball_name(dim)),
         series: series(|r| r.porosity),
         ..Default::default()
     }

@@ -10,6 +10,15 @@ pub struct MeasureBall<D: Dim> {
     pub radius: f64,
 }
 
+/// What the measurement ball is called in dimension `dim` (for labels).
+pub fn ball_name(dim: u32) -> &'static str {
+    if dim == 2 {
+        "circle"
+    } else {
+        "sphere"
+    }
+}
+
 /// n = 1 - (solid measure inside the ball) / (measure of the ball).
 pub fn porosity_in_ball<D: Dim>(ball: &MeasureBall<D>, pos: &[D::Vec], radius: &[f64]) -> f64 {
     let solid: f64 = pos

@@ -141,7 +141,7 @@ pub fn charts(out: &Path, dim: u32, curves: &[(f64, Vec<CurvePoint>)]) -> Result
     let por = Chart {
         title: format!("{dim}D: porosity against P"),
         x_label: "P, large content by mass (%)".into(),
-        y_label: format!("porosity in the measurement {}", if dim == 2 { "circle" } else { "sphere" }),
+        y_label: format!("porosity in the measurement {}", crate::measure::porosity::ball_name(dim)),
         series: curves
             .iter()
             .map(|(a, c)| Series {
