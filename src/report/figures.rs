@@ -77,42 +77,37 @@ pub fn size_distributions(runs: &[AlphaRun], stem: &Path) -> Result<()> {
     .save(stem)
 }
 
-/// The recorded runs (code, P, value of `quantity`) of reference/crosscheck's set at this alpha
-/// and box; empty when it holds none.
-fn recorded_rows(dim: u32, alpha: f64, box_mm: f64, quantity: &str) -> Vec<(String, f64, f64)> {
+/// A peer's recorded curve: (P, mean, std) per P, and the fewest seeds behind any of its points.
+pub struct RecordedCurve {
+    pub code: crate::code::Peer,
+    pub points: Vec<(f64, f64, f64)>,
+    pub seeds: usize,
+}
+
+/// The peers' recorded curves for this alpha and box, if reference/crosscheck holds a set there,
+/// for `quantity` "zl" or "porosity".
+pub fn recorded_peers(dim: u32, alpha: f64, box_mm: f64, quantity: &str) -> Vec<RecordedCurve> {
     let path = paper::reference_dir().join("crosscheck").join(format!("{dim}d_alpha{alpha}_b{box_mm}")).join("crosscheck_runs.csv");
     let Ok(mut r) = csv::Reader::from_path(&path) else { return vec![] };
     let Ok(headers) = r.headers().cloned() else { return vec![] };
     let (Some(ic), Some(ip), Some(iq)) = (headers.iter().position(|h| h == "code"), headers.iter().position(|h| h == "p_percent"), headers.iter().position(|h| h == quantity)) else {
         return vec![];
     };
-    r.records()
+    let rows: Vec<(String, f64, f64)> = r
+        .records()
         .filter_map(|x| x.ok())
         .filter_map(|x| Some((x.get(ic)?.to_string(), x.get(ip)?.parse().ok()?, x.get(iq)?.parse().ok()?)))
-        .collect()
-}
-
-/// A peer's recorded curve for this alpha and box, if reference/crosscheck holds one:
-/// (code, [(P, mean, std)]) for `quantity` "zl" or "porosity".
-pub fn recorded_peers(dim: u32, alpha: f64, box_mm: f64, quantity: &str) -> Vec<(crate::code::Peer, Vec<(f64, f64, f64)>)> {
-    let rows = recorded_rows(dim, alpha, box_mm, quantity);
+        .collect();
     let mut out = vec![];
     for code in [crate::code::Peer::Yade, crate::code::Peer::Liggghts] {
-        let pts = per_p(&rows.iter().filter(|r| r.0 == code.name()).map(|r| (r.1, r.2)).collect::<Vec<_>>());
-        if !pts.is_empty() {
-            out.push((code, pts));
+        let mine: Vec<(f64, f64)> = rows.iter().filter(|r| r.0 == code.name()).map(|r| (r.1, r.2)).collect();
+        let points = per_p(&mine);
+        if !points.is_empty() {
+            let seeds = points.iter().map(|p| mine.iter().filter(|r| r.0 == p.0).count()).min().unwrap_or(0);
+            out.push(RecordedCurve { code, points, seeds });
         }
     }
     out
-}
-
-/// The fewest seeds a recorded peer has at any P of that set (what its curve's means rest on).
-pub fn recorded_seeds(dim: u32, alpha: f64, box_mm: f64, code: crate::code::Peer) -> usize {
-    let rows: Vec<(String, f64, f64)> = recorded_rows(dim, alpha, box_mm, "zl").into_iter().filter(|r| r.0 == code.name()).collect();
-    let mut ps: Vec<f64> = rows.iter().map(|r| r.1).collect();
-    ps.sort_by(|a, b| a.total_cmp(b));
-    ps.dedup();
-    ps.iter().map(|&p| rows.iter().filter(|r| r.1 == p).count()).min().unwrap_or(0)
 }
 
 /// ZL (or porosity) against P for every alpha of a table, seed spread as error bars, the paper's
@@ -127,8 +122,8 @@ pub fn against_p(runs: &[AlphaRun], quantity: &str, title: &str, stem: &Path) ->
         let mean = mean_curve(&run.summaries);
         let points = mean.iter().map(|c| if zl { (c.p_percent, c.zl, c.zl_std) } else { (c.p_percent, c.porosity, c.porosity_std) }).collect();
         series.push(Series { name: format!("bimix alpha {}", run.alpha), points, line: true, hollow: false });
-        for (code, pts) in recorded_peers(dim, run.alpha, run.box_mm, quantity) {
-            series.push(Series { name: format!("{code} alpha {} (recorded, B {} mm)", run.alpha, run.box_mm), points: pts, line: false, hollow: true });
+        for c in recorded_peers(dim, run.alpha, run.box_mm, quantity) {
+            series.push(Series { name: format!("{} alpha {} (recorded, B {} mm)", c.code, run.alpha, run.box_mm), points: c.points, line: false, hollow: true });
         }
         if let (true, Some((pl, ps))) = (zl, paper_thresholds(dim, run.alpha)) {
             paper_pts.push((pl, lv_l, 0.0));

@@ -25,11 +25,11 @@ fn peers_section(md: &mut String, runs: &[AlphaRun]) {
     let mut lines = vec![];
     for run in runs {
         let (lv_l, lv_s) = crate::sweep::curves::zl_levels(run.dim);
-        for (code, pts) in figures::recorded_peers(run.dim, run.alpha, run.box_mm, "zl") {
+        for figures::RecordedCurve { code, points: pts, seeds } in figures::recorded_peers(run.dim, run.alpha, run.box_mm, "zl") {
             let p: Vec<f64> = pts.iter().map(|x| x.0).collect();
             let zl: Vec<f64> = pts.iter().map(|x| x.1).collect();
             let at = |lv: f64| crate::analysis::thresholds::crossing(&p, &zl, lv).map(|x| format!("{x:.1}")).unwrap_or_else(|| format!("not reached by P {} %", p.last().copied().unwrap_or(0.0)));
-            let (n, seeds) = (pts.len(), figures::recorded_seeds(run.dim, run.alpha, run.box_mm, code));
+            let n = pts.len();
             lines.push(format!("| {code} | {} | {} | {} | {} | P {:?} % ({n} points, {seeds} seeds each) |", run.alpha, run.box_mm, at(lv_l), at(lv_s), p));
         }
     }
