@@ -1,7 +1,7 @@
 //! Invariances: thread count (bitwise), translation of the whole scene.
 
 use bimix::dim::{Linear, D2};
-use bimix::protocol::{build::build, prepare::prepare, Silent};
+use bimix::protocol::{build::build, prepare::prepare, shear::shear_prepared, Silent};
 use bimix::scene::{units::Quantity, Scene};
 use glam::DVec2;
 
@@ -51,4 +51,55 @@ fn translating_the_scene_translates_the_result() {
     // Round-off only (~1e-12 m after 3000 steps: 1e-9 of a diameter).
     assert!(worst < 1e-10, "largest deviation {worst} m");
     assert_eq!(a.contacts().len(), b.contacts().len());
+}
+
+/// A prepared assembly (the frictionless path: deposition, servo compression) and a short direct
+/// shear of it with Table 2's case 1 (the frictional path: springs, torques, spins), as bits: the
+/// final coordinates, then every shear row's displacement, stresses and dilatancy.
+fn trajectory(s: &Scene) -> Vec<f64> {
+    let prepared = prepare(s, 2, &Silent).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    bimix::io::write_prepared(dir.path(), &prepared).unwrap();
+    let mut out: Vec<f64> = prepared.assembly.pos.iter().flatten().copied().collect();
+    let sheared = shear_prepared(dir.path(), 1, Some(0.2e-3), 2, &Silent).unwrap();
+    assert!(sheared.rows.len() >= 5, "too short a shear to compare: {} rows", sheared.rows.len());
+    for r in &sheared.rows {
+        out.extend([r.displacement_m, r.tau_pa, r.tau_upper_pa, r.sigma_pa, r.ratio]);
+    }
+    out
+}
+
+/// Compare a trajectory with its recording (one hex f64 per line) bit for bit; with
+/// BIMIX_RECORD_BITS=1, write the recording instead.
+fn same_bits_as_recorded(name: &str, now: &[f64]) {
+    let path = format!("{}/reference/regression/{name}", env!("CARGO_MANIFEST_DIR"));
+    if std::env::var_os("BIMIX_RECORD_BITS").is_some() {
+        let text: String = now.iter().map(|x| format!("{:016x}\n", x.to_bits())).collect();
+        std::fs::write(&path, text).unwrap();
+        return;
+    }
+    let text = std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"));
+    let recorded: Vec<f64> = text.lines().map(|l| f64::from_bits(u64::from_str_radix(l, 16).expect("a hex f64 per line"))).collect();
+    assert_eq!(now.len(), recorded.len(), "{name}: another particle count");
+    let differing = now.iter().zip(&recorded).filter(|(a, b)| a.to_bits() != b.to_bits()).count();
+    let worst = now.iter().zip(&recorded).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert_eq!(
+        differing, 0,
+        "{name}: {differing} of {} values differ from the recorded build (largest difference {worst:.3e} in the values' own units: m, Pa). A change that \
+         alters round-off must say so and show with the equivalence study that the prepared state did not shift; \
+         then record anew with BIMIX_RECORD_BITS=1",
+        now.len()
+    );
+}
+
+/// The same bits as the build that recorded reference/regression/bits_*.hex (commit 7a56542,
+/// before the hot loops got AVX2 clones chosen at run time): the clones must not change a bit
+/// (Rust never fuses a multiply and an add on its own), and neither may the next speed lever
+/// unless it says so.
+#[test]
+fn the_same_bits_as_the_recorded_build() {
+    same_bits_as_recorded("bits_2d_alpha1_b30.hex", &trajectory(&small_scene()));
+    let mut s = Scene::default_for(3, 1.4, 50.0);
+    s.box_.width = Quantity::new(10.0, "mm");
+    same_bits_as_recorded("bits_3d_alpha1.4_b10.hex", &trajectory(&s));
 }

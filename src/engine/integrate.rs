@@ -10,6 +10,7 @@ use crate::dim::{Dim, Linear};
 use crate::engine::forces::Slots;
 use crate::engine::neighbour::{NeighbourList, SECOND};
 use crate::engine::state::Particles;
+use multiversion::multiversion;
 use rayon::prelude::*;
 
 /// Factor of a gather entry's slot, by its SECOND bit.
@@ -95,89 +96,124 @@ pub fn advance<D: Dim>(p: &mut Particles<D>, s: &Step<'_, D>, unbalanced: Option
     }
 }
 
+/// What every chunk of the law-of-motion pass reads (the per-particle arrays it does not write).
+struct MotionInputs<'a, D: Dim> {
+    nl: &'a NeighbourList<D>,
+    mass: &'a [f64],
+    inv_mass: &'a [f64],
+    inv_inertia: &'a [f64],
+    slot_f: &'a [D::Vec],
+    slot_t: &'a [(D::Spin, D::Spin)],
+    gravity: D::Vec,
+    alpha: f64,
+    dt: f64,
+}
+
 /// The pass for one combination of rotations (ROT) and unbalanced-force output (UB), so that
 /// neither test is made per particle.
 fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: &Step<'_, D>, ub: &mut [f64]) -> MotionStats {
-    let nl = s.nl;
     let Particles { pos, vel, spin, mass, inv_mass, inv_inertia, .. } = p;
-    let (mass, inv_mass, inv_inertia) = (&*mass, &*inv_mass, &*inv_inertia);
-    let (gravity, alpha, dt) = (s.gravity, s.alpha, s.dt);
-    let (sf, st) = (&s.slots.f[..], &s.slots.t[..]);
-    let chunk = |c: usize, xs: &mut [D::Vec], vs: &mut [D::Vec], ws: &mut [D::Spin], us: &mut [f64]| {
-        let mut stats = MotionStats::default();
-        // The chunk's slices of every per-particle array, all of its length: indexing them by m
-        // needs no bounds check.
-        let (base, len) = (c * CH, xs.len());
-        let range = base..base + len;
-        let (masses, ims, iis, refs) = (&mass[range.clone()], &inv_mass[range.clone()], &inv_inertia[range.clone()], &nl.ref_pos[range]);
-        let starts = &nl.gather_start[base..=base + len];
-        let (vs, ws, us) = (&mut vs[..len], &mut ws[..if ROT { len } else { 0 }], &mut us[..if UB { len } else { 0 }]);
-        for m in 0..len {
-            let i = base + m;
-            // Gather in the list's order: pairs (a, i), a < i, where i receives -F, then i's own
-            // pairs, then its walls. Adding F x (-1) is subtracting F, bit for bit, without a branch.
-            let mut f = gravity * masses[m];
-            let mut t = D::Spin::ZERO;
-            // SAFETY: the rebuild makes the gather ranges lie inside `gather` and its entries
-            // index pairs.len() + wall_pairs.len() slots, which is the slots' length (asserted in
-            // `advance`).
-            let entries = unsafe { nl.gather.get_unchecked(starts[m] as usize..starts[m + 1] as usize) };
-            for &e in entries {
-                let second = e >> 31;
-                let k = (e & !SECOND) as usize;
-                f += unsafe { *sf.get_unchecked(k) } * SIGN[second as usize];
-                if ROT {
-                    let tk = unsafe { st.get_unchecked(k) };
-                    t += if second != 0 { tk.1 } else { tk.0 };
-                }
-            }
-            let im = ims[m];
-            if UB {
-                us[m] = if im > 0.0 { f.norm() } else { 0.0 };
-            }
-            let (x, v) = (&mut xs[m], &mut vs[m]);
-            if im > 0.0 {
-                let v_now = *v + f * (0.5 * im * dt);
-                *v += local_damping(f, v_now, alpha) * (im * dt);
-                *x += *v * dt;
-            }
-            if ROT && iis[m] > 0.0 {
-                let w = &mut ws[m];
-                let w_now = *w + t * (0.5 * iis[m] * dt);
-                *w += local_damping(t, w_now, alpha) * (iis[m] * dt);
-            }
-            let disp = (*x - refs[m]).norm_sq();
-            let speed = v.norm_sq();
-            // A non-finite coordinate or velocity makes one of the two squares non-finite.
-            if !(disp + speed).is_finite() && stats.non_finite.is_none() {
-                stats.non_finite = Some(i);
-            }
-            stats.max_disp = stats.max_disp.max(disp);
-            if speed > stats.max_speed {
-                stats.max_speed = speed;
-                stats.fastest = i;
-            }
-        }
-        stats
+    let inputs = MotionInputs {
+        nl: s.nl,
+        mass,
+        inv_mass,
+        inv_inertia,
+        slot_f: &s.slots.f,
+        slot_t: &s.slots.t,
+        gravity: s.gravity,
+        alpha: s.alpha,
+        dt: s.dt,
     };
-    const CH: usize = 512;
+    let inputs = &inputs;
     let stats = if UB {
         pos.par_chunks_mut(CH)
             .zip(vel.par_chunks_mut(CH))
             .zip(spin.par_chunks_mut(CH))
             .zip(ub.par_chunks_mut(CH))
             .enumerate()
-            .map(|(c, (((xs, vs), ws), us))| chunk(c, xs, vs, ws, us))
+            .map(|(c, (((xs, vs), ws), us))| advance_chunk::<D, ROT, UB>(inputs, c, xs, vs, ws, us))
             .reduce(MotionStats::default, MotionStats::merge)
     } else {
         pos.par_chunks_mut(CH)
             .zip(vel.par_chunks_mut(CH))
             .zip(spin.par_chunks_mut(CH))
             .enumerate()
-            .map(|(c, ((xs, vs), ws))| chunk(c, xs, vs, ws, &mut []))
+            .map(|(c, ((xs, vs), ws))| advance_chunk::<D, ROT, UB>(inputs, c, xs, vs, ws, &mut []))
             .reduce(MotionStats::default, MotionStats::merge)
     };
     MotionStats { max_disp: stats.max_disp.sqrt(), max_speed: stats.max_speed.sqrt(), ..stats }
+}
+
+/// Particles per chunk of the law-of-motion pass.
+const CH: usize = 512;
+
+/// Chunk `c` of the law-of-motion pass (particles c x CH ..): gather, damp, advance. Compiled once
+/// more for x86-64's AVX2 level, chosen at run time (see the engine module).
+#[multiversion(targets("x86_64+avx+avx2+fma+bmi1+bmi2+lzcnt+popcnt"))]
+fn advance_chunk<D: Dim, const ROT: bool, const UB: bool>(
+    inputs: &MotionInputs<'_, D>,
+    c: usize,
+    xs: &mut [D::Vec],
+    vs: &mut [D::Vec],
+    ws: &mut [D::Spin],
+    us: &mut [f64],
+) -> MotionStats {
+    let MotionInputs { nl, mass, inv_mass, inv_inertia, slot_f: sf, slot_t: st, gravity, alpha, dt } = *inputs;
+    let mut stats = MotionStats::default();
+    // The chunk's slices of every per-particle array, all of its length: indexing them by m
+    // needs no bounds check.
+    let (base, len) = (c * CH, xs.len());
+    let range = base..base + len;
+    let (masses, ims, iis, refs) = (&mass[range.clone()], &inv_mass[range.clone()], &inv_inertia[range.clone()], &nl.ref_pos[range]);
+    let starts = &nl.gather_start[base..=base + len];
+    let (vs, ws, us) = (&mut vs[..len], &mut ws[..if ROT { len } else { 0 }], &mut us[..if UB { len } else { 0 }]);
+    for m in 0..len {
+        let i = base + m;
+        // Gather in the list's order: pairs (a, i), a < i, where i receives -F, then i's own
+        // pairs, then its walls. Adding F x (-1) is subtracting F, bit for bit, without a branch.
+        let mut f = gravity * masses[m];
+        let mut t = D::Spin::ZERO;
+        // SAFETY: the rebuild makes the gather ranges lie inside `gather` and its entries
+        // index pairs.len() + wall_pairs.len() slots, which is the slots' length (asserted in
+        // `advance`).
+        let entries = unsafe { nl.gather.get_unchecked(starts[m] as usize..starts[m + 1] as usize) };
+        for &e in entries {
+            let second = e >> 31;
+            let k = (e & !SECOND) as usize;
+            f += unsafe { *sf.get_unchecked(k) } * SIGN[second as usize];
+            if ROT {
+                let tk = unsafe { st.get_unchecked(k) };
+                t += if second != 0 { tk.1 } else { tk.0 };
+            }
+        }
+        let im = ims[m];
+        if UB {
+            us[m] = if im > 0.0 { f.norm() } else { 0.0 };
+        }
+        let (x, v) = (&mut xs[m], &mut vs[m]);
+        if im > 0.0 {
+            let v_now = *v + f * (0.5 * im * dt);
+            *v += local_damping(f, v_now, alpha) * (im * dt);
+            *x += *v * dt;
+        }
+        if ROT && iis[m] > 0.0 {
+            let w = &mut ws[m];
+            let w_now = *w + t * (0.5 * iis[m] * dt);
+            *w += local_damping(t, w_now, alpha) * (iis[m] * dt);
+        }
+        let disp = (*x - refs[m]).norm_sq();
+        let speed = v.norm_sq();
+        // A non-finite coordinate or velocity makes one of the two squares non-finite.
+        if !(disp + speed).is_finite() && stats.non_finite.is_none() {
+            stats.non_finite = Some(i);
+        }
+        stats.max_disp = stats.max_disp.max(disp);
+        if speed > stats.max_speed {
+            stats.max_speed = speed;
+            stats.fastest = i;
+        }
+    }
+    stats
 }
 
 /// Sum in fixed-size chunks added in order: the same bits for any thread count.

@@ -1,4 +1,11 @@
 //! The engine: state, neighbour search, contact force passes, integration, walls, guard.
+//!
+//! The per-chunk hot loops (the pair forces, the law of motion) are compiled twice: for the
+//! baseline x86-64 and for its AVX2 level (AVX, AVX2, FMA, BMI1/2, LZCNT, POPCNT), and the
+//! `multiversion` crate picks one at run time from the CPU's features, so one binary runs on
+//! any x86-64 and uses the wider level where it exists. Both give the same bits: Rust never fuses a
+//! multiply and an add unless asked (`mul_add`), so the clones differ in encoding, not in
+//! arithmetic (tests/invariance.rs compares with a build that had no clones).
 
 pub mod forces;
 pub mod guard;
