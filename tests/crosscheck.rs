@@ -48,10 +48,15 @@ fn offline(name: &str, spec: SweepSpec) {
     let out = tempfile::tempdir().unwrap();
     spec.claim(out.path()).unwrap();
     let mut rows: Vec<Row> = recorded.iter().filter(|r| r.code != Code::Bimix).cloned().collect();
-    for c in spec.cases() {
-        let s = bimix::crosscheck::run_case(&spec, out.path(), &c, Code::Bimix).unwrap();
-        rows.push(Row::of(c.index, &s));
-    }
+    // One thread per case, two cases at a time: on two cores that is more cases per second than
+    // one case on two threads (the engine gives the same bits on any thread count).
+    let cases = spec.cases();
+    let order: Vec<usize> = (0..cases.len()).collect();
+    let summaries = bimix::protocol::run_queue(&cases, &order, 2, |c| {
+        bimix::protocol::thread_pool(1, "threads").unwrap().install(|| bimix::crosscheck::run_case(&spec, out.path(), c, Code::Bimix).unwrap())
+    })
+    .unwrap();
+    rows.extend(cases.iter().zip(&summaries).map(|(c, s)| Row::of(c.index, s)));
     let v = verdicts(&rows);
     assert!(v.len() >= 2 * spec.p_percent.len(), "both peers at every P: {}", v.len());
     let report = bimix::crosscheck::report(&rows, &v, name);
@@ -331,10 +336,14 @@ fn race_runs_the_same_scene_in_all_three_codes() {
         peers: vec![Peer::Yade, Peer::Liggghts],
         threads: vec![1, 2],
         steps: 300,
+        repeats: 2,
         out: out.path().to_path_buf(),
     };
     let rows = race(&opts, &bimix::protocol::Silent).unwrap();
-    assert_eq!(rows.len(), 6, "{rows:#?}");
+    assert_eq!(rows.len(), 12, "3 codes x 2 thread counts x 2 rounds: {rows:#?}");
+    for k in 0..2 {
+        assert_eq!(rows.iter().filter(|r| r.repeat == k).count(), 6, "round {k}: {rows:#?}");
+    }
     let bimix_d = rows.iter().find(|r| r.code == Code::Bimix && r.threads == 1).unwrap().max_displacement_m;
     assert!(bimix_d > 1e-7, "the packing should creep a little: {bimix_d}");
     for r in &rows {

@@ -5,8 +5,12 @@
 //! its scene.toml is unchanged), exported with `export_prepared`, and run with every wall fixed where
 //! the preparation left it (no servo: in YADE it is a Python call per step, which would time Python,
 //! not the engine). Gravity, local damping, contact law, timestep and skin are the exported scene's.
-//! Only the stepping loop is timed, after 10 warm-up steps, in all three codes. Rows are written to
-//! `bench.json` after each run (atomically), so an interrupted race resumes where it stopped.
+//! Only the stepping loop is timed, after 10 warm-up steps, in all three codes. Every cell (scene,
+//! code, threads) is run `repeats` times in rounds (round k runs every code once before round k + 1
+//! starts), so that a burst of load on a shared machine hits one round, not one code; the table
+//! gives each cell's median and range, and ratios as the median of the same round's ratios. Rows
+//! are written to `bench.json` after each run (atomically), so an interrupted race resumes where it
+//! stopped.
 
 use super::{bench_scene, rate};
 use crate::crosscheck::peers;
@@ -67,6 +71,9 @@ pub struct RaceRow {
     /// Largest particle displacement over the timed steps, m: a settled packing barely moves, in
     /// every code (a check that the peers ran the same scene).
     pub max_displacement_m: f64,
+    /// Which round of the race (0-based); rows of older races, one round, read as 0.
+    #[serde(default)]
+    pub repeat: usize,
 }
 
 pub struct RaceOptions {
@@ -74,6 +81,8 @@ pub struct RaceOptions {
     pub peers: Vec<Peer>,
     pub threads: Vec<usize>,
     pub steps: u64,
+    /// Rounds of the race: every cell is timed this many times (at least 1).
+    pub repeats: usize,
     pub out: PathBuf,
 }
 
@@ -84,7 +93,7 @@ pub fn settled_scene(rs: &RaceScene, out: &Path, monitor: &dyn Monitor) -> Resul
 
 /// bimix on the prepared folder, walls fixed, for each thread count; the thread counts must give
 /// bit-identical positions (else an error: the result would depend on the machine).
-fn run_bimix<D: Dim>(dir: &Path, name: &str, steps: u64, threads: &[usize]) -> Result<Vec<RaceRow>>
+fn run_bimix<D: Dim>(dir: &Path, name: &str, steps: u64, threads: &[usize], repeat: usize) -> Result<Vec<RaceRow>>
 where
     crate::engine::Simulation<D>: Clone,
 {
@@ -114,6 +123,7 @@ where
             particle_steps_per_second: r.particle_steps_per_second,
             ratio_vs_bimix: 1.0,
             max_displacement_m: r.max_displacement_m,
+            repeat,
         });
     }
     Ok(rows)
@@ -132,7 +142,12 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
     }
     let json = o.out.join("bench.json");
     let mut rows: Vec<RaceRow> = read_rows(&json).into_iter().filter(|r| r.steps == o.steps).collect();
-    let have = |rows: &[RaceRow], scene: &str, code: Code, t: usize| rows.iter().any(|r| r.scene == scene && r.code == code && r.threads == t);
+    if o.repeats == 0 {
+        return Err(BimixError::Input { what: "--repeats".into(), detail: "0 rounds: at least one is needed".into() });
+    }
+    let have = |rows: &[RaceRow], scene: &str, code: Code, t: usize, k: usize| {
+        rows.iter().any(|r| r.scene == scene && r.code == code && r.threads == t && r.repeat == k)
+    };
     let save = |rows: &mut Vec<RaceRow>| -> Result<()> {
         fill_ratios(rows);
         crate::io::write_atomic(&json, serde_json::to_string_pretty(rows).expect("json").as_bytes())
@@ -145,35 +160,41 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
         if !was_settled {
             rows.retain(|r| r.scene != rs.name);
         }
-        if o.threads.iter().any(|&t| !have(&rows, &rs.name, Code::Bimix, t)) {
-            rows.retain(|r| !(r.scene == rs.name && r.code == Code::Bimix));
-            let new = crate::with_dim!(rs.dim, D => run_bimix::<D>(&dir, &rs.name, o.steps, &o.threads)?);
-            rows.extend(new);
-            save(&mut rows)?;
-        }
         for &code in &o.peers {
-            let cname = code.name();
-            let export = o.out.join("runs").join(&rs.name).join(cname).join("export");
-            export_prepared_for_race(&dir, code, &export)?;
-            for &t in &o.threads {
-                if have(&rows, &rs.name, code.code(), t) {
-                    continue;
-                }
-                monitor.tick(0, &format!("{cname} on {t} thread(s)"));
-                let run_dir = o.out.join("runs").join(&rs.name).join(cname).join(format!("t{t}"));
-                let r = peers::race(code, &export, &run_dir, o.steps, t)?;
-                rows.push(RaceRow {
-                    scene: rs.name.clone(),
-                    code: code.code(),
-                    threads: t,
-                    particles: r.particles,
-                    steps: o.steps,
-                    wall_seconds: r.wall_seconds,
-                    particle_steps_per_second: r.particles as f64 * o.steps as f64 / r.wall_seconds,
-                    ratio_vs_bimix: f64::NAN,
-                    max_displacement_m: r.max_displacement_m,
-                });
+            export_prepared_for_race(&dir, code, &o.out.join("runs").join(&rs.name).join(code.name()).join("export"))?;
+        }
+        for k in 0..o.repeats {
+            if o.threads.iter().any(|&t| !have(&rows, &rs.name, Code::Bimix, t, k)) {
+                rows.retain(|r| !(r.scene == rs.name && r.code == Code::Bimix && r.repeat == k));
+                monitor.tick(0, &format!("bimix, round {} of {}", k + 1, o.repeats));
+                let new = crate::with_dim!(rs.dim, D => run_bimix::<D>(&dir, &rs.name, o.steps, &o.threads, k)?);
+                rows.extend(new);
                 save(&mut rows)?;
+            }
+            for &code in &o.peers {
+                let cname = code.name();
+                let export = o.out.join("runs").join(&rs.name).join(cname).join("export");
+                for &t in &o.threads {
+                    if have(&rows, &rs.name, code.code(), t, k) {
+                        continue;
+                    }
+                    monitor.tick(0, &format!("{cname} on {t} thread(s), round {} of {}", k + 1, o.repeats));
+                    let run_dir = o.out.join("runs").join(&rs.name).join(cname).join(format!("t{t}_r{k}"));
+                    let r = peers::race(code, &export, &run_dir, o.steps, t)?;
+                    rows.push(RaceRow {
+                        scene: rs.name.clone(),
+                        code: code.code(),
+                        threads: t,
+                        particles: r.particles,
+                        steps: o.steps,
+                        wall_seconds: r.wall_seconds,
+                        particle_steps_per_second: r.particles as f64 * o.steps as f64 / r.wall_seconds,
+                        ratio_vs_bimix: f64::NAN,
+                        max_displacement_m: r.max_displacement_m,
+                        repeat: k,
+                    });
+                    save(&mut rows)?;
+                }
             }
         }
     }
@@ -182,22 +203,38 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
     Ok(rows)
 }
 
-/// ratio_vs_bimix = bimix's rate / the row's rate, same scene and thread count.
+/// ratio_vs_bimix = bimix's rate / the row's rate, same scene, thread count and round.
 pub fn fill_ratios(rows: &mut [RaceRow]) {
-    let base: Vec<(String, usize, f64)> =
-        rows.iter().filter(|r| r.code == Code::Bimix).map(|r| (r.scene.clone(), r.threads, r.particle_steps_per_second)).collect();
+    let base: Vec<(String, usize, usize, f64)> =
+        rows.iter().filter(|r| r.code == Code::Bimix).map(|r| (r.scene.clone(), r.threads, r.repeat, r.particle_steps_per_second)).collect();
     for r in rows.iter_mut() {
-        let b = base.iter().find(|b| b.0 == r.scene && b.1 == r.threads).map(|b| b.2);
+        let b = base.iter().find(|b| b.0 == r.scene && b.1 == r.threads && b.2 == r.repeat).map(|b| b.3);
         r.ratio_vs_bimix = b.map_or(f64::NAN, |b| b / r.particle_steps_per_second);
     }
 }
 
-/// bench.md: one line per scene and code, rates on each thread count, speed-ups and scaling.
+/// The median of a non-empty list (the mean of the middle two for an even count).
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// bench.md: one line per scene and code; per thread count the median rate over the rounds with
+/// its range, the ratios as medians of the same round's ratios, and x2 likewise.
 pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
     use std::fmt::Write;
+    let rounds = rows.iter().map(|r| r.repeat + 1).max().unwrap_or(0);
     let mut s = String::new();
     let _ = writeln!(s, "# The race: particle-steps per second on the same settled scenes\n");
-    let _ = writeln!(s, "Written by `bimix bench --vs yade,liggghts`; rows in bench.json. bimix / code = how many times faster bimix is on the same thread count; x2 = the code's own rate on 2 threads (ranks) over 1.\n");
+    let _ = writeln!(
+        s,
+        "Written by `bimix bench --vs yade,liggghts`; rows in bench.json ({rounds} round(s): every cell timed once per round, each round running every code before the next starts). Rates: the median over the rounds, [min - max] below it. bimix / code = how many times faster bimix is on the same thread count (the median of the same round's ratios); x2 = the code's own rate on 2 threads (ranks) over 1 (median of the rounds' ratios).\n"
+    );
     let _ = writeln!(
         s,
         "Each peer at its best settings for these scenes: the box trimmed to the lid (`export_prepared_for_race`: no empty headroom for a domain decomposition to split); LIGGGHTS `processors * 1 1` in 2D and `* * 1` in 3D (ranks split the width the particles fill, so each of 2 ranks holds half of them), `newton off`, `neighbor SKIN bin`, `pair_style gran model hooke/stiffness` with `tangential no_history` for these frictionless scenes; YADE `-jT` (OpenMP threads), `InsertionSortCollider` with `verletDist` = the skin and `Law2_ScGeom_FrictPhys_CundallStrack` with friction 0; bimix `--threads T`. Timed: the stepping loop only, after 10 warm-up steps, walls fixed.\n"
@@ -211,24 +248,42 @@ pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
         }
     }
     for (scene, code) in keys {
-        let get = |t: usize| rows.iter().find(|r| r.scene == scene && r.code == code && r.threads == t);
-        let (r1, r2) = (get(1), get(2));
-        let any = r1.or(r2).expect("key from rows");
-        let f = |r: Option<&RaceRow>, g: &dyn Fn(&RaceRow) -> String| r.map_or("-".to_string(), g);
-        let x2 = match (r1, r2) {
-            (Some(a), Some(b)) => format!("{:.2}", b.particle_steps_per_second / a.particle_steps_per_second),
-            _ => "-".into(),
+        let cell = |t: usize| -> Vec<&RaceRow> { rows.iter().filter(|r| r.scene == scene && r.code == code && r.threads == t).collect() };
+        let (c1, c2) = (cell(1), cell(2));
+        let any = c1.first().or(c2.first()).expect("key from rows");
+        let rate = |c: &[&RaceRow]| -> String {
+            if c.is_empty() {
+                return "-".into();
+            }
+            let v: Vec<f64> = c.iter().map(|r| r.particle_steps_per_second).collect();
+            let (lo, hi) = (v.iter().copied().fold(f64::INFINITY, f64::min), v.iter().copied().fold(0.0, f64::max));
+            if c.len() == 1 {
+                format!("{:.3e}", v[0])
+            } else {
+                format!("{:.3e} [{lo:.2e} - {hi:.2e}]", median(v))
+            }
         };
+        let ratio = |c: &[&RaceRow]| -> String {
+            let v: Vec<f64> = c.iter().map(|r| r.ratio_vs_bimix).filter(|x| x.is_finite()).collect();
+            if v.is_empty() {
+                "-".into()
+            } else {
+                format!("{:.1}", median(v))
+            }
+        };
+        let x2: Vec<f64> =
+            c1.iter().filter_map(|a| c2.iter().find(|b| b.repeat == a.repeat).map(|b| b.particle_steps_per_second / a.particle_steps_per_second)).collect();
+        let x2 = if x2.is_empty() { "-".to_string() } else { format!("{:.2}", median(x2)) };
         let dmax = rows.iter().filter(|r| r.scene == scene && r.code == code).map(|r| r.max_displacement_m).fold(0.0, f64::max);
         let _ = writeln!(
             s,
             "| {scene} | {code} | {} | {} | {} | {} | {} | {} | {x2} | {dmax:.1e} |",
             any.particles,
             any.steps,
-            f(r1, &|r| format!("{:.3e}", r.particle_steps_per_second)),
-            f(r2, &|r| format!("{:.3e}", r.particle_steps_per_second)),
-            f(r1, &|r| format!("{:.1}", r.ratio_vs_bimix)),
-            f(r2, &|r| format!("{:.1}", r.ratio_vs_bimix)),
+            rate(&c1),
+            rate(&c2),
+            ratio(&c1),
+            ratio(&c2),
         );
     }
     crate::io::write_atomic(path, s.as_bytes())

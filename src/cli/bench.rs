@@ -31,6 +31,10 @@ pub(super) struct BenchArgs {
     /// Thread (rank) counts for the race and the scaling study.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub(super) threads: Vec<usize>,
+    /// Rounds of the race: every (scene, code, threads) cell is timed this many times, the rounds
+    /// one after another, and reported as its median and range.
+    #[arg(long, default_value_t = 3)]
+    pub(super) repeats: usize,
     /// Race only the scene given by --dim, --alpha and --n.
     #[arg(long)]
     pub(super) single: bool,
@@ -44,7 +48,7 @@ pub(super) struct BenchArgs {
 
 impl BenchArgs {
     pub(super) fn run(self) -> Result<()> {
-        let BenchArgs { dim, alpha, n, steps, out, uniform_grid, from, vs, threads, single, scaling, dir: bench_dir } = self;
+        let BenchArgs { dim, alpha, n, steps, out, uniform_grid, from, vs, threads, repeats, single, scaling, dir: bench_dir } = self;
         if scaling {
             let rows = with_progress(|bar| {
                 let mut rows = vec![];
@@ -66,7 +70,7 @@ impl BenchArgs {
         if !vs.is_empty() {
             let peers = crate::code::Code::peers(&vs);
             let scenes = if single { vec![crate::bench::race::RaceScene::new(dim, alpha, n)] } else { crate::bench::race::default_scenes() };
-            let opts = crate::bench::race::RaceOptions { scenes, peers, threads, steps, out: bench_dir.clone() };
+            let opts = crate::bench::race::RaceOptions { scenes, peers, threads, steps, repeats, out: bench_dir.clone() };
             with_progress(|bar| crate::bench::race::race(&opts, bar))?;
             print!("{}", std::fs::read_to_string(bench_dir.join("bench.md")).map_err(|e| BimixError::io(bench_dir.join("bench.md"), e))?);
             println!("-> {}/bench.json", bench_dir.display());
