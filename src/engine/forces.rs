@@ -276,6 +276,43 @@ fn frictionless_chunk<D: Dim>(pos: &[D::Vec], radius: &[f64], per_particle: Opti
     peak
 }
 
+/// The frictionless linear stages' wall loop, as [`frictionless_pair_forces`] is the pairs': the
+/// generic path's arithmetic for [`crate::model::NormalOnly`] without its closure and law call,
+/// the same operations in the same order (the same bits).
+fn frictionless_wall_forces<D: Dim>(p: &Particles<D>, wp: &[(u32, u32)], walls: &[Wall<D>], rule: &StiffnessRule, out: &mut [D::Vec]) -> OverlapPeak {
+    let (pos, radius) = (&p.pos[..], &p.radius[..]);
+    out.par_chunks_mut(CHUNK)
+        .zip(wp.par_chunks(CHUNK))
+        .with_min_len(WALL_CHUNKS_PER_TASK)
+        .map(|(fs, ps)| frictionless_wall_chunk::<D>(pos, radius, walls, rule, ps, fs))
+        .reduce(OverlapPeak::default, OverlapPeak::max)
+}
+
+/// One chunk of [`frictionless_wall_forces`], compiled once more for x86-64's AVX2 level and
+/// chosen at run time (see the engine module).
+#[multiversion(targets("x86_64+avx+avx2+fma+bmi1+bmi2+lzcnt+popcnt"))]
+fn frictionless_wall_chunk<D: Dim>(pos: &[D::Vec], radius: &[f64], walls: &[Wall<D>], rule: &StiffnessRule, ps: &[(u32, u32)], fs: &mut [D::Vec]) -> OverlapPeak {
+    let mut peak = OverlapPeak::default();
+    for (f, &(i, w)) in fs.iter_mut().zip(ps) {
+        let (i, w) = (i as usize, w as usize);
+        let r = radius[i];
+        let Some((normal, overlap, _)) = walls[w].touch(pos[i], r) else {
+            *f = D::Vec::ZERO;
+            continue;
+        };
+        if overlap / r > peak.ratio {
+            peak = OverlapPeak { ratio: overlap / r, i, j: w };
+        }
+        // NormalOnly against a wall: fn = max(kn overlap, 0) with the wall's stiffness; the
+        // force on the particle is 0 - n fn, n from the particle into the wall.
+        let n = -normal;
+        let (kn, _) = rule.contact(r, WALL_RADIUS);
+        let fn_mag = (kn * overlap).max(0.0);
+        *f = D::Vec::ZERO - n * fn_mag;
+    }
+    peak
+}
+
 #[inline]
 fn effective_mass(inv_a: f64, inv_b: f64) -> f64 {
     let s = inv_a + inv_b;
@@ -337,7 +374,10 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
             *t = (D::torque(n, o.fs) * a, D::Spin::ZERO);
         }
     };
-    let peak = over_slots::<D, L>(&mut out, nl.shear, WALL_CHUNKS_PER_TASK, compute);
+    let peak = match (law.linear_normal_only(), need_v) {
+        (Some(rule), false) => frictionless_wall_forces(p, wp, walls_ro, &rule, out.f),
+        _ => over_slots::<D, L>(&mut out, nl.shear, WALL_CHUNKS_PER_TASK, compute),
+    };
     for w in walls.iter_mut() {
         w.force = D::Vec::ZERO;
         w.stiffness_sum = 0.0;

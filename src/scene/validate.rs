@@ -3,14 +3,15 @@
 use super::*;
 use crate::mixture::MixturePlan;
 
-/// The most particles a scene may ask for. The engine holds ~220 bytes per disk and ~380 per
-/// sphere (reference/methods/bench/scaling), the contact and output buffers about as much again:
-/// 10^7 spheres are ~8 GB, a third of this project's 24 GiB machines.
+/// The most particles a scene may ask for. The engine holds ~230 bytes per disk and ~400 per
+/// sphere (reference/methods/bench/scaling_t1: 227 and 395-415), the contact and output buffers
+/// about as much again: 10^7 spheres are ~8 GB, a third of this project's 24 GiB machines.
 pub const MAX_PARTICLES: usize = 10_000_000;
 
-/// Engine bytes per particle (measured, `bimix bench --scaling`), doubled for contacts and outputs.
+/// Engine bytes per particle (measured, `bimix bench --scaling`: the largest figure of the study),
+/// doubled for contacts and outputs.
 fn bytes_per_particle(dim: u32) -> f64 {
-    2.0 * if dim == 2 { 218.0 } else { 376.0 }
+    2.0 * if dim == 2 { 227.0 } else { 415.0 }
 }
 
 /// Physical ranges of the lengths (SI): a grain from 1 um to 1 m, a box up to 100 m.
