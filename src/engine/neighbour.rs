@@ -15,6 +15,7 @@
 
 use crate::dim::{Dim, Linear};
 use crate::engine::walls::Wall;
+use multiversion::multiversion;
 use rayon::prelude::*;
 
 /// Flag of a [`NeighbourList::gather`] entry: the particle is the pair's second member.
@@ -155,19 +156,13 @@ impl<D: Dim> NeighbourList<D> {
         let n = pos.len();
         self.bin(pos);
         let skin = self.skin;
-        let this = &*self;
+        let (levels, level_of) = (&self.levels[..], &self.level_of[..]);
         // Search in fixed chunks of particles, one buffer per chunk; each pair is found once, by
         // its larger member, as (min, max).
         const SEARCH_CHUNK: usize = 512;
         let found: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(SEARCH_CHUNK))
             .into_par_iter()
-            .map(|c| {
-                let mut out = Vec::with_capacity(4 * SEARCH_CHUNK);
-                for i in c * SEARCH_CHUNK..((c + 1) * SEARCH_CHUNK).min(n) {
-                    this.search(i, pos, radius, skin, &mut out);
-                }
-                out
-            })
+            .map(|c| search_chunk::<D>(levels, level_of, c * SEARCH_CHUNK..((c + 1) * SEARCH_CHUNK).min(n), pos, radius, skin))
             .collect();
         // Sorted by (i, j) with a counting sort on i (the CSR of own pairs) and a sort of each
         // particle's few j: the same list as a comparison sort, in linear time.
@@ -309,34 +304,47 @@ impl<D: Dim> NeighbourList<D> {
             level.items = items;
         }
     }
+}
 
-    fn search(&self, i: usize, pos: &[D::Vec], radius: &[f64], skin: f64, out: &mut Vec<(u32, u32)>) {
-        let d = D::D;
-        let li = self.level_of[i] as usize;
-        let xi = pos[i];
-        let ri = radius[i];
-        for lj in 0..=li {
-            let level = &self.levels[lj];
-            let reach = ri + level.r_max + skin;
-            let mut c0 = [0usize; 3];
-            let mut c1 = [0usize; 3];
-            for k in 0..d {
-                c0[k] = level.coord(xi.comp(k) - reach, k);
-                c1[k] = level.coord(xi.comp(k) + reach, k);
-            }
-            for cz in c0[2]..=c1[2] {
-                for cy in c0[1]..=c1[1] {
-                    for cx in c0[0]..=c1[0] {
-                        let c = level.flat([cx, cy, cz]);
-                        for &j in &level.items[level.start[c] as usize..level.start[c + 1] as usize] {
-                            let j = j as usize;
-                            if lj == li && j <= i {
-                                continue;
-                            }
-                            let cut = ri + radius[j] + skin;
-                            if (pos[j] - xi).norm_sq() < cut * cut {
-                                out.push(if i < j { (i as u32, j as u32) } else { (j as u32, i as u32) });
-                            }
+/// The pairs found by the particles of `range` (each pair by its larger member, as (min, max)).
+/// Compiled once more for x86-64's AVX2 level and chosen at run time (see the engine module):
+/// there the cell coordinates' `floor` is one instruction instead of a call into libm.
+#[multiversion(targets("x86_64+avx+avx2+fma+bmi1+bmi2+lzcnt+popcnt"))]
+fn search_chunk<D: Dim>(levels: &[Level], level_of: &[u8], range: std::ops::Range<usize>, pos: &[D::Vec], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
+    let mut out = Vec::with_capacity(4 * range.len());
+    for i in range {
+        search::<D>(levels, level_of, i, pos, radius, skin, &mut out);
+    }
+    out
+}
+
+#[inline(always)]
+fn search<D: Dim>(levels: &[Level], level_of: &[u8], i: usize, pos: &[D::Vec], radius: &[f64], skin: f64, out: &mut Vec<(u32, u32)>) {
+    let d = D::D;
+    let li = level_of[i] as usize;
+    let xi = pos[i];
+    let ri = radius[i];
+    for lj in 0..=li {
+        let level = &levels[lj];
+        let reach = ri + level.r_max + skin;
+        let mut c0 = [0usize; 3];
+        let mut c1 = [0usize; 3];
+        for k in 0..d {
+            c0[k] = level.coord(xi.comp(k) - reach, k);
+            c1[k] = level.coord(xi.comp(k) + reach, k);
+        }
+        for cz in c0[2]..=c1[2] {
+            for cy in c0[1]..=c1[1] {
+                for cx in c0[0]..=c1[0] {
+                    let c = level.flat([cx, cy, cz]);
+                    for &j in &level.items[level.start[c] as usize..level.start[c + 1] as usize] {
+                        let j = j as usize;
+                        if lj == li && j <= i {
+                            continue;
+                        }
+                        let cut = ri + radius[j] + skin;
+                        if (pos[j] - xi).norm_sq() < cut * cut {
+                            out.push(if i < j { (i as u32, j as u32) } else { (j as u32, i as u32) });
                         }
                     }
                 }
