@@ -7,7 +7,6 @@ use crate::engine::neighbour::NeighbourList;
 use crate::engine::state::Particles;
 use crate::engine::walls::Wall;
 use crate::model::{ContactLaw, ContactModel, ContactType, PairInput, StiffnessRule, WALL_RADIUS};
-use multiversion::multiversion;
 use rayon::prelude::*;
 
 /// Force slots, one per candidate: the force on i, and (only for laws with torques) the torques
@@ -195,32 +194,34 @@ fn over_slots<D: Dim, L: ContactLaw<D>>(
     }
 }
 
-/// One chunk of slots from `first` on, for a law with torques and tangential springs. Compiled
-/// once more for x86-64's AVX2 level, chosen at run time (see the engine module).
-#[multiversion(targets("x86_64+avx+avx2+fma+bmi1+bmi2+lzcnt+popcnt"))]
-fn slots_chunk_with_torques<V, S, F>(compute: &F, first: usize, fs: &mut [V], ts: &mut [(S, S)], shears: &mut [V]) -> OverlapPeak
-where
-    F: Fn(usize, &mut V, &mut V, &mut (S, S), &mut OverlapPeak),
-{
-    let mut peak = OverlapPeak::default();
-    for m in 0..fs.len() {
-        compute(first + m, &mut shears[m], &mut fs[m], &mut ts[m], &mut peak);
+crate::engine::hot_loop! {
+    /// One chunk of slots from `first` on, for a law with torques and tangential springs. Compiled
+    /// once more for x86-64's AVX2 level, chosen at run time (see the engine module).
+    fn slots_chunk_with_torques<V, S, F>(compute: &F, first: usize, fs: &mut [V], ts: &mut [(S, S)], shears: &mut [V]) -> OverlapPeak
+    where
+        F: Fn(usize, &mut V, &mut V, &mut (S, S), &mut OverlapPeak),
+    {
+        let mut peak = OverlapPeak::default();
+        for m in 0..fs.len() {
+            compute(first + m, &mut shears[m], &mut fs[m], &mut ts[m], &mut peak);
+        }
+        peak
     }
-    peak
 }
 
-/// One chunk of force-only slots from `first` on (scratch shear and torque cells).
-#[multiversion(targets("x86_64+avx+avx2+fma+bmi1+bmi2+lzcnt+popcnt"))]
-fn slots_chunk<V: Linear, S: Linear, F>(compute: &F, first: usize, fs: &mut [V]) -> OverlapPeak
-where
-    F: Fn(usize, &mut V, &mut V, &mut (S, S), &mut OverlapPeak),
-{
-    let mut peak = OverlapPeak::default();
-    let (mut sh, mut t) = (V::ZERO, (S::ZERO, S::ZERO));
-    for (m, f) in fs.iter_mut().enumerate() {
-        compute(first + m, &mut sh, f, &mut t, &mut peak);
+crate::engine::hot_loop! {
+    /// One chunk of force-only slots from `first` on (scratch shear and torque cells).
+    fn slots_chunk<V: Linear, S: Linear, F>(compute: &F, first: usize, fs: &mut [V]) -> OverlapPeak
+    where
+        F: Fn(usize, &mut V, &mut V, &mut (S, S), &mut OverlapPeak),
+    {
+        let mut peak = OverlapPeak::default();
+        let (mut sh, mut t) = (V::ZERO, (S::ZERO, S::ZERO));
+        for (m, f) in fs.iter_mut().enumerate() {
+            compute(first + m, &mut sh, f, &mut t, &mut peak);
+        }
+        peak
     }
-    peak
 }
 
 /// The frictionless linear stages' pair loop (normal spring, no dashpot: deposition and compression,
@@ -241,39 +242,40 @@ fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, pairs: &[(u32, u32)], rule
         .reduce(OverlapPeak::default, OverlapPeak::max)
 }
 
-/// One chunk of [`frictionless_pair_forces`]: the hot loop of a preparation, compiled once more
-/// for x86-64's AVX2 level and chosen at run time (see the engine module).
-#[multiversion(targets("x86_64+avx+avx2+fma+bmi1+bmi2+lzcnt+popcnt"))]
-fn frictionless_chunk<D: Dim>(pos: &[D::Vec], radius: &[f64], per_particle: Option<f64>, ec4: f64, ps: &[(u32, u32)], fs: &mut [D::Vec]) -> OverlapPeak {
-    let mut peak = OverlapPeak::default();
-    for (f, &(i, j)) in fs.iter_mut().zip(ps) {
-        let (i, j) = (i as usize, j as usize);
-        // SAFETY: pair indices are below n_particles (rebuild), which is p.len() (asserted by pair_forces).
-        let (xi, xj, ri, rj) = unsafe { (*pos.get_unchecked(i), *pos.get_unchecked(j), *radius.get_unchecked(i), *radius.get_unchecked(j)) };
-        let dx = xj - xi;
-        let d2 = dx.norm_sq();
-        let reach = ri + rj;
-        if d2 >= reach * reach {
-            *f = D::Vec::ZERO;
-            continue;
+crate::engine::hot_loop! {
+    /// One chunk of [`frictionless_pair_forces`]: the hot loop of a preparation, compiled once more
+    /// for x86-64's AVX2 level and chosen at run time (see the engine module).
+    fn frictionless_chunk<D: Dim>(pos: &[D::Vec], radius: &[f64], per_particle: Option<f64>, ec4: f64, ps: &[(u32, u32)], fs: &mut [D::Vec]) -> OverlapPeak {
+        let mut peak = OverlapPeak::default();
+        for (f, &(i, j)) in fs.iter_mut().zip(ps) {
+            let (i, j) = (i as usize, j as usize);
+            // SAFETY: pair indices are below n_particles (rebuild), which is p.len() (asserted by pair_forces).
+            let (xi, xj, ri, rj) = unsafe { (*pos.get_unchecked(i), *pos.get_unchecked(j), *radius.get_unchecked(i), *radius.get_unchecked(j)) };
+            let dx = xj - xi;
+            let d2 = dx.norm_sq();
+            let reach = ri + rj;
+            if d2 >= reach * reach {
+                *f = D::Vec::ZERO;
+                continue;
+            }
+            let d = d2.sqrt();
+            let n = dx * (1.0 / d);
+            let overlap = reach - d;
+            // Radii are positive and finite: a compare is min's result without its NaN rules.
+            let r_min = if ri < rj { ri } else { rj };
+            if overlap > peak.ratio * r_min {
+                peak = OverlapPeak { ratio: overlap / r_min, i, j };
+            }
+            let kn = match per_particle {
+                Some(k) => k,
+                None => ec4 * r_min,
+            };
+            // NormalOnly: fn = max(kn overlap, 0); the force on i is 0 - n fn.
+            let fn_mag = kn * overlap;
+            *f = D::Vec::ZERO - n * if fn_mag > 0.0 { fn_mag } else { 0.0 };
         }
-        let d = d2.sqrt();
-        let n = dx * (1.0 / d);
-        let overlap = reach - d;
-        // Radii are positive and finite: a compare is min's result without its NaN rules.
-        let r_min = if ri < rj { ri } else { rj };
-        if overlap > peak.ratio * r_min {
-            peak = OverlapPeak { ratio: overlap / r_min, i, j };
-        }
-        let kn = match per_particle {
-            Some(k) => k,
-            None => ec4 * r_min,
-        };
-        // NormalOnly: fn = max(kn overlap, 0); the force on i is 0 - n fn.
-        let fn_mag = kn * overlap;
-        *f = D::Vec::ZERO - n * if fn_mag > 0.0 { fn_mag } else { 0.0 };
+        peak
     }
-    peak
 }
 
 /// The frictionless linear stages' wall loop, as [`frictionless_pair_forces`] is the pairs': the
@@ -288,29 +290,30 @@ fn frictionless_wall_forces<D: Dim>(p: &Particles<D>, wp: &[(u32, u32)], walls: 
         .reduce(OverlapPeak::default, OverlapPeak::max)
 }
 
-/// One chunk of [`frictionless_wall_forces`], compiled once more for x86-64's AVX2 level and
-/// chosen at run time (see the engine module).
-#[multiversion(targets("x86_64+avx+avx2+fma+bmi1+bmi2+lzcnt+popcnt"))]
-fn frictionless_wall_chunk<D: Dim>(pos: &[D::Vec], radius: &[f64], walls: &[Wall<D>], rule: &StiffnessRule, ps: &[(u32, u32)], fs: &mut [D::Vec]) -> OverlapPeak {
-    let mut peak = OverlapPeak::default();
-    for (f, &(i, w)) in fs.iter_mut().zip(ps) {
-        let (i, w) = (i as usize, w as usize);
-        let r = radius[i];
-        let Some((normal, overlap, _)) = walls[w].touch(pos[i], r) else {
-            *f = D::Vec::ZERO;
-            continue;
-        };
-        if overlap / r > peak.ratio {
-            peak = OverlapPeak { ratio: overlap / r, i, j: w };
+crate::engine::hot_loop! {
+    /// One chunk of [`frictionless_wall_forces`], compiled once more for x86-64's AVX2 level and
+    /// chosen at run time (see the engine module).
+    fn frictionless_wall_chunk<D: Dim>(pos: &[D::Vec], radius: &[f64], walls: &[Wall<D>], rule: &StiffnessRule, ps: &[(u32, u32)], fs: &mut [D::Vec]) -> OverlapPeak {
+        let mut peak = OverlapPeak::default();
+        for (f, &(i, w)) in fs.iter_mut().zip(ps) {
+            let (i, w) = (i as usize, w as usize);
+            let r = radius[i];
+            let Some((normal, overlap, _)) = walls[w].touch(pos[i], r) else {
+                *f = D::Vec::ZERO;
+                continue;
+            };
+            if overlap / r > peak.ratio {
+                peak = OverlapPeak { ratio: overlap / r, i, j: w };
+            }
+            // NormalOnly against a wall: fn = max(kn overlap, 0) with the wall's stiffness; the
+            // force on the particle is 0 - n fn, n from the particle into the wall.
+            let n = -normal;
+            let (kn, _) = rule.contact(r, WALL_RADIUS);
+            let fn_mag = (kn * overlap).max(0.0);
+            *f = D::Vec::ZERO - n * fn_mag;
         }
-        // NormalOnly against a wall: fn = max(kn overlap, 0) with the wall's stiffness; the
-        // force on the particle is 0 - n fn, n from the particle into the wall.
-        let n = -normal;
-        let (kn, _) = rule.contact(r, WALL_RADIUS);
-        let fn_mag = (kn * overlap).max(0.0);
-        *f = D::Vec::ZERO - n * fn_mag;
+        peak
     }
-    peak
 }
 
 #[inline]

@@ -10,7 +10,6 @@ use crate::dim::{Dim, Linear};
 use crate::engine::forces::Slots;
 use crate::engine::neighbour::{NeighbourList, SECOND};
 use crate::engine::state::Particles;
-use multiversion::multiversion;
 use rayon::prelude::*;
 
 /// Factor of a gather entry's slot, by its SECOND bit.
@@ -147,73 +146,74 @@ fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: 
 /// Particles per chunk of the law-of-motion pass.
 const CH: usize = 512;
 
-/// Chunk `c` of the law-of-motion pass (particles c x CH ..): gather, damp, advance. Compiled once
-/// more for x86-64's AVX2 level, chosen at run time (see the engine module).
-#[multiversion(targets("x86_64+avx+avx2+fma+bmi1+bmi2+lzcnt+popcnt"))]
-fn advance_chunk<D: Dim, const ROT: bool, const UB: bool>(
-    inputs: &MotionInputs<'_, D>,
-    c: usize,
-    xs: &mut [D::Vec],
-    vs: &mut [D::Vec],
-    ws: &mut [D::Spin],
-    us: &mut [f64],
-) -> MotionStats {
-    let MotionInputs { nl, mass, inv_mass, inv_inertia, slot_f: sf, slot_t: st, gravity, alpha, dt } = *inputs;
-    let mut stats = MotionStats::default();
-    // The chunk's slices of every per-particle array, all of its length: indexing them by m
-    // needs no bounds check.
-    let (base, len) = (c * CH, xs.len());
-    let range = base..base + len;
-    let (masses, ims, iis, refs) = (&mass[range.clone()], &inv_mass[range.clone()], &inv_inertia[range.clone()], &nl.ref_pos[range]);
-    let starts = &nl.gather_start[base..=base + len];
-    let (vs, ws, us) = (&mut vs[..len], &mut ws[..if ROT { len } else { 0 }], &mut us[..if UB { len } else { 0 }]);
-    for m in 0..len {
-        let i = base + m;
-        // Gather in the list's order: pairs (a, i), a < i, where i receives -F, then i's own
-        // pairs, then its walls. Adding F x (-1) is subtracting F, bit for bit, without a branch.
-        let mut f = gravity * masses[m];
-        let mut t = D::Spin::ZERO;
-        // SAFETY: the rebuild makes the gather ranges lie inside `gather` and its entries
-        // index pairs.len() + wall_pairs.len() slots, which is the slots' length (asserted in
-        // `advance`).
-        let entries = unsafe { nl.gather.get_unchecked(starts[m] as usize..starts[m + 1] as usize) };
-        for &e in entries {
-            let second = e >> 31;
-            let k = (e & !SECOND) as usize;
-            f += unsafe { *sf.get_unchecked(k) } * SIGN[second as usize];
-            if ROT {
-                let tk = unsafe { st.get_unchecked(k) };
-                t += if second != 0 { tk.1 } else { tk.0 };
+crate::engine::hot_loop! {
+    /// Chunk `c` of the law-of-motion pass (particles c x CH ..): gather, damp, advance. Compiled once
+    /// more for x86-64's AVX2 level, chosen at run time (see the engine module).
+    fn advance_chunk<D: Dim, const ROT: bool, const UB: bool>(
+        inputs: &MotionInputs<'_, D>,
+        c: usize,
+        xs: &mut [D::Vec],
+        vs: &mut [D::Vec],
+        ws: &mut [D::Spin],
+        us: &mut [f64],
+    ) -> MotionStats {
+        let MotionInputs { nl, mass, inv_mass, inv_inertia, slot_f: sf, slot_t: st, gravity, alpha, dt } = *inputs;
+        let mut stats = MotionStats::default();
+        // The chunk's slices of every per-particle array, all of its length: indexing them by m
+        // needs no bounds check.
+        let (base, len) = (c * CH, xs.len());
+        let range = base..base + len;
+        let (masses, ims, iis, refs) = (&mass[range.clone()], &inv_mass[range.clone()], &inv_inertia[range.clone()], &nl.ref_pos[range]);
+        let starts = &nl.gather_start[base..=base + len];
+        let (vs, ws, us) = (&mut vs[..len], &mut ws[..if ROT { len } else { 0 }], &mut us[..if UB { len } else { 0 }]);
+        for m in 0..len {
+            let i = base + m;
+            // Gather in the list's order: pairs (a, i), a < i, where i receives -F, then i's own
+            // pairs, then its walls. Adding F x (-1) is subtracting F, bit for bit, without a branch.
+            let mut f = gravity * masses[m];
+            let mut t = D::Spin::ZERO;
+            // SAFETY: the rebuild makes the gather ranges lie inside `gather` and its entries
+            // index pairs.len() + wall_pairs.len() slots, which is the slots' length (asserted in
+            // `advance`).
+            let entries = unsafe { nl.gather.get_unchecked(starts[m] as usize..starts[m + 1] as usize) };
+            for &e in entries {
+                let second = e >> 31;
+                let k = (e & !SECOND) as usize;
+                f += unsafe { *sf.get_unchecked(k) } * SIGN[second as usize];
+                if ROT {
+                    let tk = unsafe { st.get_unchecked(k) };
+                    t += if second != 0 { tk.1 } else { tk.0 };
+                }
+            }
+            let im = ims[m];
+            if UB {
+                us[m] = if im > 0.0 { f.norm() } else { 0.0 };
+            }
+            let (x, v) = (&mut xs[m], &mut vs[m]);
+            if im > 0.0 {
+                let v_now = *v + f * (0.5 * im * dt);
+                *v += local_damping(f, v_now, alpha) * (im * dt);
+                *x += *v * dt;
+            }
+            if ROT && iis[m] > 0.0 {
+                let w = &mut ws[m];
+                let w_now = *w + t * (0.5 * iis[m] * dt);
+                *w += local_damping(t, w_now, alpha) * (iis[m] * dt);
+            }
+            let disp = (*x - refs[m]).norm_sq();
+            let speed = v.norm_sq();
+            // A non-finite coordinate or velocity makes one of the two squares non-finite.
+            if !(disp + speed).is_finite() && stats.non_finite.is_none() {
+                stats.non_finite = Some(i);
+            }
+            stats.max_disp = stats.max_disp.max(disp);
+            if speed > stats.max_speed {
+                stats.max_speed = speed;
+                stats.fastest = i;
             }
         }
-        let im = ims[m];
-        if UB {
-            us[m] = if im > 0.0 { f.norm() } else { 0.0 };
-        }
-        let (x, v) = (&mut xs[m], &mut vs[m]);
-        if im > 0.0 {
-            let v_now = *v + f * (0.5 * im * dt);
-            *v += local_damping(f, v_now, alpha) * (im * dt);
-            *x += *v * dt;
-        }
-        if ROT && iis[m] > 0.0 {
-            let w = &mut ws[m];
-            let w_now = *w + t * (0.5 * iis[m] * dt);
-            *w += local_damping(t, w_now, alpha) * (iis[m] * dt);
-        }
-        let disp = (*x - refs[m]).norm_sq();
-        let speed = v.norm_sq();
-        // A non-finite coordinate or velocity makes one of the two squares non-finite.
-        if !(disp + speed).is_finite() && stats.non_finite.is_none() {
-            stats.non_finite = Some(i);
-        }
-        stats.max_disp = stats.max_disp.max(disp);
-        if speed > stats.max_speed {
-            stats.max_speed = speed;
-            stats.fastest = i;
-        }
+        stats
     }
-    stats
 }
 
 /// Sum in fixed-size chunks added in order: the same bits for any thread count.

@@ -15,7 +15,6 @@
 
 use crate::dim::{Dim, Linear};
 use crate::engine::walls::Wall;
-use multiversion::multiversion;
 use rayon::prelude::*;
 
 /// Flag of a [`NeighbourList::gather`] entry: the particle is the pair's second member.
@@ -306,16 +305,17 @@ impl<D: Dim> NeighbourList<D> {
     }
 }
 
-/// The pairs found by the particles of `range` (each pair by its larger member, as (min, max)).
-/// Compiled once more for x86-64's AVX2 level and chosen at run time (see the engine module):
-/// there the cell coordinates' `floor` is one instruction instead of a call into libm.
-#[multiversion(targets("x86_64+avx+avx2+fma+bmi1+bmi2+lzcnt+popcnt"))]
-fn search_chunk<D: Dim>(levels: &[Level], level_of: &[u8], range: std::ops::Range<usize>, pos: &[D::Vec], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
-    let mut out = Vec::with_capacity(4 * range.len());
-    for i in range {
-        search::<D>(levels, level_of, i, pos, radius, skin, &mut out);
+crate::engine::hot_loop! {
+    /// The pairs found by the particles of `range` (each pair by its larger member, as (min, max)).
+    /// Compiled once more for x86-64's AVX2 level and chosen at run time (see the engine module):
+    /// there the cell coordinates' `floor` is one instruction instead of a call into libm.
+    fn search_chunk<D: Dim>(levels: &[Level], level_of: &[u8], range: std::ops::Range<usize>, pos: &[D::Vec], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
+        let mut out = Vec::with_capacity(4 * range.len());
+        for i in range {
+            search::<D>(levels, level_of, i, pos, radius, skin, &mut out);
+        }
+        out
     }
-    out
 }
 
 #[inline(always)]
