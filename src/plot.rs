@@ -100,6 +100,9 @@ impl LegendAt {
 
 /// Twelve distinguishable colours (the first eight are matplotlib's "tab10" order, as before);
 /// series beyond them repeat with hollow markers.
+/// Dash patterns (on, off in pixels) of the vertical reference lines, in turn.
+const VLINE_DASHES: [(i32, i32); 2] = [(6, 4), (2, 3)];
+
 const COLORS: [RGBColor; 12] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
@@ -265,12 +268,22 @@ impl Chart {
                         drawn.label(label.clone()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], dark.stroke_width(2)));
                     }
                 }
-                for (x, label) in &self.vlines {
+                // Each vertical line its own dash (long, then short, ...), the legend's sample
+                // drawn with it: two lines of one style (the paper's PL and PS) are told apart.
+                for (k, (x, label)) in self.vlines.iter().enumerate() {
+                    let (on, off) = VLINE_DASHES[k % VLINE_DASHES.len()];
                     chart
-                        .draw_series(DashedLineSeries::new(vec![(*x, y0), (*x, y1)], 6, 4, grey.stroke_width(1)))
+                        .draw_series(DashedLineSeries::new(vec![(*x, y0), (*x, y1)], on as u32, off as u32, grey.stroke_width(1)))
                         .map_err(|e| e.to_string())?
                         .label(label.clone())
-                        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], grey));
+                        .legend(move |(x, y)| {
+                            // Four dashes of the pattern, cut at the sample's 18 px.
+                            let dash = |j: i32| {
+                                let a = (j * (on + off)).min(18);
+                                PathElement::new(vec![(a, 0), ((a + on).min(18), 0)], grey)
+                            };
+                            EmptyElement::at((x, y)) + dash(0) + dash(1) + dash(2) + dash(3)
+                        });
                 }
                 for (k, s) in self.curves.iter().enumerate() {
                     // Curves take the palette from its end, so that they do not repeat the first series' colours.
