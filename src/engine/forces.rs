@@ -195,8 +195,7 @@ fn over_slots<D: Dim, L: ContactLaw<D>>(
 }
 
 crate::engine::hot_loop! {
-    /// One chunk of slots from `first` on, for a law with torques and tangential springs. Compiled
-    /// once more for x86-64's AVX2 level, chosen at run time (see the engine module).
+    /// One chunk of slots from `first` on, for a law with torques and tangential springs.
     fn slots_chunk_with_torques<V, S, F>(compute: &F, first: usize, fs: &mut [V], ts: &mut [(S, S)], shears: &mut [V]) -> OverlapPeak
     where
         F: Fn(usize, &mut V, &mut V, &mut (S, S), &mut OverlapPeak),
@@ -243,8 +242,7 @@ fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, pairs: &[(u32, u32)], rule
 }
 
 crate::engine::hot_loop! {
-    /// One chunk of [`frictionless_pair_forces`]: the hot loop of a preparation, compiled once more
-    /// for x86-64's AVX2 level and chosen at run time (see the engine module).
+    /// One chunk of [`frictionless_pair_forces`]: the hot loop of a preparation.
     fn frictionless_chunk<D: Dim>(pos: &[D::Vec], radius: &[f64], per_particle: Option<f64>, ec4: f64, ps: &[(u32, u32)], fs: &mut [D::Vec]) -> OverlapPeak {
         let mut peak = OverlapPeak::default();
         for (f, &(i, j)) in fs.iter_mut().zip(ps) {
@@ -291,8 +289,7 @@ fn frictionless_wall_forces<D: Dim>(p: &Particles<D>, wp: &[(u32, u32)], walls: 
 }
 
 crate::engine::hot_loop! {
-    /// One chunk of [`frictionless_wall_forces`], compiled once more for x86-64's AVX2 level and
-    /// chosen at run time (see the engine module).
+    /// One chunk of [`frictionless_wall_forces`].
     fn frictionless_wall_chunk<D: Dim>(pos: &[D::Vec], radius: &[f64], walls: &[Wall<D>], rule: &StiffnessRule, ps: &[(u32, u32)], fs: &mut [D::Vec]) -> OverlapPeak {
         let mut peak = OverlapPeak::default();
         for (f, &(i, w)) in fs.iter_mut().zip(ps) {

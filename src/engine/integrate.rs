@@ -147,8 +147,7 @@ fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: 
 const CH: usize = 512;
 
 crate::engine::hot_loop! {
-    /// Chunk `c` of the law-of-motion pass (particles c x CH ..): gather, damp, advance. Compiled once
-    /// more for x86-64's AVX2 level, chosen at run time (see the engine module).
+    /// Chunk `c` of the law-of-motion pass (particles c x CH ..): gather, damp, advance.
     fn advance_chunk<D: Dim, const ROT: bool, const UB: bool>(
         inputs: &MotionInputs<'_, D>,
         c: usize,

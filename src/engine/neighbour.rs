@@ -307,8 +307,8 @@ impl<D: Dim> NeighbourList<D> {
 
 crate::engine::hot_loop! {
     /// The pairs found by the particles of `range` (each pair by its larger member, as (min, max)).
-    /// Compiled once more for x86-64's AVX2 level and chosen at run time (see the engine module):
-    /// there the cell coordinates' `floor` is one instruction instead of a call into libm.
+    /// A hot loop for its AVX2 clone too: there the cell coordinates' `floor` is one instruction
+    /// instead of a call into libm.
     fn search_chunk<D: Dim>(levels: &[Level], level_of: &[u8], range: std::ops::Range<usize>, pos: &[D::Vec], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
         let mut out = Vec::with_capacity(4 * range.len());
         for i in range {
@@ -318,6 +318,8 @@ crate::engine::hot_loop! {
     }
 }
 
+/// Particle i's candidates: its own level's 3^d stencil (j > i), then every finer level over the
+/// box its reach covers.
 #[inline(always)]
 fn search<D: Dim>(levels: &[Level], level_of: &[u8], i: usize, pos: &[D::Vec], radius: &[f64], skin: f64, out: &mut Vec<(u32, u32)>) {
     let d = D::D;
