@@ -5,7 +5,7 @@
 //! `multiversion` crate picks one at run time from the CPU's features, so one binary runs on
 //! any x86-64 and uses the wider level where it exists. Both give the same bits: Rust never fuses a
 //! multiply and an add unless asked (`mul_add`), so the clones differ in encoding, not in
-//! arithmetic (tests/invariance.rs compares with a build that had no clones). [`hot_loop!`] marks them.
+//! arithmetic (tests/invariance.rs compares with a build that had no clones). The macro `hot_loop!` marks them.
 
 /// Compile a hot loop (a function) twice, for baseline x86-64 and for its AVX2 level; the
 /// `multiversion` crate picks one at run time. One place for the target list.
