@@ -25,7 +25,9 @@ render_p = [0.0, 50.0, 100.0]
 fn tiny() -> &'static Path {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
     DIR.get_or_init(|| {
-        let dir = std::env::temp_dir().join(format!("bimix_report_test_{}", std::process::id()));
+        // Under cargo's own scratch folder for tests (target/tmp), one name replaced at each run: a
+        // static is never dropped, so a folder per process in /tmp was left behind by every run.
+        let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("report_test");
         let _ = std::fs::remove_dir_all(&dir);
         let plan = ReportPlan::from_toml(TINY, Path::new("tiny.toml")).unwrap();
         reproduce(&plan, &dir, 2).unwrap();
