@@ -160,8 +160,9 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
         if !was_settled {
             rows.retain(|r| r.scene != rs.name);
         }
+        let export_dir = |code: Peer| o.out.join("runs").join(&rs.name).join(code.name()).join("export");
         for &code in &o.peers {
-            export_prepared_for_race(&dir, code, &o.out.join("runs").join(&rs.name).join(code.name()).join("export"))?;
+            export_prepared_for_race(&dir, code, &export_dir(code))?;
         }
         for k in 0..o.repeats {
             if o.threads.iter().any(|&t| !have(&rows, &rs.name, Code::Bimix, t, k)) {
@@ -173,7 +174,7 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
             }
             for &code in &o.peers {
                 let cname = code.name();
-                let export = o.out.join("runs").join(&rs.name).join(cname).join("export");
+                let export = export_dir(code);
                 for &t in &o.threads {
                     if have(&rows, &rs.name, code.code(), t, k) {
                         continue;
@@ -213,27 +214,18 @@ pub fn fill_ratios(rows: &mut [RaceRow]) {
     }
 }
 
-/// The median of a non-empty list (the mean of the middle two for an even count).
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
 /// bench.md: one line per scene and code; per thread count the median rate over the rounds with
 /// its range, the ratios as medians of the same round's ratios, and x2 likewise.
 pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
+    use statrs::statistics::{Data, Median};
     use std::fmt::Write;
+    let median = |v: Vec<f64>| Data::new(v).median();
     let rounds = rows.iter().map(|r| r.repeat + 1).max().unwrap_or(0);
     let mut s = String::new();
     let _ = writeln!(s, "# The race: particle-steps per second on the same settled scenes\n");
     let _ = writeln!(
         s,
-        "Written by `bimix bench --vs yade,liggghts`; rows in bench.json ({rounds} round(s): every cell timed once per round, each round running every code before the next starts). Rates: the median over the rounds, [min - max] below it. bimix / code = how many times faster bimix is on the same thread count (the median of the same round's ratios); x2 = the code's own rate on 2 threads (ranks) over 1 (median of the rounds' ratios).\n"
+        "Written by `bimix bench --vs yade,liggghts`; rows in bench.json ({rounds} round(s): every cell timed once per round, each round running every code before the next starts). Rates: the median over the rounds, [min - max] beside it. bimix / code = how many times faster bimix is on the same thread count (the median of the same round's ratios); x2 = the code's own rate on 2 threads (ranks) over 1 (median of the rounds' ratios).\n"
     );
     let _ = writeln!(
         s,
