@@ -241,13 +241,82 @@ fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, pairs: &[(u32, u32)], rule
         .reduce(OverlapPeak::default, OverlapPeak::max)
 }
 
+/// Pairs per block of the frictionless pair loop: one AVX2 register's worth of f64 lanes.
+const LANES: usize = 4;
+
 crate::engine::hot_loop! {
-    /// One chunk of [`frictionless_pair_forces`]: the hot loop of a preparation.
+    /// One chunk of [`frictionless_pair_forces`]: the hot loop of a preparation. The pairs go
+    /// through in blocks of [`LANES`], each block's arithmetic without branches, lane by lane on
+    /// small arrays, so that the compiler does the 4 square roots and divisions of a block in one
+    /// vector instruction each; a lane apart gets the zero force by a select. Per lane these are
+    /// the scalar loop's operations in its order: the same bits.
     fn frictionless_chunk<D: Dim>(pos: &[D::Vec], radius: &[f64], per_particle: Option<f64>, ec4: f64, ps: &[(u32, u32)], fs: &mut [D::Vec]) -> OverlapPeak {
         let mut peak = OverlapPeak::default();
-        for (f, &(i, j)) in fs.iter_mut().zip(ps) {
+        let (kn_fixed, kn_from_radius) = match per_particle {
+            Some(k) => (k, 0.0),
+            None => (0.0, ec4),
+        };
+        let blocks = ps.len() / LANES * LANES;
+        for (fb, pb) in fs[..blocks].chunks_exact_mut(LANES).zip(ps[..blocks].chunks_exact(LANES)) {
+            let mut dx = [[0.0f64; LANES]; 3];
+            let (mut ri, mut rj) = ([0.0f64; LANES], [0.0f64; LANES]);
+            for l in 0..LANES {
+                let (i, j) = (pb[l].0 as usize, pb[l].1 as usize);
+                // SAFETY: pair indices are below n_particles (rebuild), which is p.len() (asserted by pair_forces).
+                let (xi, xj) = unsafe { (*pos.get_unchecked(i), *pos.get_unchecked(j)) };
+                (ri[l], rj[l]) = unsafe { (*radius.get_unchecked(i), *radius.get_unchecked(j)) };
+                for c in 0..D::Vec::N {
+                    dx[c][l] = xj.comp(c) - xi.comp(c);
+                }
+            }
+            // `touching` is a lane mask (all ones or zero) so that the selects below are bitwise
+            // ands, not branches (the compiler turned bool selects into a jump per lane).
+            let (mut touching, mut overlap, mut r_min, mut fn_pos, mut inv_d) =
+                ([0u64; LANES], [0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES]);
+            for l in 0..LANES {
+                // norm_sq's order: ((x x + y y) + z z).
+                let mut d2 = dx[0][l] * dx[0][l];
+                for c in 1..D::Vec::N {
+                    d2 += dx[c][l] * dx[c][l];
+                }
+                let reach = ri[l] + rj[l];
+                touching[l] = lane_mask(!(d2 >= reach * reach));
+                let d = d2.sqrt();
+                inv_d[l] = 1.0 / d;
+                overlap[l] = reach - d;
+                // Radii are positive and finite: a compare is min's result without its NaN rules.
+                r_min[l] = if ri[l] < rj[l] { ri[l] } else { rj[l] };
+                let kn = if per_particle.is_some() { kn_fixed } else { kn_from_radius * r_min[l] };
+                // NormalOnly: fn = max(kn overlap, 0).
+                let fn_mag = kn * overlap[l];
+                fn_pos[l] = select(lane_mask(fn_mag > 0.0), fn_mag);
+            }
+            // The peak, as the scalar loop keeps it: its test only gets harder as the peak grows,
+            // so a block none of whose lanes passes it at the block's start leaves it alone.
+            let mut any = false;
+            for l in 0..LANES {
+                any |= (touching[l] != 0) & (overlap[l] > peak.ratio * r_min[l]);
+            }
+            if any {
+                for l in 0..LANES {
+                    if touching[l] != 0 && overlap[l] > peak.ratio * r_min[l] {
+                        peak = OverlapPeak { ratio: overlap[l] / r_min[l], i: pb[l].0 as usize, j: pb[l].1 as usize };
+                    }
+                }
+            }
+            for l in 0..LANES {
+                // The force on i is 0 - n fn, n = dx (1 / d); a lane apart gets the zero vector.
+                let mut f = D::Vec::ZERO;
+                for c in 0..D::Vec::N {
+                    let fc = 0.0 - dx[c][l] * inv_d[l] * fn_pos[l];
+                    *f.comp_mut(c) = select(touching[l], fc);
+                }
+                fb[l] = f;
+            }
+        }
+        for (f, &(i, j)) in fs[blocks..].iter_mut().zip(&ps[blocks..]) {
             let (i, j) = (i as usize, j as usize);
-            // SAFETY: pair indices are below n_particles (rebuild), which is p.len() (asserted by pair_forces).
+            // SAFETY: as above.
             let (xi, xj, ri, rj) = unsafe { (*pos.get_unchecked(i), *pos.get_unchecked(j), *radius.get_unchecked(i), *radius.get_unchecked(j)) };
             let dx = xj - xi;
             let d2 = dx.norm_sq();
@@ -259,7 +328,6 @@ crate::engine::hot_loop! {
             let d = d2.sqrt();
             let n = dx * (1.0 / d);
             let overlap = reach - d;
-            // Radii are positive and finite: a compare is min's result without its NaN rules.
             let r_min = if ri < rj { ri } else { rj };
             if overlap > peak.ratio * r_min {
                 peak = OverlapPeak { ratio: overlap / r_min, i, j };
@@ -268,12 +336,23 @@ crate::engine::hot_loop! {
                 Some(k) => k,
                 None => ec4 * r_min,
             };
-            // NormalOnly: fn = max(kn overlap, 0); the force on i is 0 - n fn.
             let fn_mag = kn * overlap;
             *f = D::Vec::ZERO - n * if fn_mag > 0.0 { fn_mag } else { 0.0 };
         }
         peak
     }
+}
+
+/// All ones for true, zero for false.
+#[inline(always)]
+fn lane_mask(b: bool) -> u64 {
+    (b as u64).wrapping_neg()
+}
+
+/// `x` where the mask is all ones, +0.0 where it is zero (a bitwise and: no branch).
+#[inline(always)]
+fn select(mask: u64, x: f64) -> f64 {
+    f64::from_bits(x.to_bits() & mask)
 }
 
 /// The frictionless linear stages' wall loop, as [`frictionless_pair_forces`] is the pairs': the
