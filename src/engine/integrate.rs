@@ -157,7 +157,6 @@ crate::engine::hot_loop! {
         us: &mut [f64],
     ) -> MotionStats {
         let MotionInputs { nl, mass, inv_mass, inv_inertia, slot_f: sf, slot_t: st, gravity, alpha, dt } = *inputs;
-        let mut stats = MotionStats::default();
         // The chunk's slices of every per-particle array, all of its length: indexing them by m
         // needs no bounds check.
         let (base, len) = (c * CH, xs.len());
@@ -166,7 +165,6 @@ crate::engine::hot_loop! {
         let starts = &nl.gather_start[base..=base + len];
         let (vs, ws, us) = (&mut vs[..len], &mut ws[..if ROT { len } else { 0 }], &mut us[..if UB { len } else { 0 }]);
         for m in 0..len {
-            let i = base + m;
             // Gather in the list's order: pairs (a, i), a < i, where i receives -F, then i's own
             // pairs, then its walls. Adding F x (-1) is subtracting F, bit for bit, without a branch.
             let mut f = gravity * masses[m];
@@ -199,20 +197,55 @@ crate::engine::hot_loop! {
                 let w_now = *w + t * (0.5 * iis[m] * dt);
                 *w += local_damping(t, w_now, alpha) * (iis[m] * dt);
             }
-            let disp = (*x - refs[m]).norm_sq();
-            let speed = v.norm_sq();
-            // A non-finite coordinate or velocity makes one of the two squares non-finite.
-            if !(disp + speed).is_finite() && stats.non_finite.is_none() {
-                stats.non_finite = Some(i);
-            }
-            stats.max_disp = stats.max_disp.max(disp);
-            if speed > stats.max_speed {
-                stats.max_speed = speed;
-                stats.fastest = i;
-            }
         }
-        stats
+        motion_stats::<D>(base, xs, vs, refs)
     }
+}
+
+/// Lanes of [`motion_stats`]' maxima.
+const STAT_LANES: usize = 4;
+
+/// The law-of-motion chunk's reductions, in a pass of their own over the chunk just advanced (its
+/// state is in L1): apart from the gather's dependency chains, four lanes of independent maxima.
+/// The same values as one running max (a max does not depend on the order; the fastest particle
+/// is the first one at the largest speed, as [`MotionStats::merge`] breaks ties).
+#[inline(always)]
+fn motion_stats<D: Dim>(base: usize, xs: &[D::Vec], vs: &[D::Vec], refs: &[D::Vec]) -> MotionStats {
+    let len = xs.len();
+    let (xs, vs, refs) = (&xs[..len], &vs[..len], &refs[..len]);
+    let (mut max_disp, mut max_speed, mut fastest, mut sum) = ([0.0f64; STAT_LANES], [0.0f64; STAT_LANES], [0usize; STAT_LANES], [0.0f64; STAT_LANES]);
+    // Particle m goes to lane m % STAT_LANES: whole blocks first, then the rest.
+    let mut lane = |m: usize, l: usize| {
+        let disp = (xs[m] - refs[m]).norm_sq();
+        let speed = vs[m].norm_sq();
+        // A non-finite coordinate or velocity makes one of the two squares, and so the sum of
+        // the lane, non-finite (the terms are never negative).
+        sum[l] += disp + speed;
+        max_disp[l] = max_disp[l].max(disp);
+        if speed > max_speed[l] {
+            max_speed[l] = speed;
+            fastest[l] = base + m;
+        }
+    };
+    let blocks = len / STAT_LANES * STAT_LANES;
+    for b in (0..blocks).step_by(STAT_LANES) {
+        for l in 0..STAT_LANES {
+            lane(b + l, l);
+        }
+    }
+    for m in blocks..len {
+        lane(m, m - blocks);
+    }
+    let mut stats = MotionStats::default();
+    for l in 0..STAT_LANES {
+        let lane = MotionStats { max_disp: max_disp[l], max_speed: max_speed[l], fastest: fastest[l], non_finite: None };
+        stats = MotionStats::merge(stats, lane);
+    }
+    if !sum.iter().all(|s| s.is_finite()) {
+        // Rare (a blow-up, which the guard stops): find the first such particle.
+        stats.non_finite = (0..len).find(|&m| !((xs[m] - refs[m]).norm_sq() + vs[m].norm_sq()).is_finite()).map(|m| base + m);
+    }
+    stats
 }
 
 /// Sum in fixed-size chunks added in order: the same bits for any thread count.
