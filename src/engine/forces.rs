@@ -258,30 +258,25 @@ crate::engine::hot_loop! {
         };
         let blocks = ps.len() / LANES * LANES;
         for (fb, pb) in fs[..blocks].chunks_exact_mut(LANES).zip(ps[..blocks].chunks_exact(LANES)) {
-            let mut dx = [[0.0f64; LANES]; 3];
-            let (mut ri, mut rj) = ([0.0f64; LANES], [0.0f64; LANES]);
+            // The vectors stay as they are (one register per lane); the scalars go four wide.
+            let mut dx = [D::Vec::ZERO; LANES];
+            let (mut ri, mut rj, mut d2) = ([0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES]);
             for l in 0..LANES {
                 let (i, j) = (pb[l].0 as usize, pb[l].1 as usize);
                 // SAFETY: pair indices are below n_particles (rebuild), which is p.len() (asserted by pair_forces).
                 let (xi, xj) = unsafe { (*pos.get_unchecked(i), *pos.get_unchecked(j)) };
                 (ri[l], rj[l]) = unsafe { (*radius.get_unchecked(i), *radius.get_unchecked(j)) };
-                for c in 0..D::Vec::N {
-                    dx[c][l] = xj.comp(c) - xi.comp(c);
-                }
+                dx[l] = xj - xi;
+                d2[l] = dx[l].norm_sq();
             }
             // `touching` is a lane mask (all ones or zero) so that the selects below are bitwise
             // ands, not branches (the compiler turned bool selects into a jump per lane).
             let (mut touching, mut overlap, mut r_min, mut fn_pos, mut inv_d) =
                 ([0u64; LANES], [0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES]);
             for l in 0..LANES {
-                // norm_sq's order: ((x x + y y) + z z).
-                let mut d2 = dx[0][l] * dx[0][l];
-                for c in 1..D::Vec::N {
-                    d2 += dx[c][l] * dx[c][l];
-                }
                 let reach = ri[l] + rj[l];
-                touching[l] = lane_mask(!(d2 >= reach * reach));
-                let d = d2.sqrt();
+                touching[l] = lane_mask(!(d2[l] >= reach * reach));
+                let d = d2[l].sqrt();
                 inv_d[l] = 1.0 / d;
                 overlap[l] = reach - d;
                 // Radii are positive and finite: a compare is min's result without its NaN rules.
@@ -306,12 +301,8 @@ crate::engine::hot_loop! {
             }
             for l in 0..LANES {
                 // The force on i is 0 - n fn, n = dx (1 / d); a lane apart gets the zero vector.
-                let mut f = D::Vec::ZERO;
-                for c in 0..D::Vec::N {
-                    let fc = 0.0 - dx[c][l] * inv_d[l] * fn_pos[l];
-                    *f.comp_mut(c) = select(touching[l], fc);
-                }
-                fb[l] = f;
+                let f = D::Vec::ZERO - dx[l] * inv_d[l] * fn_pos[l];
+                fb[l] = f.map2(f, |fc, _| select(touching[l], fc));
             }
         }
         for (f, &(i, j)) in fs[blocks..].iter_mut().zip(&ps[blocks..]) {
