@@ -68,23 +68,27 @@ impl<D: Dim> Wall<D> {
     /// touch too: the contact point is the nearest point of the wall. Without the ends, a
     /// particle straddling the shear box's split would meet a sliding flange edge-on with an
     /// overlap of nearly its radius.
-    #[inline]
+    /// The plane's case is inlined into the wall passes' loops; the bounded case stays a call.
+    #[inline(always)]
     pub fn touch(&self, x: D::Vec, r: f64) -> Option<(D::Vec, f64, f64)> {
         match &self.bounds {
             None => {
                 let h = self.height(x);
                 (h < r).then(|| (self.normal(), r - h, h))
             }
-            Some(_) => {
-                let d = x - self.nearest(x);
-                let dist = d.norm();
-                if dist >= r {
-                    return None;
-                }
-                let n = if dist > 0.0 { d * (1.0 / dist) } else { self.normal() };
-                Some((n, r - dist, dist))
-            }
+            Some(_) => self.touch_bounded(x, r),
         }
+    }
+
+    #[inline(never)]
+    fn touch_bounded(&self, x: D::Vec, r: f64) -> Option<(D::Vec, f64, f64)> {
+        let d = x - self.nearest(x);
+        let dist = d.norm();
+        if dist >= r {
+            return None;
+        }
+        let n = if dist > 0.0 { d * (1.0 / dist) } else { self.normal() };
+        Some((n, r - dist, dist))
     }
 
     /// Whether a particle at `x` of radius `r` could touch the wall before moving `skin`.
