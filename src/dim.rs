@@ -135,6 +135,21 @@ pub trait Dim: Copy + Send + Sync + Debug + Default + 'static {
     fn ball_intersection(r1: f64, r2: f64, d: f64) -> f64;
     /// Name used in files and messages.
     const NAME: &'static str;
+
+    /// The vectors as glam's `DVec3`, for the kernels written for spheres only (None in 2D).
+    fn as_spheres(_v: &[Self::Vec]) -> Option<&[DVec3]> {
+        None
+    }
+    fn as_spheres_mut(_v: &mut [Self::Vec]) -> Option<&mut [DVec3]> {
+        None
+    }
+    /// The vectors as glam's `DVec2`, for the kernels written for disks only (None in 3D).
+    fn as_disks(_v: &[Self::Vec]) -> Option<&[DVec2]> {
+        None
+    }
+    fn as_disks_mut(_v: &mut [Self::Vec]) -> Option<&mut [DVec2]> {
+        None
+    }
 }
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -143,6 +158,12 @@ pub struct D2;
 pub struct D3;
 
 impl Dim for D2 {
+    fn as_disks(v: &[DVec2]) -> Option<&[DVec2]> {
+        Some(v)
+    }
+    fn as_disks_mut(v: &mut [DVec2]) -> Option<&mut [DVec2]> {
+        Some(v)
+    }
     const D: usize = 2;
     const NAME: &'static str = "2D";
     type Vec = DVec2;
@@ -176,6 +197,12 @@ impl Dim for D2 {
 }
 
 impl Dim for D3 {
+    fn as_spheres(v: &[DVec3]) -> Option<&[DVec3]> {
+        Some(v)
+    }
+    fn as_spheres_mut(v: &mut [DVec3]) -> Option<&mut [DVec3]> {
+        Some(v)
+    }
     const D: usize = 3;
     const NAME: &'static str = "3D";
     type Vec = DVec3;

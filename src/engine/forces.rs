@@ -235,10 +235,57 @@ fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, pairs: &[(u32, u32)], rule
         StiffnessRule::Particle { kn, .. } => (Some(0.5 * kn), 0.0),
         StiffnessRule::ContactModulus { ec, .. } => (None, 4.0 * ec),
     };
+    #[cfg(target_arch = "x86_64")]
+    let avx2 = crate::engine::pair_avx2::available();
+    let chunk = |fs: &mut [D::Vec], ps: &[(u32, u32)]| -> OverlapPeak {
+        // The hand-vectorised kernels where the CPU has AVX2 (the same bits as the generic
+        // chunk: engine::pair_avx2's test); the generic chunk elsewhere.
+        #[cfg(target_arch = "x86_64")]
+        if avx2 {
+            use crate::engine::pair_avx2::{frictionless_chunk_disks, frictionless_chunk_spheres};
+            // SAFETY: AVX2 is there (checked above); the pair indices are below n_particles,
+            // which is p.len() (asserted by pair_forces).
+            if let (Some(pos), Some(fs)) = (D::as_spheres(pos), D::as_spheres_mut(fs)) {
+                return unsafe { frictionless_chunk_spheres(pos, radius, per_particle, ec4, ps, fs) };
+            }
+            if let (Some(pos), Some(fs)) = (D::as_disks(pos), D::as_disks_mut(fs)) {
+                return unsafe { frictionless_chunk_disks(pos, radius, per_particle, ec4, ps, fs) };
+            }
+        }
+        frictionless_chunk::<D>(pos, radius, per_particle, ec4, ps, fs)
+    };
     out.par_chunks_mut(CHUNK)
         .zip(pairs.par_chunks(CHUNK))
-        .map(|(fs, ps)| frictionless_chunk::<D>(pos, radius, per_particle, ec4, ps, fs))
+        .map(|(fs, ps)| chunk(fs, ps))
         .reduce(OverlapPeak::default, OverlapPeak::max)
+}
+
+/// One pair of the frictionless loop, scalar (a chunk's last pairs, fewer than a block): the force
+/// on i, the peak updated. The blocks do these operations lane by lane.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+pub(crate) fn frictionless_pair<D: Dim>(xi: D::Vec, xj: D::Vec, ri: f64, rj: f64, i: usize, j: usize, per_particle: Option<f64>, ec4: f64, peak: &mut OverlapPeak) -> D::Vec {
+    let dx = xj - xi;
+    let d2 = dx.norm_sq();
+    let reach = ri + rj;
+    if d2 >= reach * reach {
+        return D::Vec::ZERO;
+    }
+    let d = d2.sqrt();
+    let n = dx * (1.0 / d);
+    let overlap = reach - d;
+    // Radii are positive and finite: a compare is min's result without its NaN rules.
+    let r_min = if ri < rj { ri } else { rj };
+    if overlap > peak.ratio * r_min {
+        *peak = OverlapPeak { ratio: overlap / r_min, i, j };
+    }
+    let kn = match per_particle {
+        Some(k) => k,
+        None => ec4 * r_min,
+    };
+    // NormalOnly: fn = max(kn overlap, 0); the force on i is 0 - n fn.
+    let fn_mag = kn * overlap;
+    D::Vec::ZERO - n * if fn_mag > 0.0 { fn_mag } else { 0.0 }
 }
 
 /// Pairs per block of the frictionless pair loop: one AVX2 register's worth of f64 lanes.
@@ -250,7 +297,7 @@ crate::engine::hot_loop! {
     /// small arrays, so that the compiler does the 4 square roots and divisions of a block in one
     /// vector instruction each; a lane apart gets the zero force by a select. Per lane these are
     /// the scalar loop's operations in its order: the same bits.
-    fn frictionless_chunk<D: Dim>(pos: &[D::Vec], radius: &[f64], per_particle: Option<f64>, ec4: f64, ps: &[(u32, u32)], fs: &mut [D::Vec]) -> OverlapPeak {
+    pub(crate) fn frictionless_chunk<D: Dim>(pos: &[D::Vec], radius: &[f64], per_particle: Option<f64>, ec4: f64, ps: &[(u32, u32)], fs: &mut [D::Vec]) -> OverlapPeak {
         let mut peak = OverlapPeak::default();
         let (kn_fixed, kn_from_radius) = match per_particle {
             Some(k) => (k, 0.0),
@@ -309,26 +356,7 @@ crate::engine::hot_loop! {
             let (i, j) = (i as usize, j as usize);
             // SAFETY: as above.
             let (xi, xj, ri, rj) = unsafe { (*pos.get_unchecked(i), *pos.get_unchecked(j), *radius.get_unchecked(i), *radius.get_unchecked(j)) };
-            let dx = xj - xi;
-            let d2 = dx.norm_sq();
-            let reach = ri + rj;
-            if d2 >= reach * reach {
-                *f = D::Vec::ZERO;
-                continue;
-            }
-            let d = d2.sqrt();
-            let n = dx * (1.0 / d);
-            let overlap = reach - d;
-            let r_min = if ri < rj { ri } else { rj };
-            if overlap > peak.ratio * r_min {
-                peak = OverlapPeak { ratio: overlap / r_min, i, j };
-            }
-            let kn = match per_particle {
-                Some(k) => k,
-                None => ec4 * r_min,
-            };
-            let fn_mag = kn * overlap;
-            *f = D::Vec::ZERO - n * if fn_mag > 0.0 { fn_mag } else { 0.0 };
+            *f = frictionless_pair::<D>(xi, xj, ri, rj, i, j, per_particle, ec4, &mut peak);
         }
         peak
     }

@@ -6,6 +6,8 @@
 //! any x86-64 and uses the wider level where it exists. Both give the same bits: Rust never fuses a
 //! multiply and an add unless asked (`mul_add`), so the clones differ in encoding, not in
 //! arithmetic (tests/invariance.rs compares with a build that had no clones). The macro `hot_loop!` marks them.
+//! The frictionless pair pass, the hottest loop of a preparation, has its AVX2 form written by hand
+//! for disks and spheres (`pair_avx2`, the same bits as the generic chunk, which its test checks).
 
 /// Compile a hot loop (a function) twice, for baseline x86-64 and for its AVX2 level; the
 /// `multiversion` crate picks one at run time. One place for the target list.
@@ -21,6 +23,8 @@ pub mod forces;
 pub mod guard;
 pub mod integrate;
 pub mod neighbour;
+#[cfg(target_arch = "x86_64")]
+pub mod pair_avx2;
 pub mod simulation;
 pub mod state;
 pub mod timestep;
