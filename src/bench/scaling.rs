@@ -10,6 +10,10 @@
 //!
 //! Alpha: settled 2D packings of ~2,000 particles at alpha 1, 2 and 5, and 10,000 at 9.5 (P = 50 %).
 //! Each run has ~5e7 particle-steps, so small N is timed as well as large.
+//!
+//! Rounds, as in the race: every row is timed `repeats` times, round r timing every row before
+//! round r + 1 starts, so that a burst of load on a shared host hits one round of each row and not
+//! every round of one; a row reports its medians with the range beside them.
 
 use super::race::{settled_scene, RaceScene};
 use super::rate;
@@ -53,6 +57,43 @@ pub struct ScalingRow {
     /// rebuild every 10-70 steps where a settled packing rebuilds every few thousand.
     #[serde(default)]
     pub ns_per_particle_step_between_rebuilds: f64,
+    /// Rounds timed; the figures above are their medians (each column its own), and these the
+    /// ranges over the rounds.
+    #[serde(default)]
+    pub repeats: usize,
+    #[serde(default)]
+    pub ns_min: f64,
+    #[serde(default)]
+    pub ns_max: f64,
+    #[serde(default)]
+    pub ns_between_rebuilds_min: f64,
+    #[serde(default)]
+    pub ns_between_rebuilds_max: f64,
+}
+
+impl ScalingRow {
+    /// The median over rounds of the same row (each timed column its own median; the counts
+    /// are the same in every round, the runs being deterministic), with the ranges.
+    fn median_of(rounds: &[ScalingRow]) -> ScalingRow {
+        use statrs::statistics::{Data, OrderStatistics};
+        let median = |f: &dyn Fn(&ScalingRow) -> f64| Data::new(rounds.iter().map(f).collect::<Vec<_>>()).median();
+        let range = |f: &dyn Fn(&ScalingRow) -> f64| rounds.iter().map(f).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        let (ns_min, ns_max) = range(&|r| r.ns_per_particle_step);
+        let (ns_between_rebuilds_min, ns_between_rebuilds_max) = range(&|r| r.ns_per_particle_step_between_rebuilds);
+        ScalingRow {
+            wall_seconds: median(&|r| r.wall_seconds),
+            particle_steps_per_second: median(&|r| r.particle_steps_per_second),
+            ns_per_particle_step: median(&|r| r.ns_per_particle_step),
+            rebuild_ms: median(&|r| r.rebuild_ms),
+            ns_per_particle_step_between_rebuilds: median(&|r| r.ns_per_particle_step_between_rebuilds),
+            repeats: rounds.len(),
+            ns_min,
+            ns_max,
+            ns_between_rebuilds_min,
+            ns_between_rebuilds_max,
+            ..rounds[0].clone()
+        }
+    }
 }
 
 /// The particles of a prepared folder repeated `k` times along every axis.
@@ -96,6 +137,8 @@ where
     sim.servo = None;
     let steps = steps_for(rows.len());
     let (r, _) = rate(&sim, steps, threads)?;
+    let ns = 1e9 / r.particle_steps_per_second;
+    let between = 1e9 * (r.wall_seconds - r.rebuilds as f64 * r.rebuild_ms * 1e-3).max(0.0) / (r.particles as f64 * steps as f64);
     Ok(ScalingRow {
         study: study.into(),
         dim: s.dim,
@@ -106,13 +149,18 @@ where
         threads,
         wall_seconds: r.wall_seconds,
         particle_steps_per_second: r.particle_steps_per_second,
-        ns_per_particle_step: 1e9 / r.particle_steps_per_second,
+        ns_per_particle_step: ns,
         pairs_per_particle: r.candidate_pairs as f64 / r.particles as f64,
         max_displacement_m: r.max_displacement_m,
         rebuilds_per_kstep: 1e3 * r.rebuilds as f64 / steps as f64,
         bytes_per_particle: r.bytes_per_particle,
         rebuild_ms: r.rebuild_ms,
-        ns_per_particle_step_between_rebuilds: 1e9 * (r.wall_seconds - r.rebuilds as f64 * r.rebuild_ms * 1e-3).max(0.0) / (r.particles as f64 * steps as f64),
+        ns_per_particle_step_between_rebuilds: between,
+        repeats: 1,
+        ns_min: ns,
+        ns_max: ns,
+        ns_between_rebuilds_min: between,
+        ns_between_rebuilds_max: between,
     })
 }
 
@@ -120,18 +168,20 @@ fn time_one(dir: &Path, study: &str, k: usize, threads: usize) -> Result<Scaling
     crate::with_dim!(load_scene(dir)?.dim, D => time_tiled::<D>(dir, study, k, threads))
 }
 
-/// Both studies on `threads` threads; rows also go to OUT/scaling.csv, charts beside it. The
+/// Both studies on `threads` threads, `repeats` rounds; rows (medians and ranges) go to
+/// OUT/scaling.csv, every round's timing to OUT/scaling_rounds.csv, charts beside them. The
 /// settled packings are kept under SCENES/scenes (shared with the race).
-pub fn scaling(out: &Path, scenes: &Path, threads: usize, monitor: &dyn Monitor) -> Result<Vec<ScalingRow>> {
-    let mut rows = vec![];
+pub fn scaling(out: &Path, scenes: &Path, threads: usize, repeats: usize, monitor: &dyn Monitor) -> Result<Vec<ScalingRow>> {
+    let repeats = repeats.max(1);
+    // (folder, study, tiles) of every row, in the order they are timed within a round.
+    let mut configs = vec![];
     // 2D up to 32 x 32 tiles (~10^6 disks: past the paper's 7 x 10^4), 3D up to 5^3 (10^5).
     for (dim, alpha, tiles) in [(2u32, 2.0, vec![1usize, 2, 4, 7, 10, 32]), (3, 1.4, vec![1, 2, 3, 4, 5])] {
         let rs = RaceScene::new(dim, alpha, 1000);
         monitor.stage(&rs.name);
         let dir = settled_scene(&rs, scenes, monitor)?;
         for k in tiles {
-            monitor.tick(k as u64, &format!("{dim}D x{k}"));
-            rows.push(time_one(&dir, "n", k, threads)?);
+            configs.push((dir.clone(), "n", k));
         }
     }
     // ~2,000 disks, except alpha 9.5: a box that holds 2,000 has no room for the measurement
@@ -140,31 +190,48 @@ pub fn scaling(out: &Path, scenes: &Path, threads: usize, monitor: &dyn Monitor)
     for (alpha, n) in [(1.0, 2000), (2.0, 2000), (5.0, 2000), (9.5, 10_000)] {
         let rs = RaceScene::new(2, alpha, n);
         monitor.stage(&rs.name);
-        let dir = settled_scene(&rs, scenes, monitor)?;
-        rows.push(time_one(&dir, "alpha", 1, threads)?);
+        configs.push((settled_scene(&rs, scenes, monitor)?, "alpha", 1));
     }
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in &rows {
-        w.serialize(r).map_err(|e| crate::error::BimixError::Input { what: "scaling.csv".into(), detail: e.to_string() })?;
+    let mut rounds: Vec<Vec<ScalingRow>> = vec![vec![]; configs.len()];
+    for round in 0..repeats {
+        monitor.stage(&format!("scaling, round {} of {repeats}", round + 1));
+        for (c, (dir, study, k)) in configs.iter().enumerate() {
+            monitor.tick((round * configs.len() + c) as u64, &format!("{study} x{k}"));
+            rounds[c].push(time_one(dir, study, *k, threads)?);
+        }
     }
-    crate::io::write_atomic(&out.join("scaling.csv"), &w.into_inner().expect("in memory"))?;
+    let rows: Vec<ScalingRow> = rounds.iter().map(|r| ScalingRow::median_of(r)).collect();
+    let csv_of = |rows: &mut dyn Iterator<Item = &ScalingRow>, name: &str| -> Result<()> {
+        let mut w = csv::Writer::from_writer(Vec::new());
+        for r in rows {
+            w.serialize(r).map_err(|e| crate::error::BimixError::Input { what: name.into(), detail: e.to_string() })?;
+        }
+        crate::io::write_atomic(&out.join(name), &w.into_inner().expect("in memory"))
+    };
+    csv_of(&mut rows.iter(), "scaling.csv")?;
+    csv_of(&mut rounds.iter().flatten(), "scaling_rounds.csv")?;
     charts(&rows, out)?;
     Ok(rows)
 }
 
 fn charts(rows: &[ScalingRow], out: &Path) -> Result<()> {
     use crate::plot::{Chart, Series};
-    let series_of = |study: &str, dim: u32, x: &dyn Fn(&ScalingRow) -> f64, y: &dyn Fn(&ScalingRow) -> f64, name: String, hollow: bool| Series {
+    // A point is (median, lowest, highest) over the rounds; its bar reaches the farthest round.
+    type Column<'a> = &'a dyn Fn(&ScalingRow) -> (f64, f64, f64);
+    let bar = |(y, lo, hi): (f64, f64, f64)| (y - lo).max(hi - y).max(0.0);
+    let series_of = |study: &str, dim: u32, x: &dyn Fn(&ScalingRow) -> f64, y: Column, name: String, hollow: bool| Series {
         name,
-        points: rows.iter().filter(|r| r.study == study && r.dim == dim).map(|r| (x(r), y(r), 0.0)).collect(),
+        points: rows.iter().filter(|r| r.study == study && r.dim == dim).map(|r| (x(r), y(r).0, bar(y(r)))).collect(),
         line: true,
         hollow,
     };
-    let series = |study: &str, dim: u32, x: &dyn Fn(&ScalingRow) -> f64, name: String| series_of(study, dim, x, &|r| r.ns_per_particle_step, name, false);
-    let at_rest = |dim: u32, name: String| series_of("n", dim, &|r| r.particles as f64, &|r| r.ns_per_particle_step_between_rebuilds, name, true);
+    let raw: Column = &|r| (r.ns_per_particle_step, r.ns_min, r.ns_max);
+    let between: Column = &|r| (r.ns_per_particle_step_between_rebuilds, r.ns_between_rebuilds_min, r.ns_between_rebuilds_max);
+    let series = |study: &str, dim: u32, x: &dyn Fn(&ScalingRow) -> f64, name: String| series_of(study, dim, x, raw, name, false);
+    let at_rest = |dim: u32, name: String| series_of("n", dim, &|r| r.particles as f64, between, name, true);
     let t = rows.first().map_or(1, |r| r.threads);
     Chart {
-        title: format!("Cost per particle-step against N ({t} thread(s))"),
+        title: format!("Cost per particle-step against N ({t} thread(s); median of {} rounds, bars to the farthest)", rows.first().map_or(1, |r| r.repeats)),
         x_label: "particles N".into(),
         y_label: "ns per particle-step".into(),
         series: vec![
@@ -179,11 +246,53 @@ fn charts(rows: &[ScalingRow], out: &Path) -> Result<()> {
     }
     .save(&out.join("scaling_n"))?;
     Chart {
-        title: format!("Cost per particle-step against alpha (2D, 2,000 disks; 10,000 at alpha 9.5; {t} thread(s))"),
+        title: format!("Cost per particle-step against alpha (2D, 2,000 disks; 10,000 at alpha 9.5; {t} thread(s), median of rounds)"),
         x_label: "size ratio alpha = DL/DS".into(),
         y_label: "ns per particle-step".into(),
         series: vec![series("alpha", 2, &|r| r.alpha, "2D, P 50 %".into())],
         ..Default::default()
     }
     .save(&out.join("scaling_alpha"))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn round(ns: f64, between: f64, rebuild_ms: f64) -> ScalingRow {
+        ScalingRow {
+            study: "n".into(),
+            dim: 3,
+            alpha: 1.4,
+            tiles: 2,
+            particles: 8000,
+            steps: 100,
+            threads: 1,
+            wall_seconds: ns * 8e-4,
+            particle_steps_per_second: 1e9 / ns,
+            ns_per_particle_step: ns,
+            pairs_per_particle: 3.8,
+            max_displacement_m: 1e-4,
+            rebuilds_per_kstep: 8.0,
+            bytes_per_particle: 400.0,
+            rebuild_ms,
+            ns_per_particle_step_between_rebuilds: between,
+            repeats: 1,
+            ns_min: ns,
+            ns_max: ns,
+            ns_between_rebuilds_min: between,
+            ns_between_rebuilds_max: between,
+        }
+    }
+
+    /// Each timed column gets its own median; the ranges span the rounds; the counts come through.
+    #[test]
+    fn rounds_reduce_to_medians_and_ranges() {
+        let rows = [round(50.0, 40.0, 5.0), round(90.0, 38.0, 4.0), round(55.0, 60.0, 6.0)];
+        let m = ScalingRow::median_of(&rows);
+        assert_eq!((m.ns_per_particle_step, m.ns_min, m.ns_max), (55.0, 50.0, 90.0));
+        assert_eq!((m.ns_per_particle_step_between_rebuilds, m.ns_between_rebuilds_min, m.ns_between_rebuilds_max), (40.0, 38.0, 60.0));
+        assert_eq!((m.rebuild_ms, m.repeats, m.particles, m.rebuilds_per_kstep), (5.0, 3, 8000, 8.0));
+        assert!((m.particle_steps_per_second - 1e9 / 55.0).abs() < 1e-3);
+    }
 }

@@ -31,8 +31,8 @@ pub(super) struct BenchArgs {
     /// Thread (rank) counts for the race and the scaling study.
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub(super) threads: Vec<usize>,
-    /// Rounds of the race: every (scene, code, threads) cell is timed this many times, the rounds
-    /// one after another, and reported as its median and range.
+    /// Rounds of the race and of the scaling study: every cell (scene, code, threads) or row is
+    /// timed this many times, the rounds one after another, and reported as its median and range.
     #[arg(long, default_value_t = 3)]
     pub(super) repeats: usize,
     /// Race only the scene given by --dim, --alpha and --n.
@@ -53,7 +53,7 @@ impl BenchArgs {
             let rows = with_progress(|bar| {
                 let mut rows = vec![];
                 for &t in &threads {
-                    rows.extend(crate::bench::scaling::scaling(&bench_dir.join(format!("scaling_t{t}")), &bench_dir, t, bar)?);
+                    rows.extend(crate::bench::scaling::scaling(&bench_dir.join(format!("scaling_t{t}")), &bench_dir, t, repeats, bar)?);
                 }
                 Ok(rows)
             })?;

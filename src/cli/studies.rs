@@ -78,7 +78,7 @@ impl MethodsArgs {
                 crate::bench::race::race(&r, bar)?;
             }
             for t in [1, 2] {
-                crate::bench::scaling::scaling(&out.join("bench").join(format!("scaling_t{t}")), &out.join("bench"), t, bar)?;
+                crate::bench::scaling::scaling(&out.join("bench").join(format!("scaling_t{t}")), &out.join("bench"), t, 3, bar)?;
             }
             Ok(())
         })?;
