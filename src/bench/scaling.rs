@@ -214,6 +214,15 @@ pub fn scaling(out: &Path, scenes: &Path, threads: usize, repeats: usize, monito
     Ok(rows)
 }
 
+/// Redraw the charts of OUT from its scaling.csv (no timing).
+pub fn replot(out: &Path) -> Result<()> {
+    let path = out.join("scaling.csv");
+    let bad = |e: &dyn std::fmt::Display| crate::error::BimixError::Input { what: path.display().to_string(), detail: e.to_string() };
+    let mut r = csv::Reader::from_path(&path).map_err(|e| bad(&e))?;
+    let rows = r.deserialize().collect::<std::result::Result<Vec<ScalingRow>, _>>().map_err(|e| bad(&e))?;
+    charts(&rows, out)
+}
+
 fn charts(rows: &[ScalingRow], out: &Path) -> Result<()> {
     use crate::plot::{Chart, Series};
     // A point is (median, lowest, highest) over the rounds; its bar reaches the farthest round.
@@ -246,7 +255,7 @@ fn charts(rows: &[ScalingRow], out: &Path) -> Result<()> {
     }
     .save(&out.join("scaling_n"))?;
     Chart {
-        title: format!("Cost per particle-step against alpha (2D, 2,000 disks; 10,000 at alpha 9.5; {t} thread(s), median of rounds)"),
+        title: format!("Cost per particle-step against alpha (2D; {t} thread(s), median of rounds)"),
         x_label: "size ratio alpha = DL/DS".into(),
         y_label: "ns per particle-step".into(),
         series: vec![series("alpha", 2, &|r| r.alpha, "2D, P 50 %".into())],

@@ -41,6 +41,9 @@ pub(super) struct BenchArgs {
     /// Cost per particle-step against N and alpha.
     #[arg(long)]
     pub(super) scaling: bool,
+    /// With --scaling: redraw the charts from the recorded scaling.csv of each thread count, no timing.
+    #[arg(long, requires = "scaling")]
+    pub(super) replot: bool,
     /// Working and output folder of the race and the scaling study.
     #[arg(long, default_value = "out/bench")]
     pub(super) dir: PathBuf,
@@ -48,7 +51,15 @@ pub(super) struct BenchArgs {
 
 impl BenchArgs {
     pub(super) fn run(self) -> Result<()> {
-        let BenchArgs { dim, alpha, n, steps, out, uniform_grid, from, vs, threads, repeats, single, scaling, dir: bench_dir } = self;
+        let BenchArgs { dim, alpha, n, steps, out, uniform_grid, from, vs, threads, repeats, single, scaling, replot, dir: bench_dir } = self;
+        if scaling && replot {
+            for &t in &threads {
+                let dir = bench_dir.join(format!("scaling_t{t}"));
+                crate::bench::scaling::replot(&dir)?;
+                println!("-> {}/scaling_n.png, scaling_alpha.png", dir.display());
+            }
+            return Ok(());
+        }
         if scaling {
             let rows = with_progress(|bar| {
                 let mut rows = vec![];
