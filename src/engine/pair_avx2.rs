@@ -9,7 +9,7 @@
 //! test below checks against the generic chunk on random pairs.
 
 use super::forces::{frictionless_pair, OverlapPeak};
-use crate::dim::{D2, D3};
+use crate::dim::{Dim, D2, D3};
 use glam::{DVec2, DVec3};
 use std::arch::x86_64::*;
 
@@ -65,11 +65,7 @@ pub unsafe fn frictionless_chunk_spheres(pos: &[DVec3], radius: &[f64], per_part
         _mm256_storeu_pd(o.add(6), _mm256_permute2f128_pd::<0x31>(u0, u2));
         _mm256_maskstore_pd(o.add(9), first_three, _mm256_permute2f128_pd::<0x31>(u1, u3));
     }
-    for k in blocks..ps.len() {
-        let (i, j) = (ps[k].0 as usize, ps[k].1 as usize);
-        fs[k] = frictionless_pair::<D3>(*pos.get_unchecked(i), *pos.get_unchecked(j), *radius.get_unchecked(i), *radius.get_unchecked(j), i, j, per_particle, ec4, &mut peak);
-    }
-    peak
+    tail::<D3>(pos, radius, per_particle, ec4, &ps[blocks..], &mut fs[blocks..], peak)
 }
 
 /// [`frictionless_chunk_spheres`] for disks: rows (dx, dy) of two lanes per register.
@@ -104,9 +100,16 @@ pub unsafe fn frictionless_chunk_disks(pos: &[DVec2], radius: &[f64], per_partic
         _mm256_storeu_pd(o, _mm256_permute2f128_pd::<0x20>(u0, u1));
         _mm256_storeu_pd(o.add(4), _mm256_permute2f128_pd::<0x31>(u0, u1));
     }
-    for k in blocks..ps.len() {
-        let (i, j) = (ps[k].0 as usize, ps[k].1 as usize);
-        fs[k] = frictionless_pair::<D2>(*pos.get_unchecked(i), *pos.get_unchecked(j), *radius.get_unchecked(i), *radius.get_unchecked(j), i, j, per_particle, ec4, &mut peak);
+    tail::<D2>(pos, radius, per_particle, ec4, &ps[blocks..], &mut fs[blocks..], peak)
+}
+
+/// A chunk's last pairs (fewer than a block), one by one, the peak carried on. Safety: as for
+/// the kernels (indices below the slices' lengths).
+#[inline(always)]
+unsafe fn tail<D: Dim>(pos: &[D::Vec], radius: &[f64], per_particle: Option<f64>, ec4: f64, ps: &[(u32, u32)], fs: &mut [D::Vec], mut peak: OverlapPeak) -> OverlapPeak {
+    for (f, &(i, j)) in fs.iter_mut().zip(ps) {
+        let (i, j) = (i as usize, j as usize);
+        *f = frictionless_pair::<D>(*pos.get_unchecked(i), *pos.get_unchecked(j), *radius.get_unchecked(i), *radius.get_unchecked(j), i, j, per_particle, ec4, &mut peak);
     }
     peak
 }
@@ -169,7 +172,7 @@ unsafe fn block_scalars(dd: __m256d, pb: &[(u32, u32)], r: *const f64, k: &Stiff
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dim::{Dim, Linear};
+    use crate::dim::Linear;
     use crate::engine::forces::frictionless_chunk;
     use crate::mixture::Stream;
 
