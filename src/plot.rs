@@ -98,11 +98,11 @@ impl LegendAt {
     }
 }
 
-/// Twelve distinguishable colours (the first eight are matplotlib's "tab10" order, as before);
-/// series beyond them repeat with hollow markers.
 /// Dash patterns (on, off in pixels) of the vertical reference lines, in turn.
 const VLINE_DASHES: [(i32, i32); 2] = [(6, 4), (2, 3)];
 
+/// Twelve distinguishable colours (the first eight are matplotlib's "tab10" order, as before);
+/// series beyond them repeat with hollow markers.
 const COLORS: [RGBColor; 12] = [
     RGBColor(31, 119, 180),
     RGBColor(214, 39, 40),
