@@ -19,6 +19,18 @@ pub fn mean_std(v: &[f64]) -> (f64, f64) {
     (m, s)
 }
 
+/// The median of a non-empty list (the mean of the middle two for an even count).
+pub fn median(v: &[f64]) -> f64 {
+    use statrs::statistics::{Data, Median};
+    Data::new(v.to_vec()).median()
+}
+
+/// The median of a non-empty list with its lowest and highest values (a timing's rounds).
+pub fn median_range(v: &[f64]) -> (f64, f64, f64) {
+    let (lo, hi) = v.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+    (median(v), lo, hi)
+}
+
 /// The upper `q` quantile of Student's t with `df` degrees of freedom (q = 0.95 gives the
 /// one-sided 5 % point used by a 90 % two-sided interval). Infinite below one degree of freedom.
 pub fn student_t(q: f64, df: f64) -> f64 {

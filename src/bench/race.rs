@@ -217,9 +217,8 @@ pub fn fill_ratios(rows: &mut [RaceRow]) {
 /// bench.md: one line per scene and code; per thread count the median rate over the rounds with
 /// its range, the ratios as medians of the same round's ratios, and x2 likewise.
 pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
-    use statrs::statistics::{Data, Median};
+    use crate::stats::{median, median_range};
     use std::fmt::Write;
-    let median = |v: Vec<f64>| Data::new(v).median();
     let rounds = rows.iter().map(|r| r.repeat + 1).max().unwrap_or(0);
     let mut s = String::new();
     let _ = writeln!(s, "# The race: particle-steps per second on the same settled scenes\n");
@@ -248,11 +247,11 @@ pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
                 return "-".into();
             }
             let v: Vec<f64> = c.iter().map(|r| r.particle_steps_per_second).collect();
-            let (lo, hi) = (v.iter().copied().fold(f64::INFINITY, f64::min), v.iter().copied().fold(0.0, f64::max));
             if c.len() == 1 {
                 format!("{:.3e}", v[0])
             } else {
-                format!("{:.3e} [{lo:.2e} - {hi:.2e}]", median(v))
+                let (m, lo, hi) = median_range(&v);
+                format!("{m:.3e} [{lo:.2e} - {hi:.2e}]")
             }
         };
         let ratio = |c: &[&RaceRow]| -> String {
@@ -260,12 +259,12 @@ pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
             if v.is_empty() {
                 "-".into()
             } else {
-                format!("{:.1}", median(v))
+                format!("{:.1}", median(&v))
             }
         };
         let x2: Vec<f64> =
             c1.iter().filter_map(|a| c2.iter().find(|b| b.repeat == a.repeat).map(|b| b.particle_steps_per_second / a.particle_steps_per_second)).collect();
-        let x2 = if x2.is_empty() { "-".to_string() } else { format!("{:.2}", median(x2)) };
+        let x2 = if x2.is_empty() { "-".to_string() } else { format!("{:.2}", median(&x2)) };
         let dmax = rows.iter().filter(|r| r.scene == scene && r.code == code).map(|r| r.max_displacement_m).fold(0.0, f64::max);
         let _ = writeln!(
             s,

@@ -75,17 +75,16 @@ impl ScalingRow {
     /// The median over rounds of the same row (each timed column its own median; the counts
     /// are the same in every round, the runs being deterministic), with the ranges.
     fn median_of(rounds: &[ScalingRow]) -> ScalingRow {
-        use statrs::statistics::{Data, OrderStatistics};
-        let median = |f: &dyn Fn(&ScalingRow) -> f64| Data::new(rounds.iter().map(f).collect::<Vec<_>>()).median();
-        let range = |f: &dyn Fn(&ScalingRow) -> f64| rounds.iter().map(f).fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
-        let (ns_min, ns_max) = range(&|r| r.ns_per_particle_step);
-        let (ns_between_rebuilds_min, ns_between_rebuilds_max) = range(&|r| r.ns_per_particle_step_between_rebuilds);
+        use crate::stats::{median, median_range};
+        let column = |f: fn(&ScalingRow) -> f64| rounds.iter().map(f).collect::<Vec<_>>();
+        let (ns, ns_min, ns_max) = median_range(&column(|r| r.ns_per_particle_step));
+        let (between, ns_between_rebuilds_min, ns_between_rebuilds_max) = median_range(&column(|r| r.ns_per_particle_step_between_rebuilds));
         ScalingRow {
-            wall_seconds: median(&|r| r.wall_seconds),
-            particle_steps_per_second: median(&|r| r.particle_steps_per_second),
-            ns_per_particle_step: median(&|r| r.ns_per_particle_step),
-            rebuild_ms: median(&|r| r.rebuild_ms),
-            ns_per_particle_step_between_rebuilds: median(&|r| r.ns_per_particle_step_between_rebuilds),
+            wall_seconds: median(&column(|r| r.wall_seconds)),
+            particle_steps_per_second: median(&column(|r| r.particle_steps_per_second)),
+            ns_per_particle_step: ns,
+            rebuild_ms: median(&column(|r| r.rebuild_ms)),
+            ns_per_particle_step_between_rebuilds: between,
             repeats: rounds.len(),
             ns_min,
             ns_max,
@@ -201,25 +200,15 @@ pub fn scaling(out: &Path, scenes: &Path, threads: usize, repeats: usize, monito
         }
     }
     let rows: Vec<ScalingRow> = rounds.iter().map(|r| ScalingRow::median_of(r)).collect();
-    let csv_of = |rows: &mut dyn Iterator<Item = &ScalingRow>, name: &str| -> Result<()> {
-        let mut w = csv::Writer::from_writer(Vec::new());
-        for r in rows {
-            w.serialize(r).map_err(|e| crate::error::BimixError::Input { what: name.into(), detail: e.to_string() })?;
-        }
-        crate::io::write_atomic(&out.join(name), &w.into_inner().expect("in memory"))
-    };
-    csv_of(&mut rows.iter(), "scaling.csv")?;
-    csv_of(&mut rounds.iter().flatten(), "scaling_rounds.csv")?;
+    crate::io::write_csv(&out.join("scaling.csv"), &rows)?;
+    crate::io::write_csv(&out.join("scaling_rounds.csv"), rounds.iter().flatten())?;
     charts(&rows, out)?;
     Ok(rows)
 }
 
 /// Redraw the charts of OUT from its scaling.csv (no timing).
 pub fn replot(out: &Path) -> Result<()> {
-    let path = out.join("scaling.csv");
-    let bad = |e: &dyn std::fmt::Display| crate::error::BimixError::Input { what: path.display().to_string(), detail: e.to_string() };
-    let mut r = csv::Reader::from_path(&path).map_err(|e| bad(&e))?;
-    let rows = r.deserialize().collect::<std::result::Result<Vec<ScalingRow>, _>>().map_err(|e| bad(&e))?;
+    let rows: Vec<ScalingRow> = crate::io::read_csv(&out.join("scaling.csv"))?;
     charts(&rows, out)
 }
 

@@ -139,11 +139,7 @@ pub fn run_with(spec: &SweepSpec, out: &Path, codes: &[Peer], jobs: usize, monit
         })
     })?;
     let rows: Vec<Row> = results.into_iter().collect::<Result<_>>()?;
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in &rows {
-        w.serialize(r).map_err(|e| BimixError::Input { what: "csv".into(), detail: e.to_string() })?;
-    }
-    write_atomic(&out.join("crosscheck_runs.csv"), &w.into_inner().expect("in memory"))?;
+    crate::io::write_csv(&out.join("crosscheck_runs.csv"), &rows)?;
     let title = format!("{}D alpha {}, B = {}", spec.scene.dim, spec.scene.mixture.alpha, spec.scene.box_.width);
     let v = write_judgement(out, &rows, &title, spec.scene.dim)?;
     Ok((rows, v))
@@ -160,10 +156,7 @@ pub fn write_judgement(out: &Path, rows: &[Row], title: &str, dim: u32) -> Resul
 
 /// Read a crosscheck_runs.csv (e.g. a recorded one under reference/).
 pub fn read_rows(path: &Path) -> Result<Vec<Row>> {
-    let mut r = csv::Reader::from_path(path).map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() })?;
-    r.deserialize()
-        .map(|x| x.map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() }))
-        .collect()
+    crate::io::read_csv(path)
 }
 
 /// The scene of a cross-check: bimix's defaults, but in 3D a constant particle stiffness (the

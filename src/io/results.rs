@@ -49,6 +49,12 @@ pub fn write_csv<T: Serialize>(path: &Path, rows: impl IntoIterator<Item = T>) -
     write_atomic(path, &w.into_inner().map_err(|e| bad(&e))?)
 }
 
+/// Read a CSV written by [`write_csv`] (the header naming the fields) into rows.
+pub fn read_csv<T: serde::de::DeserializeOwned>(path: &Path) -> Result<Vec<T>> {
+    let mut r = csv::Reader::from_path(path).map_err(|e| input_err(path, e))?;
+    r.deserialize().map(|x| x.map_err(|e| input_err(path, e))).collect()
+}
+
 /// A stage history (`bimix prepare --trace`): one row per convergence check, every stage.
 pub fn write_trace(path: &Path, rows: &[crate::record::Probe]) -> Result<()> {
     write_csv(path, rows)
