@@ -51,10 +51,8 @@ pub unsafe fn frictionless_chunk_spheres(pos: &[DVec3], radius: &[f64], per_part
         let y = _mm256_permute2f128_pd::<0x20>(t1, t3);
         // norm_sq's order: (x x + y y) + z z.
         let dd = _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(x, x), _mm256_mul_pd(y, y)), _mm256_mul_pd(z, z));
-        let (touching, inv_d, fn_pos) = block_scalars(dd, pb, r, &k, &mut peak);
-        // The force on i: 0 - (dx (1 / d)) fn, zero where apart.
-        let force = |c: __m256d| _mm256_and_pd(touching, _mm256_sub_pd(zero, _mm256_mul_pd(_mm256_mul_pd(c, inv_d), fn_pos)));
-        let (fx, fy, fz) = (force(x), force(y), force(z));
+        let block = block_scalars(dd, pb, r, &k, &mut peak);
+        let (fx, fy, fz) = (block.force(x), block.force(y), block.force(z));
         // Back to rows (fx, fy, fz, 0) and stored 3 doubles apart: each full store's fourth lane
         // lands on the next row's first, which the next store overwrites; the last row is masked.
         let (u0, u1) = (_mm256_unpacklo_pd(fx, fy), _mm256_unpackhi_pd(fx, fy)); // fx0 fy0 fx2 fy2 | fx1 fy1 fx3 fy3
@@ -78,7 +76,6 @@ pub unsafe fn frictionless_chunk_disks(pos: &[DVec2], radius: &[f64], per_partic
     let mut peak = OverlapPeak::default();
     let p = pos.as_ptr() as *const f64;
     let r = radius.as_ptr();
-    let zero = _mm256_setzero_pd();
     let k = Stiffness::new(per_particle, ec4);
     let blocks = ps.len() / 4 * 4;
     let out = fs.as_mut_ptr() as *mut f64;
@@ -91,9 +88,8 @@ pub unsafe fn frictionless_chunk_disks(pos: &[DVec2], radius: &[f64], per_partic
         let (x, y) = (_mm256_unpacklo_pd(a, c), _mm256_unpackhi_pd(a, c));
         // norm_sq's order: x x + y y.
         let dd = _mm256_add_pd(_mm256_mul_pd(x, x), _mm256_mul_pd(y, y));
-        let (touching, inv_d, fn_pos) = block_scalars(dd, pb, r, &k, &mut peak);
-        let force = |c: __m256d| _mm256_and_pd(touching, _mm256_sub_pd(zero, _mm256_mul_pd(_mm256_mul_pd(c, inv_d), fn_pos)));
-        let (fx, fy) = (force(x), force(y));
+        let block = block_scalars(dd, pb, r, &k, &mut peak);
+        let (fx, fy) = (block.force(x), block.force(y));
         // Back to rows: (fx0 fy0 fx2 fy2), (fx1 fy1 fx3 fy3), then (fx0 fy0 fx1 fy1), (fx2 fy2 fx3 fy3).
         let (u0, u1) = (_mm256_unpacklo_pd(fx, fy), _mm256_unpackhi_pd(fx, fy));
         let o = out.add(2 * b);
@@ -131,11 +127,25 @@ impl Stiffness {
     }
 }
 
-/// A block's scalars from its squared distances `dd`: the touching mask, 1 / d and the normal
-/// force max(kn overlap, 0); the peak updated as the scalar loop would (inlined into the kernels,
-/// whose AVX2 it then shares).
+/// A block's scalars: the touching mask, 1 / d and the normal force max(kn overlap, 0).
+struct Block {
+    touching: __m256d,
+    inv_d: __m256d,
+    fn_pos: __m256d,
+}
+
+impl Block {
+    /// One component of the force on i: 0 - (dx (1 / d)) fn, zero where apart.
+    #[inline(always)]
+    unsafe fn force(&self, dx: __m256d) -> __m256d {
+        _mm256_and_pd(self.touching, _mm256_sub_pd(_mm256_setzero_pd(), _mm256_mul_pd(_mm256_mul_pd(dx, self.inv_d), self.fn_pos)))
+    }
+}
+
+/// A block's scalars from its squared distances `dd`, the peak updated as the scalar loop would
+/// (inlined into the kernels, whose AVX2 it then shares).
 #[inline(always)]
-unsafe fn block_scalars(dd: __m256d, pb: &[(u32, u32)], r: *const f64, k: &Stiffness, peak: &mut OverlapPeak) -> (__m256d, __m256d, __m256d) {
+unsafe fn block_scalars(dd: __m256d, pb: &[(u32, u32)], r: *const f64, k: &Stiffness, peak: &mut OverlapPeak) -> Block {
     let zero = _mm256_setzero_pd();
     let (i0, j0, i1, j1) = (pb[0].0 as usize, pb[0].1 as usize, pb[1].0 as usize, pb[1].1 as usize);
     let (i2, j2, i3, j3) = (pb[2].0 as usize, pb[2].1 as usize, pb[3].0 as usize, pb[3].1 as usize);
@@ -166,7 +176,7 @@ unsafe fn block_scalars(dd: __m256d, pb: &[(u32, u32)], r: *const f64, k: &Stiff
             }
         }
     }
-    (touching, inv_d, fn_pos)
+    Block { touching, inv_d, fn_pos }
 }
 
 #[cfg(test)]
