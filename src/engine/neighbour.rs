@@ -12,6 +12,11 @@
 //! sum is the same whatever the thread count. The three runs are merged into one list per particle
 //! (`gather`), so that the integrator walks one short loop per particle, not three: each loop's
 //! exit is a mispredicted branch, and those were a third of the gather's cost.
+//!
+//! Parallel rebuild: the search (with the wall candidates), the per-particle sorts and the
+//! filling of the gather lists run in fixed chunks of particles, each on a thread of its own; only
+//! the two counting sorts and the offsets' prefix sums are serial. The lists do not depend on the
+//! split: each chunk's part of them is fixed by the offsets.
 
 use crate::dim::{Dim, Linear};
 use crate::engine::walls::Wall;
@@ -67,6 +72,8 @@ pub struct NeighbourList<D: Dim> {
     pub skin: f64,
     pub rebuilds: u64,
     level_of: Vec<u8>,
+    /// The particles of each level, in index order (radii, hence levels, never change).
+    members: Vec<Vec<u32>>,
     levels: Vec<Level>,
     keep_history: bool,
 }
@@ -99,6 +106,10 @@ impl<D: Dim> NeighbourList<D> {
         for l in &mut levels {
             l.cell = 2.0 * l.r_max + skin;
         }
+        let mut members: Vec<Vec<u32>> = vec![Vec::new(); levels.len()];
+        for (i, &l) in level_of.iter().enumerate() {
+            members[l as usize].push(i as u32);
+        }
         NeighbourList {
             pairs: vec![],
             shear: vec![],
@@ -114,6 +125,7 @@ impl<D: Dim> NeighbourList<D> {
             skin,
             rebuilds: 0,
             level_of,
+            members,
             levels,
             keep_history: false,
         }
@@ -134,6 +146,7 @@ impl<D: Dim> NeighbourList<D> {
             + self.wall_start.capacity() * 4
             + (self.ref_pos.capacity() + self.ref_wall.capacity()) * v
             + self.level_of.capacity()
+            + self.members.iter().map(|m| m.capacity() * 4).sum::<usize>()
             + self.levels.iter().map(|l| (l.start.capacity() + l.items.capacity()) * 4).sum::<usize>()
     }
 
@@ -157,18 +170,24 @@ impl<D: Dim> NeighbourList<D> {
         let skin = self.skin;
         let (levels, level_of) = (&self.levels[..], &self.level_of[..]);
         // Search in fixed chunks of particles, one buffer per chunk; each pair is found once, by
-        // its larger member, as (min, max).
-        const SEARCH_CHUNK: usize = 512;
-        let found: Vec<Vec<(u32, u32)>> = (0..n.div_ceil(SEARCH_CHUNK))
+        // its larger member, as (min, max). The same task lists its particles' wall candidates:
+        // every particle within reach of a wall it can touch.
+        let (found, wall_found): (Vec<Vec<(u32, u32)>>, Vec<Vec<(u32, u32)>>) = (0..n.div_ceil(CHUNK))
             .into_par_iter()
-            .map(|c| search_chunk::<D>(levels, level_of, c * SEARCH_CHUNK..((c + 1) * SEARCH_CHUNK).min(n), pos, radius, skin))
-            .collect();
+            .map(|c| {
+                let range = chunk_range(c, n);
+                (search_chunk::<D>(levels, level_of, range.clone(), pos, radius, skin), wall_candidates(walls, range, pos, radius, skin))
+            })
+            .unzip();
         // Sorted by (i, j) with a counting sort on i (the CSR of own pairs) and a sort of each
         // particle's few j: the same list as a comparison sort, in linear time.
         let (pair_start, mut pairs) = bucket(n, found.iter().flatten().map(|&(a, b)| (a, (a, b))));
-        for i in 0..n {
-            pairs[pair_start[i] as usize..pair_start[i + 1] as usize].sort_unstable();
-        }
+        chunk_runs(&mut pairs, &pair_start).into_par_iter().enumerate().for_each(|(c, run)| {
+            let base = pair_start[c * CHUNK] as usize;
+            for i in chunk_range(c, n) {
+                sort_by_second(&mut run[pair_start[i] as usize - base..pair_start[i + 1] as usize - base]);
+            }
+        });
 
         // Carry tangential springs over by a merge join of the two sorted lists.
         let shear = if keep_history {
@@ -180,16 +199,14 @@ impl<D: Dim> NeighbourList<D> {
         // Own pairs are runs of the sorted list; pairs as second member, in pair order.
         let (as_second_start, as_second) = bucket(n, pairs.iter().enumerate().map(|(k, &(_, b))| (b, k as u32)));
 
-        // Wall candidates: every particle within reach of a wall it can touch.
-        let mut wall_pairs = Vec::new();
+        // Wall candidates, the chunks' lists laid end to end.
+        let wall_pairs = wall_found.concat();
         let mut wall_start = vec![0u32; n + 1];
+        for &(i, _) in &wall_pairs {
+            wall_start[i as usize + 1] += 1;
+        }
         for i in 0..n {
-            for (w, wall) in walls.iter().enumerate() {
-                if wall.within_reach(pos[i], radius[i], skin) {
-                    wall_pairs.push((i as u32, w as u32));
-                }
-            }
-            wall_start[i + 1] = wall_pairs.len() as u32;
+            wall_start[i + 1] += wall_start[i];
         }
         let wall_shear = if keep_history {
             carry(&self.wall_pairs, &self.wall_shear, &wall_pairs, self.keep_history)
@@ -197,15 +214,23 @@ impl<D: Dim> NeighbourList<D> {
             Vec::new()
         };
         assert!(pairs.len() + wall_pairs.len() < SECOND as usize, "more than 2^31 contact candidates");
-        let mut gather_start = vec![0u32; n + 1];
-        let mut gather = Vec::with_capacity(2 * pairs.len() + wall_pairs.len());
+        // A particle's list is its three runs, so its offset is the sum of the three offsets, and
+        // the chunks fill their parts of the list in parallel.
+        let gather_start: Vec<u32> = (0..=n).map(|i| as_second_start[i] + pair_start[i] + wall_start[i]).collect();
+        let mut gather = vec![0u32; gather_start[n] as usize];
         let np = pairs.len() as u32;
-        for i in 0..n {
-            gather.extend(as_second[as_second_start[i] as usize..as_second_start[i + 1] as usize].iter().map(|&k| k | SECOND));
-            gather.extend(pair_start[i]..pair_start[i + 1]);
-            gather.extend(wall_start[i] + np..wall_start[i + 1] + np);
-            gather_start[i + 1] = gather.len() as u32;
-        }
+        chunk_runs(&mut gather, &gather_start).into_par_iter().enumerate().for_each(|(c, run)| {
+            let base = gather_start[c * CHUNK];
+            for i in chunk_range(c, n) {
+                let list = &mut run[(gather_start[i] - base) as usize..(gather_start[i + 1] - base) as usize];
+                let second = &as_second[as_second_start[i] as usize..as_second_start[i + 1] as usize];
+                let (as_second_part, rest) = list.split_at_mut(second.len());
+                as_second_part.iter_mut().zip(second).for_each(|(e, &k)| *e = k | SECOND);
+                let (own, wall) = rest.split_at_mut((pair_start[i + 1] - pair_start[i]) as usize);
+                own.iter_mut().zip(pair_start[i]..).for_each(|(e, k)| *e = k);
+                wall.iter_mut().zip(wall_start[i] + np..).for_each(|(e, k)| *e = k);
+            }
+        });
 
         self.pairs = pairs;
         self.shear = shear;
@@ -251,11 +276,7 @@ impl<D: Dim> NeighbourList<D> {
             lo[k] = 0.0;
             hi[k] = 0.0;
         }
-        let n_levels = self.levels.len();
-        let mut members: Vec<Vec<u32>> = vec![Vec::new(); n_levels];
-        for (i, &l) in self.level_of.iter().enumerate() {
-            members[l as usize].push(i as u32);
-        }
+        let members = &self.members;
         for (l, level) in self.levels.iter_mut().enumerate() {
             // Never more cells than ~8 per member (guards against a scattered cloud).
             let mut cell = 2.0 * level.r_max + self.skin;
@@ -276,15 +297,17 @@ impl<D: Dim> NeighbourList<D> {
             }
             let n_cells = level.dims.iter().product::<usize>();
             let mut start = vec![0u32; n_cells + 1];
+            let level_ref = &*level;
             let cells: Vec<usize> = members[l]
-                .iter()
+                .par_iter()
+                .with_min_len(CHUNK)
                 .map(|&i| {
                     let p = pos[i as usize];
                     let mut c = [0usize; 3];
                     for k in 0..d {
-                        c[k] = level.coord(p.comp(k), k);
+                        c[k] = level_ref.coord(p.comp(k), k);
                     }
-                    level.flat(c)
+                    level_ref.flat(c)
                 })
                 .collect();
             for &c in &cells {
@@ -316,6 +339,19 @@ crate::engine::hot_loop! {
         }
         out
     }
+}
+
+/// The (particle, wall) candidates of the particles of `range`, sorted.
+fn wall_candidates<D: Dim>(walls: &[Wall<D>], range: std::ops::Range<usize>, pos: &[D::Vec], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
+    let mut out = Vec::new();
+    for i in range {
+        for (w, wall) in walls.iter().enumerate() {
+            if wall.within_reach(pos[i], radius[i], skin) {
+                out.push((i as u32, w as u32));
+            }
+        }
+    }
+    out
 }
 
 /// Particle i's candidates: its own level's 3^d stencil (j > i), then every finer level over the
@@ -355,7 +391,44 @@ fn search<D: Dim>(levels: &[Level], level_of: &[u8], i: usize, pos: &[D::Vec], r
     }
 }
 
-/// Copy history from (old pairs, old values) onto new sorted pairs; absent pairs start at zero.
+/// Particles per task of the rebuild's parallel passes (search, per-particle sorts, wall
+/// candidates, gather lists); fixed, so the work split does not depend on the thread count.
+const CHUNK: usize = 512;
+
+/// The particles of chunk `c` of `n`.
+fn chunk_range(c: usize, n: usize) -> std::ops::Range<usize> {
+    c * CHUNK..((c + 1) * CHUNK).min(n)
+}
+
+/// `data` cut at the CSR offsets `start` into one run per chunk of particles (chunk c's runs
+/// are `data[start[c * CHUNK]..start[(c + 1) * CHUNK]]`), so that each chunk can fill or sort its own
+/// particles' entries on a thread of its own.
+fn chunk_runs<'a, T>(mut data: &'a mut [T], start: &[u32]) -> Vec<&'a mut [T]> {
+    let n = start.len() - 1;
+    let mut runs = Vec::with_capacity(n.div_ceil(CHUNK));
+    for c in 0..n.div_ceil(CHUNK) {
+        let len = (start[chunk_range(c, n).end] - start[c * CHUNK]) as usize;
+        let (run, rest) = std::mem::take(&mut data).split_at_mut(len);
+        runs.push(run);
+        data = rest;
+    }
+    runs
+}
+
+/// One particle's own pairs (a, b), all with the same a, sorted by b: an insertion sort, as a
+/// particle has a few (a general sort's set-up cost more than the sorting, per particle).
+fn sort_by_second(run: &mut [(u32, u32)]) {
+    for k in 1..run.len() {
+        let p = run[k];
+        let mut m = k;
+        while m > 0 && run[m - 1].1 > p.1 {
+            run[m] = run[m - 1];
+            m -= 1;
+        }
+        run[m] = p;
+    }
+}
+
 /// A counting sort: `items` (key below `n`, value) grouped by key, keeping their order within a
 /// key; returns the CSR offsets (values of key i at start[i]..start[i + 1]) and the values.
 fn bucket<T: Copy + Default>(n: usize, items: impl Iterator<Item = (u32, T)> + Clone) -> (Vec<u32>, Vec<T>) {
@@ -375,6 +448,7 @@ fn bucket<T: Copy + Default>(n: usize, items: impl Iterator<Item = (u32, T)> + C
     (start, out)
 }
 
+/// Copy history from (old pairs, old values) onto new sorted pairs; absent pairs start at zero.
 fn carry<V: Linear>(old: &[(u32, u32)], old_v: &[V], new: &[(u32, u32)], had: bool) -> Vec<V> {
     let mut out = vec![V::ZERO; new.len()];
     if !had || old_v.len() != old.len() {
@@ -448,6 +522,51 @@ mod tests {
                 }
                 assert_eq!(own, (nl.pair_start[i]..nl.pair_start[i + 1]).collect::<Vec<_>>());
             }
+        }
+    }
+
+    /// The parallel passes' lists (several chunks, walls) are the same on 1 and on 3 threads, and
+    /// the wall candidates are exactly the particles within reach, per particle in wall order.
+    #[test]
+    fn the_lists_do_not_depend_on_the_thread_count() {
+        let mut s: u64 = 11;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let n = 5 * CHUNK + 37;
+        let r: Vec<f64> = (0..n).map(|k| if k % 9 == 0 { 2.0 } else { 0.5 * (0.875 + 0.25 * rnd()) }).collect();
+        let pos: Vec<DVec2> = (0..n).map(|_| DVec2::new(80.0 * rnd(), 60.0 * rnd())).collect();
+        let walls = vec![Wall::<D2>::plane("bottom", 1, 1.0, 0.0), Wall::plane("left", 0, 1.0, 0.0), Wall::plane("right", 0, -1.0, 80.0)];
+        let build = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut nl = NeighbourList::<D2>::new(&r, 0.1);
+                nl.rebuild(&pos, &r, &walls, false);
+                nl
+            })
+        };
+        let (one, three) = (build(1), build(3));
+        assert_eq!(one.pairs, brute(&pos, &r, 0.1));
+        assert_eq!((&one.pairs, &one.pair_start, &one.gather_start, &one.gather), (&three.pairs, &three.pair_start, &three.gather_start, &three.gather));
+        assert_eq!((&one.wall_pairs, &one.wall_start), (&three.wall_pairs, &three.wall_start));
+        let mut expected = vec![];
+        for i in 0..n {
+            for (w, wall) in walls.iter().enumerate() {
+                if wall.within_reach(pos[i], r[i], 0.1) {
+                    expected.push((i as u32, w as u32));
+                }
+            }
+        }
+        assert!(!expected.is_empty());
+        assert_eq!(one.wall_pairs, expected);
+        for i in 0..n {
+            let walls_of_i = &one.wall_pairs[one.wall_start[i] as usize..one.wall_start[i + 1] as usize];
+            assert!(walls_of_i.iter().all(|&(p, _)| p as usize == i));
+            let list = &one.gather[one.gather_start[i] as usize..one.gather_start[i + 1] as usize];
+            let np = one.pairs.len() as u32;
+            let tail: Vec<u32> = (one.wall_start[i]..one.wall_start[i + 1]).map(|k| k + np).collect();
+            assert!(list.ends_with(&tail), "particle {i}: its walls' slots end its gather list");
         }
     }
 
