@@ -22,6 +22,9 @@ use crate::dim::{Dim, Linear};
 use crate::engine::walls::Wall;
 use rayon::prelude::*;
 
+/// A chunk's candidate pairs (particle, particle) or (particle, wall).
+type Candidates = Vec<(u32, u32)>;
+
 /// Flag of a [`NeighbourList::gather`] entry: the particle is the pair's second member.
 pub const SECOND: u32 = 1 << 31;
 
@@ -172,7 +175,7 @@ impl<D: Dim> NeighbourList<D> {
         // Search in fixed chunks of particles, one buffer per chunk; each pair is found once, by
         // its larger member, as (min, max). The same task lists its particles' wall candidates:
         // every particle within reach of a wall it can touch.
-        let (found, wall_found): (Vec<Vec<(u32, u32)>>, Vec<Vec<(u32, u32)>>) = (0..n.div_ceil(CHUNK))
+        let (found, wall_found): (Vec<Candidates>, Vec<Candidates>) = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
                 let range = chunk_range(c, n);
