@@ -231,33 +231,34 @@ crate::engine::hot_loop! {
 /// Only `pair_forces` calls it, after asserting the lists were built for `p`.
 fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, pairs: &[(u32, u32)], rule: &StiffnessRule, out: &mut [D::Vec]) -> OverlapPeak {
     let (pos, radius) = (&p.pos[..], &p.radius[..]);
+    out.par_chunks_mut(CHUNK)
+        .zip(pairs.par_chunks(CHUNK))
+        .map(|(fs, ps)| frictionless_pairs::<D>(pos, radius, rule, ps, fs))
+        .reduce(OverlapPeak::default, OverlapPeak::max)
+}
+
+/// The frictionless linear law on the pairs `ps` (slots `fs`), on this thread: the hand-vectorised
+/// kernels where the CPU has AVX2 (the same bits as the generic chunk: engine::pair_avx2's test),
+/// the generic chunk elsewhere. The pairs' indices must be below `pos.len()` and `radius.len()`
+/// (lists built for these particles: asserted by `pair_forces`).
+fn frictionless_pairs<D: Dim>(pos: &[D::Vec], radius: &[f64], rule: &StiffnessRule, ps: &[(u32, u32)], fs: &mut [D::Vec]) -> OverlapPeak {
     let (per_particle, ec4) = match *rule {
         StiffnessRule::Particle { kn, .. } => (Some(0.5 * kn), 0.0),
         StiffnessRule::ContactModulus { ec, .. } => (None, 4.0 * ec),
     };
     #[cfg(target_arch = "x86_64")]
-    let avx2 = crate::engine::pair_avx2::available();
-    let chunk = |fs: &mut [D::Vec], ps: &[(u32, u32)]| -> OverlapPeak {
-        // The hand-vectorised kernels where the CPU has AVX2 (the same bits as the generic
-        // chunk: engine::pair_avx2's test); the generic chunk elsewhere.
-        #[cfg(target_arch = "x86_64")]
-        if avx2 {
-            use crate::engine::pair_avx2::{frictionless_chunk_disks, frictionless_chunk_spheres};
-            // SAFETY: AVX2 is there (checked above); the pair indices are below n_particles,
-            // which is p.len() (asserted by pair_forces).
-            if let (Some(pos), Some(fs)) = (D::as_spheres(pos), D::as_spheres_mut(fs)) {
-                return unsafe { frictionless_chunk_spheres(pos, radius, per_particle, ec4, ps, fs) };
-            }
-            if let (Some(pos), Some(fs)) = (D::as_disks(pos), D::as_disks_mut(fs)) {
-                return unsafe { frictionless_chunk_disks(pos, radius, per_particle, ec4, ps, fs) };
-            }
+    if crate::engine::pair_avx2::available() {
+        use crate::engine::pair_avx2::{frictionless_chunk_disks, frictionless_chunk_spheres};
+        // SAFETY: AVX2 is there (checked above); the pair indices are below the particle count
+        // (this function's contract).
+        if let (Some(pos), Some(fs)) = (D::as_spheres(pos), D::as_spheres_mut(fs)) {
+            return unsafe { frictionless_chunk_spheres(pos, radius, per_particle, ec4, ps, fs) };
         }
-        frictionless_chunk::<D>(pos, radius, per_particle, ec4, ps, fs)
-    };
-    out.par_chunks_mut(CHUNK)
-        .zip(pairs.par_chunks(CHUNK))
-        .map(|(fs, ps)| chunk(fs, ps))
-        .reduce(OverlapPeak::default, OverlapPeak::max)
+        if let (Some(pos), Some(fs)) = (D::as_disks(pos), D::as_disks_mut(fs)) {
+            return unsafe { frictionless_chunk_disks(pos, radius, per_particle, ec4, ps, fs) };
+        }
+    }
+    frictionless_chunk::<D>(pos, radius, per_particle, ec4, ps, fs)
 }
 
 /// One pair of the frictionless loop, scalar (a chunk's last pairs, fewer than a block): the force
@@ -411,6 +412,32 @@ crate::engine::hot_loop! {
     }
 }
 
+/// Zero every wall's total force, stiffness and contact count before a step's wall pass.
+fn reset_wall_totals<D: Dim>(walls: &mut [Wall<D>]) {
+    for w in walls.iter_mut() {
+        w.force = D::Vec::ZERO;
+        w.stiffness_sum = 0.0;
+        w.contacts = 0;
+    }
+}
+
+/// Add the wall candidates `wp`'s forces `fs` (at the positions they were computed from) to their
+/// walls' totals, in candidate order (deterministic).
+fn add_wall_totals<D: Dim>(p: &Particles<D>, wp: &[(u32, u32)], fs: &[D::Vec], walls: &mut [Wall<D>], model: &ContactModel) {
+    let needs_overlap = model.law.stiffness_needs_overlap();
+    for (&f, &(i, w)) in fs.iter().zip(wp) {
+        if f != D::Vec::ZERO {
+            let wall = &mut walls[w as usize];
+            wall.force -= f;
+            // The servo's gain divides by the walls' tangent stiffness.
+            let r = p.radius[i as usize];
+            let overlap = if needs_overlap { wall.touch(p.pos[i as usize], r).map_or(0.0, |t| t.1) } else { 0.0 };
+            wall.stiffness_sum += model.law.stiffness(r, WALL_RADIUS, overlap).0;
+            wall.contacts += 1;
+        }
+    }
+}
+
 #[inline]
 fn effective_mass(inv_a: f64, inv_b: f64) -> f64 {
     let s = inv_a + inv_b;
@@ -476,23 +503,7 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
         (Some(rule), false) => frictionless_wall_forces(p, wp, walls_ro, &rule, out.f),
         _ => over_slots::<D, L>(&mut out, nl.shear, WALL_CHUNKS_PER_TASK, compute),
     };
-    for w in walls.iter_mut() {
-        w.force = D::Vec::ZERO;
-        w.stiffness_sum = 0.0;
-        w.contacts = 0;
-    }
-    let needs_overlap = model.law.stiffness_needs_overlap();
-    for (k, &(i, w)) in wp.iter().enumerate() {
-        let f = out.f[k];
-        if f != D::Vec::ZERO {
-            let wall = &mut walls[w as usize];
-            wall.force -= f;
-            // The servo's gain divides by the walls' tangent stiffness.
-            let r = p.radius[i as usize];
-            let overlap = if needs_overlap { wall.touch(p.pos[i as usize], r).map_or(0.0, |t| t.1) } else { 0.0 };
-            wall.stiffness_sum += model.law.stiffness(r, WALL_RADIUS, overlap).0;
-            wall.contacts += 1;
-        }
-    }
+    reset_wall_totals(walls);
+    add_wall_totals(p, wp, out.f, walls, model);
     peak
 }
