@@ -3,8 +3,11 @@
 //!
 //! Why a hierarchy: with alpha = 9.5 a uniform grid sized by the largest particle holds ~100 small
 //! particles per cell (2D), so every small particle would test ~900 candidates. Here a particle
-//! is binned in its own level, tests its own level with a 3^d stencil (j > i) and every finer level
-//! over the box its reach covers, so each pair is found once, by its larger member.
+//! is binned in its own level, tests its own level with the forward half of a 3^d stencil (the
+//! particles after it in its own cell, all of the forward neighbour cells) and every finer level
+//! over the box its reach covers, so each pair is found once: a same-level pair by the member met
+//! first, a cross-level pair by its larger member. The candidates' positions and radii are read
+//! from a copy in cell order (contiguous runs per row of cells), not through the index.
 //!
 //! Determinism: pairs are sorted by (i, j). Particle i's forces are gathered in pair order: first
 //! the pairs (a, i) with a < i, where i is the second member, then its own pairs (i, b), which are
@@ -78,6 +81,11 @@ pub struct NeighbourList<D: Dim> {
     /// The particles of each level, in index order (radii, hence levels, never change).
     members: Vec<Vec<u32>>,
     levels: Vec<Level>,
+    /// Per level, (position, radius) of its items in cell order, so that the search reads its
+    /// candidates contiguously (filled at each rebuild, emptied after it).
+    packed: Vec<Vec<(D::Vec, f64)>>,
+    /// Each particle's place in its level's `items`.
+    slot: Vec<u32>,
     keep_history: bool,
 }
 
@@ -129,6 +137,8 @@ impl<D: Dim> NeighbourList<D> {
             rebuilds: 0,
             level_of,
             members,
+            packed: vec![Vec::new(); levels.len()],
+            slot: vec![0; radius.len()],
             levels,
             keep_history: false,
         }
@@ -150,6 +160,7 @@ impl<D: Dim> NeighbourList<D> {
             + (self.ref_pos.capacity() + self.ref_wall.capacity()) * v
             + self.level_of.capacity()
             + self.members.iter().map(|m| m.capacity() * 4).sum::<usize>()
+            + self.slot.capacity() * 4
             + self.levels.iter().map(|l| (l.start.capacity() + l.items.capacity()) * 4).sum::<usize>()
     }
 
@@ -169,9 +180,9 @@ impl<D: Dim> NeighbourList<D> {
     /// Rebuild the lists; with `keep_history`, tangential springs of surviving pairs are kept.
     pub fn rebuild(&mut self, pos: &[D::Vec], radius: &[f64], walls: &[Wall<D>], keep_history: bool) {
         let n = pos.len();
-        self.bin(pos);
+        self.bin(pos, radius);
         let skin = self.skin;
-        let (levels, level_of) = (&self.levels[..], &self.level_of[..]);
+        let grid = Grid { levels: &self.levels, level_of: &self.level_of, packed: &self.packed, slot: &self.slot };
         // Search in fixed chunks of particles, one buffer per chunk; each pair is found once, by
         // its larger member, as (min, max). The same task lists its particles' wall candidates:
         // every particle within reach of a wall it can touch.
@@ -179,7 +190,7 @@ impl<D: Dim> NeighbourList<D> {
             .into_par_iter()
             .map(|c| {
                 let range = chunk_range(c, n);
-                (search_chunk::<D>(levels, level_of, range.clone(), pos, radius, skin), wall_candidates(walls, range, pos, radius, skin))
+                (search_chunk::<D>(&grid, range.clone(), pos, radius, skin), wall_candidates(walls, range, pos, radius, skin))
             })
             .unzip();
         // Sorted by (i, j) with a counting sort on i (the CSR of own pairs) and a sort of each
@@ -244,6 +255,8 @@ impl<D: Dim> NeighbourList<D> {
         self.wall_pairs = wall_pairs;
         self.wall_shear = wall_shear;
         self.wall_start = wall_start;
+        // The packed copies are only the search's: no memory held between rebuilds.
+        self.packed.iter_mut().for_each(|p| *p = Vec::new());
         self.ref_pos = pos.to_vec();
         self.ref_wall = walls.iter().map(|w| w.origin).collect();
         self.keep_history = keep_history;
@@ -265,7 +278,7 @@ impl<D: Dim> NeighbourList<D> {
         }
     }
 
-    fn bin(&mut self, pos: &[D::Vec]) {
+    fn bin(&mut self, pos: &[D::Vec], radius: &[f64]) {
         let d = D::D;
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
@@ -325,20 +338,33 @@ impl<D: Dim> NeighbourList<D> {
                 items[fill[c] as usize] = members[l][m];
                 fill[c] += 1;
             }
+            self.packed[l] = items.par_iter().with_min_len(CHUNK).map(|&j| (pos[j as usize], radius[j as usize])).collect();
+            for (k, &j) in items.iter().enumerate() {
+                self.slot[j as usize] = k as u32;
+            }
             level.start = start;
             level.items = items;
         }
     }
 }
 
+/// What the search reads of the grid: the levels, each particle's level and place in it, and
+/// each level's items' positions and radii in cell order.
+struct Grid<'a, D: Dim> {
+    levels: &'a [Level],
+    level_of: &'a [u8],
+    packed: &'a [Vec<(D::Vec, f64)>],
+    slot: &'a [u32],
+}
+
 crate::engine::hot_loop! {
-    /// The pairs found by the particles of `range` (each pair by its larger member, as (min, max)).
+    /// The pairs found by the particles of `range` (each pair once, as (min, max)).
     /// A hot loop for its AVX2 clone too: there the cell coordinates' `floor` is one instruction
     /// instead of a call into libm.
-    fn search_chunk<D: Dim>(levels: &[Level], level_of: &[u8], range: std::ops::Range<usize>, pos: &[D::Vec], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
+    fn search_chunk<D: Dim>(grid: &Grid<'_, D>, range: std::ops::Range<usize>, pos: &[D::Vec], radius: &[f64], skin: f64) -> Vec<(u32, u32)> {
         let mut out = Vec::with_capacity(4 * range.len());
         for i in range {
-            search::<D>(levels, level_of, i, pos, radius, skin, &mut out);
+            search::<D>(grid, i, pos[i], radius[i], skin, &mut out);
         }
         out
     }
@@ -357,16 +383,69 @@ fn wall_candidates<D: Dim>(walls: &[Wall<D>], range: std::ops::Range<usize>, pos
     out
 }
 
-/// Particle i's candidates: its own level's 3^d stencil (j > i), then every finer level over the
-/// box its reach covers.
+/// Neighbour cells of a cell in the forward half of its 3^d stencil: of two neighbouring cells,
+/// exactly one is the other's forward neighbour (z first, then y, then x), so that a pair of
+/// particles in the same level is visited once, from one of its two cells.
+const FORWARD_2D: [[isize; 3]; 4] = [[1, 0, 0], [-1, 1, 0], [0, 1, 0], [1, 1, 0]];
+const FORWARD_3D: [[isize; 3]; 13] = [
+    [1, 0, 0],
+    [-1, 1, 0],
+    [0, 1, 0],
+    [1, 1, 0],
+    [-1, -1, 1],
+    [0, -1, 1],
+    [1, -1, 1],
+    [-1, 0, 1],
+    [0, 0, 1],
+    [1, 0, 1],
+    [-1, 1, 1],
+    [0, 1, 1],
+    [1, 1, 1],
+];
+
+/// Particle i's candidates: in its own level, the particles after it in its own cell and every
+/// particle of the cell's forward neighbours (a level's cell is at least as wide as the reach of
+/// its largest pair, so the 3^d stencil holds every candidate: each same-level pair is found
+/// once, by the member met first); then every finer level over the box its reach covers (each
+/// cross-level pair found by its larger member).
 #[inline(always)]
-fn search<D: Dim>(levels: &[Level], level_of: &[u8], i: usize, pos: &[D::Vec], radius: &[f64], skin: f64, out: &mut Vec<(u32, u32)>) {
+fn search<D: Dim>(grid: &Grid<'_, D>, i: usize, xi: D::Vec, ri: f64, skin: f64, out: &mut Vec<(u32, u32)>) {
     let d = D::D;
-    let li = level_of[i] as usize;
-    let xi = pos[i];
-    let ri = radius[i];
-    for lj in 0..=li {
-        let level = &levels[lj];
+    let li = grid.level_of[i] as usize;
+    let mut visit = |level: &Level, packed: &[(D::Vec, f64)], ks: std::ops::Range<usize>| {
+        for k in ks {
+            let (xj, rj) = packed[k];
+            let cut = ri + rj + skin;
+            if (xj - xi).norm_sq() < cut * cut {
+                let j = level.items[k];
+                out.push(if (i as u32) < j { (i as u32, j) } else { (j, i as u32) });
+            }
+        }
+    };
+    // Own level.
+    let (level, packed) = (&grid.levels[li], &grid.packed[li][..]);
+    let mut ci = [0usize; 3];
+    for k in 0..d {
+        ci[k] = level.coord(xi.comp(k), k);
+    }
+    let own = level.flat(ci);
+    visit(level, packed, grid.slot[i] as usize + 1..level.start[own + 1] as usize);
+    let forward: &[[isize; 3]] = if d == 3 { &FORWARD_3D } else { &FORWARD_2D };
+    'cells: for o in forward {
+        let mut c = [0usize; 3];
+        for k in 0..3 {
+            let ck = ci[k] as isize + o[k];
+            if ck < 0 || ck >= level.dims[k] as isize {
+                continue 'cells;
+            }
+            c[k] = ck as usize;
+        }
+        let c = level.flat(c);
+        visit(level, packed, level.start[c] as usize..level.start[c + 1] as usize);
+    }
+    // Finer levels.
+    for lj in 0..li {
+        let (level, packed) = (&grid.levels[lj], &grid.packed[lj][..]);
         let reach = ri + level.r_max + skin;
         let mut c0 = [0usize; 3];
         let mut c1 = [0usize; 3];
@@ -376,19 +455,9 @@ fn search<D: Dim>(levels: &[Level], level_of: &[u8], i: usize, pos: &[D::Vec], r
         }
         for cz in c0[2]..=c1[2] {
             for cy in c0[1]..=c1[1] {
-                for cx in c0[0]..=c1[0] {
-                    let c = level.flat([cx, cy, cz]);
-                    for &j in &level.items[level.start[c] as usize..level.start[c + 1] as usize] {
-                        let j = j as usize;
-                        if lj == li && j <= i {
-                            continue;
-                        }
-                        let cut = ri + radius[j] + skin;
-                        if (pos[j] - xi).norm_sq() < cut * cut {
-                            out.push(if i < j { (i as u32, j as u32) } else { (j as u32, i as u32) });
-                        }
-                    }
-                }
+                // A row of cells is a contiguous run of items.
+                let (first, last) = (level.flat([c0[0], cy, cz]), level.flat([c1[0], cy, cz]));
+                visit(level, packed, level.start[first] as usize..level.start[last + 1] as usize);
             }
         }
     }
@@ -525,6 +594,37 @@ mod tests {
                 }
                 assert_eq!(own, (nl.pair_start[i]..nl.pair_start[i + 1]).collect::<Vec<_>>());
             }
+        }
+    }
+
+    /// Spheres: the forward half of the 3^3 stencil and the finer levels' rows find exactly the
+    /// brute-force pairs (a dense and a sparse cloud, one and two levels).
+    #[test]
+    fn spheres_find_exactly_the_brute_force_pairs() {
+        use crate::dim::D3;
+        use glam::DVec3;
+        let mut s: u64 = 5;
+        let mut rnd = || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for (alpha, side) in [(1.0, 8.0), (3.0, 12.0), (1.0, 16.0)] {
+            let n = 900;
+            let r: Vec<f64> = (0..n).map(|k| if k % 5 == 0 { 0.5 * alpha } else { 0.5 * (0.875 + 0.25 * rnd()) }).collect();
+            let pos: Vec<DVec3> = (0..n).map(|_| DVec3::new(side * rnd(), side * rnd(), side * rnd())).collect();
+            let skin = 0.1;
+            let mut nl = NeighbourList::<D3>::new(&r, skin);
+            nl.rebuild(&pos, &r, &[], false);
+            let mut brute = vec![];
+            for i in 0..n {
+                for j in i + 1..n {
+                    if (pos[i] - pos[j]).length() < r[i] + r[j] + skin {
+                        brute.push((i as u32, j as u32));
+                    }
+                }
+            }
+            assert!(brute.len() > n / 20, "alpha {alpha}, side {side}: a cloud this sparse tests nothing");
+            assert_eq!(nl.pairs, brute, "alpha {alpha}, side {side}");
         }
     }
 
