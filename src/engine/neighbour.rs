@@ -544,6 +544,15 @@ mod tests {
     use crate::dim::D2;
     use glam::DVec2;
 
+    /// A seeded stream of uniform numbers in [0, 1) (a 64-bit LCG's top 53 bits).
+    fn uniform(seed: u64) -> impl FnMut() -> f64 {
+        let mut s = seed;
+        move || {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
     /// Brute-force reference: every pair within r_i + r_j + skin.
     fn brute(pos: &[DVec2], r: &[f64], skin: f64) -> Vec<(u32, u32)> {
         let mut v = vec![];
@@ -559,11 +568,7 @@ mod tests {
 
     #[test]
     fn hierarchical_grid_finds_exactly_the_brute_force_pairs() {
-        let mut s: u64 = 7;
-        let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(7);
         for alpha in [1.0, 2.0, 9.5] {
             let n = 600;
             let mut pos = vec![];
@@ -603,11 +608,7 @@ mod tests {
     fn spheres_find_exactly_the_brute_force_pairs() {
         use crate::dim::D3;
         use glam::DVec3;
-        let mut s: u64 = 5;
-        let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(5);
         for (alpha, side) in [(1.0, 8.0), (3.0, 12.0), (1.0, 16.0)] {
             let n = 900;
             let r: Vec<f64> = (0..n).map(|k| if k % 5 == 0 { 0.5 * alpha } else { 0.5 * (0.875 + 0.25 * rnd()) }).collect();
@@ -632,11 +633,7 @@ mod tests {
     /// the wall candidates are exactly the particles within reach, per particle in wall order.
     #[test]
     fn the_lists_do_not_depend_on_the_thread_count() {
-        let mut s: u64 = 11;
-        let mut rnd = || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut rnd = uniform(11);
         let n = 5 * CHUNK + 37;
         let r: Vec<f64> = (0..n).map(|k| if k % 9 == 0 { 2.0 } else { 0.5 * (0.875 + 0.25 * rnd()) }).collect();
         let pos: Vec<DVec2> = (0..n).map(|_| DVec2::new(80.0 * rnd(), 60.0 * rnd())).collect();
