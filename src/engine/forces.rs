@@ -412,32 +412,6 @@ crate::engine::hot_loop! {
     }
 }
 
-/// Zero every wall's total force, stiffness and contact count before a step's wall pass.
-fn reset_wall_totals<D: Dim>(walls: &mut [Wall<D>]) {
-    for w in walls.iter_mut() {
-        w.force = D::Vec::ZERO;
-        w.stiffness_sum = 0.0;
-        w.contacts = 0;
-    }
-}
-
-/// Add the wall candidates `wp`'s forces `fs` (at the positions they were computed from) to their
-/// walls' totals, in candidate order (deterministic).
-fn add_wall_totals<D: Dim>(p: &Particles<D>, wp: &[(u32, u32)], fs: &[D::Vec], walls: &mut [Wall<D>], model: &ContactModel) {
-    let needs_overlap = model.law.stiffness_needs_overlap();
-    for (&f, &(i, w)) in fs.iter().zip(wp) {
-        if f != D::Vec::ZERO {
-            let wall = &mut walls[w as usize];
-            wall.force -= f;
-            // The servo's gain divides by the walls' tangent stiffness.
-            let r = p.radius[i as usize];
-            let overlap = if needs_overlap { wall.touch(p.pos[i as usize], r).map_or(0.0, |t| t.1) } else { 0.0 };
-            wall.stiffness_sum += model.law.stiffness(r, WALL_RADIUS, overlap).0;
-            wall.contacts += 1;
-        }
-    }
-}
-
 #[inline]
 fn effective_mass(inv_a: f64, inv_b: f64) -> f64 {
     let s = inv_a + inv_b;
@@ -503,7 +477,23 @@ pub fn wall_forces<D: Dim, L: ContactLaw<D>>(
         (Some(rule), false) => frictionless_wall_forces(p, wp, walls_ro, &rule, out.f),
         _ => over_slots::<D, L>(&mut out, nl.shear, WALL_CHUNKS_PER_TASK, compute),
     };
-    reset_wall_totals(walls);
-    add_wall_totals(p, wp, out.f, walls, model);
+    for w in walls.iter_mut() {
+        w.force = D::Vec::ZERO;
+        w.stiffness_sum = 0.0;
+        w.contacts = 0;
+    }
+    let needs_overlap = model.law.stiffness_needs_overlap();
+    for (k, &(i, w)) in wp.iter().enumerate() {
+        let f = out.f[k];
+        if f != D::Vec::ZERO {
+            let wall = &mut walls[w as usize];
+            wall.force -= f;
+            // The servo's gain divides by the walls' tangent stiffness.
+            let r = p.radius[i as usize];
+            let overlap = if needs_overlap { wall.touch(p.pos[i as usize], r).map_or(0.0, |t| t.1) } else { 0.0 };
+            wall.stiffness_sum += model.law.stiffness(r, WALL_RADIUS, overlap).0;
+            wall.contacts += 1;
+        }
+    }
     peak
 }
