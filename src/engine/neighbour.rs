@@ -81,9 +81,6 @@ pub struct NeighbourList<D: Dim> {
     /// The particles of each level, in index order (radii, hence levels, never change).
     members: Vec<Vec<u32>>,
     levels: Vec<Level>,
-    /// Per level, (position, radius) of its items in cell order, so that the search reads its
-    /// candidates contiguously (filled at each rebuild, emptied after it).
-    packed: Vec<Vec<(D::Vec, f64)>>,
     /// Each particle's place in its level's `items`.
     slot: Vec<u32>,
     keep_history: bool,
@@ -137,7 +134,6 @@ impl<D: Dim> NeighbourList<D> {
             rebuilds: 0,
             level_of,
             members,
-            packed: vec![Vec::new(); levels.len()],
             slot: vec![0; radius.len()],
             levels,
             keep_history: false,
@@ -180,12 +176,12 @@ impl<D: Dim> NeighbourList<D> {
     /// Rebuild the lists; with `keep_history`, tangential springs of surviving pairs are kept.
     pub fn rebuild(&mut self, pos: &[D::Vec], radius: &[f64], walls: &[Wall<D>], keep_history: bool) {
         let n = pos.len();
-        self.bin(pos, radius);
+        let packed = self.bin(pos, radius);
         let skin = self.skin;
-        let grid = Grid { levels: &self.levels, level_of: &self.level_of, packed: &self.packed, slot: &self.slot };
-        // Search in fixed chunks of particles, one buffer per chunk; each pair is found once, by
-        // its larger member, as (min, max). The same task lists its particles' wall candidates:
-        // every particle within reach of a wall it can touch.
+        let grid = Grid { levels: &self.levels, level_of: &self.level_of, packed: &packed, slot: &self.slot };
+        // Search in fixed chunks of particles, one buffer per chunk; each pair is found once (see
+        // `search`), as (min, max). The same task lists its particles' wall candidates: every
+        // particle within reach of a wall it can touch.
         let (found, wall_found): (Vec<Candidates>, Vec<Candidates>) = (0..n.div_ceil(CHUNK))
             .into_par_iter()
             .map(|c| {
@@ -255,8 +251,6 @@ impl<D: Dim> NeighbourList<D> {
         self.wall_pairs = wall_pairs;
         self.wall_shear = wall_shear;
         self.wall_start = wall_start;
-        // The packed copies are only the search's: no memory held between rebuilds.
-        self.packed.iter_mut().for_each(|p| *p = Vec::new());
         self.ref_pos = pos.to_vec();
         self.ref_wall = walls.iter().map(|w| w.origin).collect();
         self.keep_history = keep_history;
@@ -278,7 +272,10 @@ impl<D: Dim> NeighbourList<D> {
         }
     }
 
-    fn bin(&mut self, pos: &[D::Vec], radius: &[f64]) {
+    /// Bin every particle in its level's grid; returns, per level, the (position, radius) of its
+    /// items in cell order, so that the search reads its candidates contiguously (a copy for this
+    /// rebuild only).
+    fn bin(&mut self, pos: &[D::Vec], radius: &[f64]) -> Vec<Vec<(D::Vec, f64)>> {
         let d = D::D;
         let mut lo = [f64::INFINITY; 3];
         let mut hi = [f64::NEG_INFINITY; 3];
@@ -293,6 +290,7 @@ impl<D: Dim> NeighbourList<D> {
             hi[k] = 0.0;
         }
         let members = &self.members;
+        let mut packed = Vec::with_capacity(self.levels.len());
         for (l, level) in self.levels.iter_mut().enumerate() {
             // Never more cells than ~8 per member (guards against a scattered cloud).
             let mut cell = 2.0 * level.r_max + self.skin;
@@ -338,13 +336,14 @@ impl<D: Dim> NeighbourList<D> {
                 items[fill[c] as usize] = members[l][m];
                 fill[c] += 1;
             }
-            self.packed[l] = items.par_iter().with_min_len(CHUNK).map(|&j| (pos[j as usize], radius[j as usize])).collect();
+            packed.push(items.par_iter().with_min_len(CHUNK).map(|&j| (pos[j as usize], radius[j as usize])).collect());
             for (k, &j) in items.iter().enumerate() {
                 self.slot[j as usize] = k as u32;
             }
             level.start = start;
             level.items = items;
         }
+        packed
     }
 }
 
@@ -544,13 +543,10 @@ mod tests {
     use crate::dim::D2;
     use glam::DVec2;
 
-    /// A seeded stream of uniform numbers in [0, 1) (a 64-bit LCG's top 53 bits).
+    /// The project's seeded stream (ChaCha8), as a closure giving uniform numbers in [0, 1).
     fn uniform(seed: u64) -> impl FnMut() -> f64 {
-        let mut s = seed;
-        move || {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        }
+        let mut stream = crate::mixture::Stream::new(seed, 0);
+        move || stream.uniform()
     }
 
     /// Brute-force reference: every pair within r_i + r_j + skin.
