@@ -57,7 +57,7 @@ impl Scene {
             integration: IntegrationSpec {
                 dt_fraction: 0.5,
                 gravity: Quantity::new(9.81, "m/s^2"),
-                skin_fraction: 0.1,
+                skin_fraction: 0.2,
                 check_interval: 100,
             },
             // The compression stage re-equilibrates to 1e-3 anyway: a deposit is done once the pile has
