@@ -1,7 +1,9 @@
 //! How the cost of a step grows with N and with alpha (`bimix bench --scaling`).
 //!
 //! N: a settled packing of ~1,000 particles is tiled k^dim times (copies side by side and stacked,
-//! in a box k times wider and taller, walls fixed): 10^3 to 10^6 particles without settling them,
+//! in a box k times wider and taller, walls fixed), or k^(dim-1) x layers times when fewer layers
+//! are stacked (3D 5 x 5 x 4 = 10^5, the end of the range asked for, where 5^3 overshoots it):
+//! 10^3 to 10^6 particles without settling them,
 //! with the contact density of a real packing. The tiles' faces met flat walls, so the copies meet
 //! at arbitrary offsets and the frictionless grains there slide into each other's gaps: the tiled
 //! packing is not at rest (lists rebuilt every 10-70 steps, against every few thousand in a settled
@@ -31,8 +33,11 @@ pub struct ScalingRow {
     pub study: String,
     pub dim: u32,
     pub alpha: f64,
-    /// Copies per axis (1 = the settled packing itself).
+    /// Copies per horizontal axis (1 = the settled packing itself).
     pub tiles: usize,
+    /// Copies stacked vertically (0 in files written before this column: as many as `tiles`).
+    #[serde(default)]
+    pub layers: usize,
     pub particles: usize,
     pub steps: u64,
     pub threads: usize,
@@ -95,10 +100,11 @@ impl ScalingRow {
     }
 }
 
-/// The particles of a prepared folder repeated `k` times along every axis.
-pub fn tile(rows: &[ParticleRow], dim: u32, width: f64, height: f64, k: usize) -> Vec<ParticleRow> {
-    let mut out = Vec::with_capacity(rows.len() * k.pow(dim));
-    let (kz, ky) = if dim == 3 { (k, k) } else { (1, k) };
+/// The particles of a prepared folder repeated `k` times along every horizontal axis and `layers`
+/// times upwards.
+pub fn tile(rows: &[ParticleRow], dim: u32, width: f64, height: f64, k: usize, layers: usize) -> Vec<ParticleRow> {
+    let mut out = Vec::with_capacity(rows.len() * k.pow(dim - 1) * layers);
+    let (kz, ky) = if dim == 3 { (layers, k) } else { (1, layers) };
     for a in 0..k {
         for b in 0..ky {
             for c in 0..kz {
@@ -124,15 +130,15 @@ fn steps_for(n: usize) -> u64 {
     (5.0e7 / n as f64).clamp(200.0, 20_000.0) as u64
 }
 
-fn time_tiled<D: Dim>(dir: &Path, study: &str, k: usize, threads: usize) -> Result<ScalingRow>
+fn time_tiled<D: Dim>(dir: &Path, study: &str, (k, layers): (usize, usize), threads: usize) -> Result<ScalingRow>
 where
     crate::engine::Simulation<D>: Clone,
 {
     let s = load_scene(dir)?;
     let h = read_summary(&dir.join("summary.json"))?.sample_height_mm * 1e-3;
     let b = s.box_.width.value();
-    let rows = tile(&read_particles(&dir.join("particles.csv"))?, s.dim, b, h, k);
-    let mut sim = simulation_from_rows::<D>(&s, &rows, k as f64 * b, k as f64 * h)?;
+    let rows = tile(&read_particles(&dir.join("particles.csv"))?, s.dim, b, h, k, layers);
+    let mut sim = simulation_from_rows::<D>(&s, &rows, k as f64 * b, layers as f64 * h)?;
     sim.servo = None;
     let steps = steps_for(rows.len());
     let (r, _) = rate(&sim, steps, threads)?;
@@ -143,6 +149,7 @@ where
         dim: s.dim,
         alpha: s.mixture.alpha,
         tiles: k,
+        layers,
         particles: r.particles,
         steps,
         threads,
@@ -163,8 +170,8 @@ where
     })
 }
 
-fn time_one(dir: &Path, study: &str, k: usize, threads: usize) -> Result<ScalingRow> {
-    crate::with_dim!(load_scene(dir)?.dim, D => time_tiled::<D>(dir, study, k, threads))
+fn time_one(dir: &Path, study: &str, tiling: (usize, usize), threads: usize) -> Result<ScalingRow> {
+    crate::with_dim!(load_scene(dir)?.dim, D => time_tiled::<D>(dir, study, tiling, threads))
 }
 
 /// Both studies on `threads` threads, `repeats` rounds; rows (medians and ranges) go to
@@ -172,15 +179,18 @@ fn time_one(dir: &Path, study: &str, k: usize, threads: usize) -> Result<Scaling
 /// settled packings are kept under SCENES/scenes (shared with the race).
 pub fn scaling(out: &Path, scenes: &Path, threads: usize, repeats: usize, monitor: &dyn Monitor) -> Result<Vec<ScalingRow>> {
     let repeats = repeats.max(1);
-    // (folder, study, tiles) of every row, in the order they are timed within a round.
+    // (folder, study, (tiles, layers)) of every row, in the order they are timed within a round.
     let mut configs = vec![];
-    // 2D up to 32 x 32 tiles (~10^6 disks: past the paper's 7 x 10^4), 3D up to 5^3 (10^5).
-    for (dim, alpha, tiles) in [(2u32, 2.0, vec![1usize, 2, 4, 7, 10, 32]), (3, 1.4, vec![1, 2, 3, 4, 5])] {
+    // 2D up to 32 x 32 tiles (~10^6 disks: past the paper's 7 x 10^4); 3D up to 5 x 5 x 4 (10^5)
+    // and 5^3 (1.25 x 10^5) past it.
+    let square = |ks: &[usize]| ks.iter().map(|&k| (k, k)).collect::<Vec<_>>();
+    let cubes = [square(&[1, 2, 3, 4]), vec![(5, 4), (5, 5)]].concat();
+    for (dim, alpha, tilings) in [(2u32, 2.0, square(&[1, 2, 4, 7, 10, 32])), (3, 1.4, cubes)] {
         let rs = RaceScene::new(dim, alpha, 1000);
         monitor.stage(&rs.name);
         let dir = settled_scene(&rs, scenes, monitor)?;
-        for k in tiles {
-            configs.push((dir.clone(), "n", k));
+        for tiling in tilings {
+            configs.push((dir.clone(), "n", tiling));
         }
     }
     // ~2,000 disks, except alpha 9.5: a box that holds 2,000 has no room for the measurement
@@ -189,13 +199,13 @@ pub fn scaling(out: &Path, scenes: &Path, threads: usize, repeats: usize, monito
     for (alpha, n) in [(1.0, 2000), (2.0, 2000), (5.0, 2000), (9.5, 10_000)] {
         let rs = RaceScene::new(2, alpha, n);
         monitor.stage(&rs.name);
-        configs.push((settled_scene(&rs, scenes, monitor)?, "alpha", 1));
+        configs.push((settled_scene(&rs, scenes, monitor)?, "alpha", (1, 1)));
     }
     let mut rounds: Vec<Vec<ScalingRow>> = vec![vec![]; configs.len()];
     for round in 0..repeats {
         monitor.stage(&format!("scaling, round {} of {repeats}", round + 1));
         for (c, (dir, study, k)) in configs.iter().enumerate() {
-            monitor.tick((round * configs.len() + c) as u64, &format!("{study} x{k}"));
+            monitor.tick((round * configs.len() + c) as u64, &format!("{study} {}x{}", k.0, k.1));
             rounds[c].push(time_one(dir, study, *k, threads)?);
         }
     }
@@ -263,6 +273,7 @@ mod tests {
             dim: 3,
             alpha: 1.4,
             tiles: 2,
+            layers: 2,
             particles: 8000,
             steps: 100,
             threads: 1,
@@ -281,6 +292,38 @@ mod tests {
             ns_between_rebuilds_min: between,
             ns_between_rebuilds_max: between,
         }
+    }
+
+    /// 5 x 5 x 4 copies of a packing: 100 of them, ids renumbered in order, each copy shifted by
+    /// whole box widths sideways and whole sample heights upwards, none shifted by more.
+    #[test]
+    fn a_tiling_with_fewer_layers_stacks_only_them() {
+        use crate::io::ParticleRow;
+        use crate::model::Kind;
+        let rows: Vec<ParticleRow> = (0..3)
+            .map(|i| ParticleRow { id: i, kind: Kind::Small, radius: 0.1, x: 0.2 + 0.3 * i as f64, y: 0.5, z: Some(0.4) })
+            .collect();
+        let (width, height) = (1.0, 0.8);
+        let tiled = tile(&rows, 3, width, height, 5, 4);
+        assert_eq!(tiled.len(), 300);
+        assert!(tiled.iter().enumerate().all(|(n, t)| t.id == n));
+        let copy = |t: &ParticleRow| {
+            let r = &rows[t.id % 3];
+            let shift = |d: f64, unit: f64| {
+                let k = d / unit;
+                assert!((k - k.round()).abs() < 1e-9, "shift {d} is not a whole number of {unit}");
+                k.round() as usize
+            };
+            (shift(t.x - r.x, width), shift(t.y - r.y, width), shift(t.z.unwrap() - r.z.unwrap(), height))
+        };
+        let mut copies: Vec<_> = tiled.iter().map(copy).collect();
+        copies.dedup();
+        assert_eq!(copies.len(), 100);
+        assert!(copies.iter().all(|&(a, b, c)| a < 5 && b < 5 && c < 4));
+        // 2D: `layers` rows of `k` copies.
+        let flat = tile(&rows, 2, width, height, 3, 2);
+        assert_eq!(flat.len(), 18);
+        assert!(flat.iter().all(|t| t.z == Some(0.4) && t.y < 0.5 + 2.0 * height - 1e-9 && t.x < 0.8 + 3.0 * width));
     }
 
     /// Each timed column gets its own median; the ranges span the rounds; the counts come through.

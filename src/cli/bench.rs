@@ -68,11 +68,11 @@ impl BenchArgs {
                 }
                 Ok(rows)
             })?;
-            println!("study  dim  alpha  tiles  particles  steps  threads  ns/particle-step  pairs/particle");
+            println!("study  dim  alpha  tiles x layers  particles  steps  threads  ns/particle-step  pairs/particle");
             for r in &rows {
                 println!(
-                    "{:5}  {:3}  {:5}  {:5}  {:9}  {:5}  {:7}  {:16.1}  {:14.2}",
-                    r.study, r.dim, r.alpha, r.tiles, r.particles, r.steps, r.threads, r.ns_per_particle_step, r.pairs_per_particle
+                    "{:5}  {:3}  {:5}  {:>14}  {:9}  {:5}  {:7}  {:16.1}  {:14.2}",
+                    r.study, r.dim, r.alpha, format!("{} x {}", r.tiles, r.layers), r.particles, r.steps, r.threads, r.ns_per_particle_step, r.pairs_per_particle
                 );
             }
             println!("-> {}/scaling_t*/scaling.csv, scaling_n.png, scaling_alpha.png", bench_dir.display());
