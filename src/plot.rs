@@ -55,6 +55,10 @@ pub struct Chart {
     pub y_range: Option<(f64, f64)>,
     /// Error bars along x instead of y (a point's third component is then an x half-width).
     pub x_errors: bool,
+    /// Bars from a low to a high value instead of y +- half-width: `ranges[k][i]` for point i of
+    /// series k (a median with its range over rounds is not symmetric). Series without an entry
+    /// (or an empty one) keep their half-widths.
+    pub ranges: Vec<Vec<(f64, f64)>>,
     /// A key beside the plot, one line each (for crowded charts whose point labels are short
     /// keys, e.g. "7" for "7  dt 0.3"): the image widens by [`KEY_WIDTH`].
     pub key: Vec<String>,
@@ -189,6 +193,7 @@ impl Chart {
         let points = || self.series.iter().chain(&self.curves).flat_map(|s| s.points.iter());
         let mut xs: Vec<f64> = points().flat_map(|p| [p.0 - ex * p.2, p.0 + ex * p.2]).collect();
         let mut ys: Vec<f64> = points().flat_map(|p| [p.1 - ey * p.2, p.1 + ey * p.2]).collect();
+        ys.extend(self.ranges.iter().flatten().flat_map(|&(lo, hi)| [lo, hi]));
         xs.extend(self.vlines.iter().map(|v| v.0));
         ys.extend(self.hlines.iter().map(|h| h.0));
         let xs: Vec<f64> = xs.into_iter().filter(|v| v.is_finite()).collect();
@@ -309,17 +314,22 @@ impl Chart {
                             chart.draw_series(LineSeries::new(seg, c.stroke_width(1))).map_err(|e| e.to_string())?;
                         }
                     }
-                    for p in s.points.iter().filter(|_| !self.x_errors) {
-                        if p.2 > 0.0 && (!self.log_y || p.1 > 0.0) {
-                            // On a log axis a bar wider than its value is cut at a third of it.
-                            let lo = if self.log_y { (p.1 - p.2).max(p.1 / 3.0) } else { p.1 - p.2 };
+                    let ranges = self.ranges.get(k).filter(|r| !r.is_empty());
+                    for (i, p) in s.points.iter().enumerate().filter(|_| !self.x_errors) {
+                        let (low, high) = match ranges.and_then(|r| r.get(i)) {
+                            Some(&(lo, hi)) => (lo.min(p.1), hi.max(p.1)),
+                            None => (p.1 - p.2, p.1 + p.2),
+                        };
+                        if high > low && (!self.log_y || p.1 > 0.0) {
+                            // On a log axis a bar reaching below a third of its value is cut there.
+                            let lo = if self.log_y { low.max(p.1 / 3.0) } else { low };
                             chart
-                                .draw_series(LineSeries::new(vec![(p.0, lo), (p.0, p.1 + p.2)], c.stroke_width(1)))
+                                .draw_series(LineSeries::new(vec![(p.0, lo), (p.0, high)], c.stroke_width(1)))
                                 .map_err(|e| e.to_string())?;
                             // Caps, on a linear x axis (a log axis has no constant width).
                             if !self.log_x {
                                 let w = 0.006 * xspan;
-                                for yb in [lo, p.1 + p.2] {
+                                for yb in [lo, high] {
                                     chart
                                         .draw_series(LineSeries::new(vec![(p.0 - w, yb), (p.0 + w, yb)], c.stroke_width(1)))
                                         .map_err(|e| e.to_string())?;
@@ -491,5 +501,26 @@ impl Drawing for Chart {
             key.draw(&Text::new(name, (32, y), style.clone())).map_err(|e| e.to_string())?;
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A median with its range: the bar spans low..high (not y +- a half-width), the axis holds
+    /// it, and the chart draws on a log x axis.
+    #[test]
+    fn ranges_set_the_bars_and_the_axis() {
+        let series = vec![Series { name: "median".into(), points: vec![(1e3, 10.0, 0.0), (1e4, 12.0, 0.0)], line: true, hollow: false }];
+        let plain = Chart { series: series.clone(), log_x: true, ..Default::default() };
+        let (_, _, lo, hi) = plain.bounds();
+        assert!(lo > 9.0 && hi < 13.0, "{lo} {hi}");
+        let ranged = Chart { series, ranges: vec![vec![(9.5, 30.0), (11.0, 12.5)]], log_x: true, ..Default::default() };
+        let (_, _, lo, hi) = ranged.bounds();
+        assert!(lo < 9.5 && hi > 30.0 && hi < 33.0, "{lo} {hi}");
+        let dir = tempfile::tempdir().unwrap();
+        ranged.save(&dir.path().join("ranged")).unwrap();
+        assert!(dir.path().join("ranged.png").exists() && dir.path().join("ranged.svg").exists());
     }
 }

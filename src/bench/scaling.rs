@@ -224,40 +224,44 @@ pub fn replot(out: &Path) -> Result<()> {
 
 fn charts(rows: &[ScalingRow], out: &Path) -> Result<()> {
     use crate::plot::{Chart, Series};
-    // A point is (median, lowest, highest) over the rounds; its bar reaches the farthest round.
+    // A point is (median, lowest, highest) over the rounds: the median with a bar over the range.
     type Column<'a> = &'a dyn Fn(&ScalingRow) -> (f64, f64, f64);
-    let bar = |(y, lo, hi): (f64, f64, f64)| (y - lo).max(hi - y).max(0.0);
-    let series_of = |study: &str, dim: u32, x: &dyn Fn(&ScalingRow) -> f64, y: Column, name: String, hollow: bool| Series {
-        name,
-        points: rows.iter().filter(|r| r.study == study && r.dim == dim).map(|r| (x(r), y(r).0, bar(y(r)))).collect(),
-        line: true,
-        hollow,
+    let series_of = |study: &str, dim: u32, x: &dyn Fn(&ScalingRow) -> f64, y: Column, name: String, hollow: bool| {
+        let of: Vec<&ScalingRow> = rows.iter().filter(|r| r.study == study && r.dim == dim).collect();
+        let points = of.iter().map(|r| (x(r), y(r).0, 0.0)).collect();
+        (Series { name, points, line: true, hollow }, of.iter().map(|r| (y(r).1, y(r).2)).collect::<Vec<_>>())
     };
     let raw: Column = &|r| (r.ns_per_particle_step, r.ns_min, r.ns_max);
     let between: Column = &|r| (r.ns_per_particle_step_between_rebuilds, r.ns_between_rebuilds_min, r.ns_between_rebuilds_max);
     let series = |study: &str, dim: u32, x: &dyn Fn(&ScalingRow) -> f64, name: String| series_of(study, dim, x, raw, name, false);
     let at_rest = |dim: u32, name: String| series_of("n", dim, &|r| r.particles as f64, between, name, true);
     let t = rows.first().map_or(1, |r| r.threads);
+    let (series_n, ranges_n): (Vec<_>, Vec<_>) = [
+        series("n", 2, &|r| r.particles as f64, "2D alpha 2, P 50 % (tiled)".into()),
+        at_rest(2, "2D, rebuild time taken out".into()),
+        series("n", 3, &|r| r.particles as f64, "3D alpha 1.4, P 50 % (tiled)".into()),
+        at_rest(3, "3D, rebuild time taken out".into()),
+    ]
+    .into_iter()
+    .unzip();
     Chart {
-        title: format!("Cost per particle-step against N ({t} thread(s); median of {} rounds, bars to the farthest)", rows.first().map_or(1, |r| r.repeats)),
+        title: format!("Cost per particle-step against N ({t} thread(s); medians, bars: range of {} rounds)", rows.first().map_or(1, |r| r.repeats)),
         x_label: "particles N".into(),
         y_label: "ns per particle-step".into(),
-        series: vec![
-            series("n", 2, &|r| r.particles as f64, "2D alpha 2, P 50 % (tiled)".into()),
-            at_rest(2, "2D, rebuild time taken out".into()),
-            series("n", 3, &|r| r.particles as f64, "3D alpha 1.4, P 50 % (tiled)".into()),
-            at_rest(3, "3D, rebuild time taken out".into()),
-        ],
+        series: series_n,
+        ranges: ranges_n,
         log_x: true,
         legend_at: crate::plot::LegendAt::UpperLeft,
         ..Default::default()
     }
     .save(&out.join("scaling_n"))?;
+    let (alpha_series, alpha_ranges) = series("alpha", 2, &|r| r.alpha, "2D, P 50 %".into());
     Chart {
-        title: format!("Cost per particle-step against alpha (2D; {t} thread(s), median of rounds)"),
+        title: format!("Cost per particle-step against alpha (2D, {t} thread(s); medians, bars: range of rounds)"),
         x_label: "size ratio alpha = DL/DS".into(),
         y_label: "ns per particle-step".into(),
-        series: vec![series("alpha", 2, &|r| r.alpha, "2D, P 50 %".into())],
+        series: vec![alpha_series],
+        ranges: vec![alpha_ranges],
         ..Default::default()
     }
     .save(&out.join("scaling_alpha"))
