@@ -550,11 +550,11 @@ mod tests {
     }
 
     /// Brute-force reference: every pair within r_i + r_j + skin.
-    fn brute(pos: &[DVec2], r: &[f64], skin: f64) -> Vec<(u32, u32)> {
+    fn brute<V: crate::dim::Linear>(pos: &[V], r: &[f64], skin: f64) -> Vec<(u32, u32)> {
         let mut v = vec![];
         for i in 0..pos.len() {
             for j in i + 1..pos.len() {
-                if (pos[i] - pos[j]).length() < r[i] + r[j] + skin {
+                if (pos[i] - pos[j]).norm() < r[i] + r[j] + skin {
                     v.push((i as u32, j as u32));
                 }
             }
@@ -612,14 +612,7 @@ mod tests {
             let skin = 0.1;
             let mut nl = NeighbourList::<D3>::new(&r, skin);
             nl.rebuild(&pos, &r, &[], false);
-            let mut brute = vec![];
-            for i in 0..n {
-                for j in i + 1..n {
-                    if (pos[i] - pos[j]).length() < r[i] + r[j] + skin {
-                        brute.push((i as u32, j as u32));
-                    }
-                }
-            }
+            let brute = brute(&pos, &r, skin);
             assert!(brute.len() > n / 20, "alpha {alpha}, side {side}: a cloud this sparse tests nothing");
             assert_eq!(nl.pairs, brute, "alpha {alpha}, side {side}");
         }
