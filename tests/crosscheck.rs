@@ -350,6 +350,12 @@ fn race_runs_the_same_scene_in_all_three_codes() {
         assert_eq!(r.particles, rows[0].particles, "{r:?}");
         assert_eq!(r.steps, 300);
         assert!(r.wall_seconds > 0.0 && r.ratio_vs_bimix.is_finite() && r.ratio_vs_bimix > 0.0, "{r:?}");
+        // bimix's cells carry the host's memory sweep of the same size and thread count; the peers' none.
+        match (r.code, r.host_sweep_gbps) {
+            (Code::Bimix, Some(g)) => assert!(g.is_finite() && g > 0.1, "{r:?}"),
+            (Code::Bimix, None) => panic!("a bimix cell without its memory sweep: {r:?}"),
+            (_, h) => assert_eq!(h, None, "{r:?}"),
+        }
         let rel = (r.max_displacement_m - bimix_d).abs() / bimix_d;
         assert!(rel < 0.05, "{} on {} threads moved the packing by {:.3e} m, bimix by {bimix_d:.3e} m", r.code, r.threads, r.max_displacement_m);
     }
@@ -357,7 +363,7 @@ fn race_runs_the_same_scene_in_all_three_codes() {
     let back = bimix::bench::race::read_rows(&out.path().join("bench.json"));
     assert_eq!(back, rows);
     let md = std::fs::read_to_string(out.path().join("bench.md")).unwrap();
-    for c in ["| bimix |", "| yade |", "| liggghts |"] {
+    for c in ["| bimix |", "| yade |", "| liggghts |", "| host x2 |"] {
         assert!(md.contains(c), "{md}");
     }
 }

@@ -6,6 +6,7 @@
 //! YADE and LIGGGHTS (`bimix bench --vs`); `scaling` measures cost per particle-step against N
 //! and alpha.
 
+pub mod host;
 pub mod race;
 pub mod scaling;
 

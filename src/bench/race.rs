@@ -74,6 +74,11 @@ pub struct RaceRow {
     /// Which round of the race (0-based); rows of older races, one round, read as 0.
     #[serde(default)]
     pub repeat: usize,
+    /// bimix rows: GB/s of the host's memory sweep over as many bytes as the simulation holds, on
+    /// the row's thread count, timed right after it ([`super::host`]): what the host gave a
+    /// memory-bound loop of that size in that minute. None for the peers and for older rows.
+    #[serde(default)]
+    pub host_sweep_gbps: Option<f64>,
 }
 
 pub struct RaceOptions {
@@ -103,6 +108,7 @@ where
     let mut first: Option<(usize, Vec<f64>)> = None;
     for &t in threads {
         let (r, pos) = rate(&sim, steps, t)?;
+        let host = super::host::sweep_rate((r.bytes_per_particle * r.particles as f64) as usize, t)?;
         match &first {
             None => first = Some((t, pos)),
             Some((t0, p0)) if *p0 != pos => {
@@ -124,6 +130,7 @@ where
             ratio_vs_bimix: 1.0,
             max_displacement_m: r.max_displacement_m,
             repeat,
+            host_sweep_gbps: Some(host),
         });
     }
     Ok(rows)
@@ -193,6 +200,7 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
                         ratio_vs_bimix: f64::NAN,
                         max_displacement_m: r.max_displacement_m,
                         repeat: k,
+                        host_sweep_gbps: None,
                     });
                     save(&mut rows)?;
                 }
@@ -224,14 +232,14 @@ pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
     let _ = writeln!(s, "# The race: particle-steps per second on the same settled scenes\n");
     let _ = writeln!(
         s,
-        "Written by `bimix bench --vs yade,liggghts`; rows in bench.json ({rounds} round(s): every cell timed once per round, each round running every code before the next starts). Rates: the median over the rounds, [min - max] beside it. bimix / code = how many times faster bimix is on the same thread count (the median of the same round's ratios); x2 = the code's own rate on 2 threads (ranks) over 1 (median of the rounds' ratios).\n"
+        "Written by `bimix bench --vs yade,liggghts`; rows in bench.json ({rounds} round(s): every cell timed once per round, each round running every code before the next starts). Rates: the median over the rounds, [min - max] beside it. bimix / code = how many times faster bimix is on the same thread count (the median of the same round's ratios); x2 = the code's own rate on 2 threads (ranks) over 1 (median of the rounds' ratios); host x2 (bimix rows) = the same for a memory-bound sweep over as many bytes as bimix's simulation holds, timed right after each bimix cell: what this host gives a loop of that working set from a second core, in the same minutes.\n"
     );
     let _ = writeln!(
         s,
         "Each peer at its best settings for these scenes: the box trimmed to the lid (`export_prepared_for_race`: no empty headroom for a domain decomposition to split); LIGGGHTS `processors * 1 1` in 2D and `* * 1` in 3D (ranks split the width the particles fill, so each of 2 ranks holds half of them), `newton off`, `neighbor SKIN bin` (SKIN: the scene's Verlet skin, `integration.skin_fraction` x DS, the same for every code), `pair_style gran model hooke/stiffness` with `tangential no_history` for these frictionless scenes; YADE `-jT` (OpenMP threads), `InsertionSortCollider` with `verletDist` = the skin and `Law2_ScGeom_FrictPhys_CundallStrack` with friction 0; bimix `--threads T`. Timed: the stepping loop only, after 10 warm-up steps, walls fixed.\n"
     );
-    let _ = writeln!(s, "| scene | code | particles | steps | 1 thread | 2 threads | bimix / code (1) | bimix / code (2) | x2 | max displacement (m) |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "| scene | code | particles | steps | 1 thread | 2 threads | bimix / code (1) | bimix / code (2) | x2 | host x2 | max displacement (m) |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
     let mut keys: Vec<(String, Code)> = vec![];
     for r in rows {
         if !keys.contains(&(r.scene.clone(), r.code)) {
@@ -265,10 +273,27 @@ pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
         let x2: Vec<f64> =
             c1.iter().filter_map(|a| c2.iter().find(|b| b.repeat == a.repeat).map(|b| b.particle_steps_per_second / a.particle_steps_per_second)).collect();
         let x2 = if x2.is_empty() { "-".to_string() } else { format!("{:.2}", median(&x2)) };
+        let host: Vec<f64> = c1
+            .iter()
+            .filter_map(|a| {
+                let b = c2.iter().find(|b| b.repeat == a.repeat)?;
+                Some(b.host_sweep_gbps? / a.host_sweep_gbps?)
+            })
+            .collect();
+        let host = if host.is_empty() {
+            "-".to_string()
+        } else {
+            let (m, lo, hi) = median_range(&host);
+            if host.len() == 1 {
+                format!("{m:.2}")
+            } else {
+                format!("{m:.2} [{lo:.2} - {hi:.2}]")
+            }
+        };
         let dmax = rows.iter().filter(|r| r.scene == scene && r.code == code).map(|r| r.max_displacement_m).fold(0.0, f64::max);
         let _ = writeln!(
             s,
-            "| {scene} | {code} | {} | {} | {} | {} | {} | {} | {x2} | {dmax:.1e} |",
+            "| {scene} | {code} | {} | {} | {} | {} | {} | {} | {x2} | {host} | {dmax:.1e} |",
             any.particles,
             any.steps,
             rate(&c1),
