@@ -6,8 +6,10 @@
 //! Why: a step of a settled 10^4-particle packing reads and writes a few MB that live in the
 //! shared L3, and on a VM that L3's bandwidth need not double with a second core. Compute-bound
 //! work scaled ~2.0x on the 2-core VM while this sweep at 4 MB read 0.97-1.21x (2026-12-18);
-//! at 40 MB, from memory, it scaled 1.9-2.0x, as bimix did on a 10^5-sphere packing. So the
-//! sweep's ratio in the same round is the yardstick for the engine's.
+//! at 40 MB, from memory, it scaled 1.9-2.0x, as bimix did on a 10^5-sphere packing. The sweep's
+//! ratio says what the host gave such a loop in the minutes of a race; it does not follow the
+//! engine round by round (the race of that evening: sweep 1.65-1.77 in 3D while bimix read
+//! 1.11-1.99), since the host's state changes within seconds.
 
 use crate::error::{BimixError, Result};
 use rayon::prelude::*;
@@ -16,7 +18,7 @@ use std::time::Instant;
 /// Bytes swept in one measurement (about 0.05-0.2 s on this host).
 const BYTES_SWEPT: f64 = 4.0e9;
 
-/// GB/s of the sweep over `bytes` (at least three cache lines) on `threads` threads.
+/// GB/s of the sweep over `bytes` (at least 24 entries per array) on `threads` threads.
 pub fn sweep_rate(bytes: usize, threads: usize) -> Result<f64> {
     if threads == 0 {
         return Err(BimixError::Input { what: "memory sweep".into(), detail: "0 threads".into() });
