@@ -69,6 +69,14 @@ pub struct Rate {
     pub bytes_per_particle: f64,
 }
 
+impl Rate {
+    /// Heap bytes of the whole simulation after the run (the working set the host's memory
+    /// sweep is sized to, [`host::sweep_rate`]).
+    pub fn heap_bytes(&self) -> usize {
+        (self.bytes_per_particle * self.particles as f64).round() as usize
+    }
+}
+
 /// Run `steps` steps of a copy of `sim` on `threads` threads; returns the rate and the final
 /// positions (to check that thread counts agree bit for bit).
 pub fn rate<D: Dim>(sim: &Simulation<D>, steps: u64, threads: usize) -> Result<(Rate, Vec<f64>)>

@@ -108,7 +108,7 @@ where
     let mut first: Option<(usize, Vec<f64>)> = None;
     for &t in threads {
         let (r, pos) = rate(&sim, steps, t)?;
-        let host = super::host::sweep_rate((r.bytes_per_particle * r.particles as f64) as usize, t)?;
+        let host = super::host::sweep_rate(r.heap_bytes(), t)?;
         match &first {
             None => first = Some((t, pos)),
             Some((t0, p0)) if *p0 != pos => {
@@ -270,16 +270,13 @@ pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
                 format!("{:.1}", median(&v))
             }
         };
-        let x2: Vec<f64> =
-            c1.iter().filter_map(|a| c2.iter().find(|b| b.repeat == a.repeat).map(|b| b.particle_steps_per_second / a.particle_steps_per_second)).collect();
+        // 2 threads over 1 of the same round, for each round that has both (and the value).
+        let per_round = |of: &dyn Fn(&RaceRow) -> Option<f64>| -> Vec<f64> {
+            c1.iter().filter_map(|a| Some(of(c2.iter().find(|b| b.repeat == a.repeat)?)? / of(a)?)).collect()
+        };
+        let x2 = per_round(&|r| Some(r.particle_steps_per_second));
         let x2 = if x2.is_empty() { "-".to_string() } else { format!("{:.2}", median(&x2)) };
-        let host: Vec<f64> = c1
-            .iter()
-            .filter_map(|a| {
-                let b = c2.iter().find(|b| b.repeat == a.repeat)?;
-                Some(b.host_sweep_gbps? / a.host_sweep_gbps?)
-            })
-            .collect();
+        let host = per_round(&|r| r.host_sweep_gbps);
         let host = if host.is_empty() {
             "-".to_string()
         } else {

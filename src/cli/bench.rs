@@ -120,7 +120,7 @@ fn bench_sim<D: crate::dim::Dim>(sim: &crate::engine::Simulation<D>, steps: u64,
         x1 == x2
     );
     // The host's yardstick for x2: a memory-bound loop over as many bytes, right after.
-    let bytes = (r1.bytes_per_particle * r1.particles as f64) as usize;
+    let bytes = r1.heap_bytes();
     let (g1, g2) = (crate::bench::host::sweep_rate(bytes, 1)?, crate::bench::host::sweep_rate(bytes, 2)?);
     println!("memory sweep of the same {:.1} MB: 1 thread {g1:.1} GB/s, 2 threads {g2:.1} GB/s (x{:.2})", bytes as f64 / 1e6, g2 / g1);
     Ok(vec![r1, r2])
