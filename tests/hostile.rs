@@ -22,6 +22,10 @@ fn flags_that_crashed_or_ran_are_refused_by_name() {
     refused(&["sweep", "--dim", "2", "--alpha", "2", "--seeds", "1000000000000", "--plan"], &["--seeds"]);
     refused(&["bench", "--alpha", "nan"], &["--alpha"]);
     refused(&["bench", "--n", "1000000000000"], &["--n"]);
+    // Thread counts of every bench mode (plain, race, scaling), refused before anything is settled.
+    refused(&["bench", "--threads", "0"], &["--threads", "1 to 1024"]);
+    refused(&["bench", "--threads", "1,2000"], &["--threads", "2000"]);
+    refused(&["bench", "--vs", "liggghts", "--threads", "1000000000000"], &["--threads"]);
     refused(&["scene", "--dim", "2", "--alpha", "2", "--p", "50", "--box-mm", "1e308"], &["--box-mm"]);
     // Accepted without a word: a 1e-15 s timestep, a repeated flag.
     refused(&["prepare", "--dim", "2", "--alpha", "2", "--p", "50", "--kn", "1e30"], &["--kn", "timestep", "deposit.max_steps"]);

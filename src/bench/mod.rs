@@ -83,7 +83,7 @@ pub fn rate<D: Dim>(sim: &Simulation<D>, steps: u64, threads: usize) -> Result<(
 where
     Simulation<D>: Clone,
 {
-    let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("thread pool");
+    let pool = crate::protocol::thread_pool(threads, "--threads")?;
     let mut s = sim.clone();
     pool.install(|| -> Result<_> {
         s.run(10)?; // warm caches and lists

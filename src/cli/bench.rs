@@ -28,7 +28,8 @@ pub(super) struct BenchArgs {
     /// one with --single); settled scenes and runs are kept under --dir, and the race resumes.
     #[arg(long, value_delimiter = ',')]
     pub(super) vs: Vec<crate::code::Code>,
-    /// Thread (rank) counts for the race and the scaling study.
+    /// Thread (rank) counts: of the race, of the scaling study, and of a plain `bench` (each
+    /// count timed in turn, the later ones compared with the first, bit for bit).
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub(super) threads: Vec<usize>,
     /// Rounds of the race and of the scaling study: every cell (scene, code, threads) or row is
@@ -50,7 +51,21 @@ pub(super) struct BenchArgs {
 }
 
 impl BenchArgs {
+    /// Every thread (rank) count between 1 and 1024, and at least one: checked before anything
+    /// is settled or timed.
+    pub(super) fn check_threads(&self) -> Result<()> {
+        const MAX: usize = 1024;
+        if self.threads.is_empty() {
+            return Err(BimixError::invalid("--threads", "(none)", "give at least one thread count"));
+        }
+        match self.threads.iter().find(|&&t| t == 0 || t > MAX) {
+            Some(&t) => Err(BimixError::invalid("--threads", t, &format!("a thread count is 1 to {MAX}"))),
+            None => Ok(()),
+        }
+    }
+
     pub(super) fn run(self) -> Result<()> {
+        self.check_threads()?;
         let BenchArgs { dim, alpha, n, steps, out, uniform_grid, from, vs, threads, repeats, single, scaling, replot, dir: bench_dir } = self;
         if scaling && replot {
             for &t in &threads {
@@ -89,11 +104,11 @@ impl BenchArgs {
         }
         let rows = if let Some(dir) = from {
             let s = crate::protocol::load::load_scene(&dir)?;
-            crate::with_dim!(s.dim, D => bench_sim::<D>(&crate::protocol::load::load_prepared(&dir)?.1, steps, uniform_grid)?)
+            crate::with_dim!(s.dim, D => bench_sim::<D>(&crate::protocol::load::load_prepared(&dir)?.1, steps, uniform_grid, &threads)?)
         } else {
             let s = crate::bench::bench_scene(dim, alpha, n)?;
             eprintln!("settling a {dim}D packing of ~{n} particles (alpha {alpha}) ...");
-            crate::with_dim!(dim, D => bench_sim::<D>(&crate::bench::settled::<D>(&s)?, steps, uniform_grid)?)
+            crate::with_dim!(dim, D => bench_sim::<D>(&crate::bench::settled::<D>(&s)?, steps, uniform_grid, &threads)?)
         };
         if let Some(o) = out {
             crate::io::write_atomic(&o, serde_json::to_string_pretty(&rows).unwrap().as_bytes())?;
@@ -102,27 +117,42 @@ impl BenchArgs {
     }
 }
 
-fn bench_sim<D: crate::dim::Dim>(sim: &crate::engine::Simulation<D>, steps: u64, uniform: bool) -> Result<Vec<crate::bench::Rate>> {
+/// "1 thread" or "N threads".
+fn threads_label(t: usize) -> String {
+    if t == 1 { "1 thread".into() } else { format!("{t} threads") }
+}
+
+/// Time `sim` on each of `threads` in turn; every later count is compared with the first, in
+/// rate and bit for bit, and the host's memory sweep of the same bytes is timed on each.
+fn bench_sim<D: crate::dim::Dim>(sim: &crate::engine::Simulation<D>, steps: u64, uniform: bool, threads: &[usize]) -> Result<Vec<crate::bench::Rate>> {
+    let first = threads[0]; // at least one: `BenchArgs::check_threads`
     if uniform {
         let mut u = sim.clone();
         u.use_uniform_grid();
         let (ru, _) = crate::bench::rate(&u, steps, 1)?;
         println!("uniform grid, 1 thread: {:.3e} particle-steps/s, one rebuild {:.2} ms", ru.particle_steps_per_second, ru.rebuild_ms);
     }
-    let (r1, x1) = crate::bench::rate(sim, steps, 1)?;
-    let (r2, x2) = crate::bench::rate(sim, steps, 2)?;
-    println!("particles {}  steps {}  grid levels {}  candidate pairs {}", r1.particles, steps, sim.neighbours.n_levels(), r1.candidate_pairs);
-    println!("1 thread : {:.3e} particle-steps/s ({} rebuilds; one rebuild {:.2} ms)", r1.particle_steps_per_second, r1.rebuilds, r1.rebuild_ms);
-    println!(
-        "2 threads: {:.3e} particle-steps/s (x{:.2}), positions identical to 1 thread: {}",
-        r2.particle_steps_per_second,
-        r2.particle_steps_per_second / r1.particle_steps_per_second,
-        x1 == x2
-    );
-    // The host's yardstick for x2: a memory-bound loop over as many bytes, right after.
-    let bytes = r1.heap_bytes();
-    let (g1, g2) = (crate::bench::host::sweep_rate(bytes, 1)?, crate::bench::host::sweep_rate(bytes, 2)?);
-    println!("memory sweep of the same {:.1} MB: 1 thread {g1:.1} GB/s, 2 threads {g2:.1} GB/s (x{:.2})", bytes as f64 / 1e6, g2 / g1);
-    Ok(vec![r1, r2])
+    let runs = threads.iter().map(|&t| crate::bench::rate(sim, steps, t)).collect::<Result<Vec<_>>>()?;
+    let (r0, x0) = &runs[0];
+    println!("particles {}  steps {}  grid levels {}  candidate pairs {}", r0.particles, steps, sim.neighbours.n_levels(), r0.candidate_pairs);
+    let width = threads.iter().map(|&t| threads_label(t).len()).max().unwrap_or(0);
+    println!("{:width$}: {:.3e} particle-steps/s ({} rebuilds; one rebuild {:.2} ms)", threads_label(first), r0.particle_steps_per_second, r0.rebuilds, r0.rebuild_ms);
+    for (&t, (r, x)) in threads.iter().zip(&runs).skip(1) {
+        println!(
+            "{:width$}: {:.3e} particle-steps/s (x{:.2}), positions identical to {}: {}",
+            threads_label(t),
+            r.particle_steps_per_second,
+            r.particle_steps_per_second / r0.particle_steps_per_second,
+            threads_label(first),
+            x == x0
+        );
+    }
+    // The host's yardstick for the ratios: a memory-bound loop over as many bytes, right after.
+    let bytes = r0.heap_bytes();
+    let sweeps = threads.iter().map(|&t| crate::bench::host::sweep_rate(bytes, t)).collect::<Result<Vec<_>>>()?;
+    let each: Vec<String> = threads.iter().zip(&sweeps).map(|(&t, g)| format!("{} {g:.1} GB/s", threads_label(t))).collect();
+    let ratio = if sweeps.len() > 1 { format!(" (x{:.2})", sweeps[sweeps.len() - 1] / sweeps[0]) } else { String::new() };
+    println!("memory sweep of the same {:.1} MB: {}{ratio}", bytes as f64 / 1e6, each.join(", "));
+    Ok(runs.into_iter().map(|(r, _)| r).collect())
 }
 

@@ -88,7 +88,7 @@ enum Cmd {
     /// The stability map: timestep, servo gain, stiffness and shear speed pushed past where they
     /// work; what bimix does there (OUT/stability.csv, stability.md, charts).
     Stability(StabilityArgs),
-    /// Throughput (particle-steps per second) on settled packings, 1 and 2 threads. With
+    /// Throughput (particle-steps per second) on settled packings, on each of --threads (default 1 and 2). With
     /// `--vs yade,liggghts`: the race on the same settled scenes (OUT/bench.json, bench.md); with
     /// `--scaling`: cost per particle-step against N (10^3 to 10^5) and alpha (OUT/scaling.csv).
     Bench(BenchArgs),
@@ -159,6 +159,9 @@ where
     let check = || -> Result<Vec<Scene>> {
         if let Some((flag, dir)) = cmd.out_dir() {
             check_out(flag, dir)?;
+        }
+        if let Cmd::Bench(b) = &cmd {
+            b.check_threads()?;
         }
         Ok(match &cmd {
             Cmd::Prepare(PrepareArgs { case, threads, scene, .. }) => {
