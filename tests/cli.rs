@@ -48,6 +48,41 @@ fn scene_command_prints_a_scene_that_prepare_reads() {
     bimix::scene::Scene::from_toml(&text).unwrap();
 }
 
+#[test]
+fn bench_times_the_thread_counts_asked_in_rounds_and_checks_every_run_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = dir.path().join("case");
+    let o = bimix(&["prepare", "--dim", "2", "--alpha", "1", "--p", "30", "--box-mm", "15", "--seed", "4", "--threads", "1", "--out", case.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let n = {
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(case.join("summary.json")).unwrap()).unwrap();
+        v["n_small"].as_u64().unwrap() + v["n_large"].as_u64().unwrap()
+    };
+    let json = dir.path().join("bench.json");
+    let o = bimix(&["bench", "--from", case.to_str().unwrap(), "--steps", "200", "--threads", "1,3", "--repeats", "2", "--out", json.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // Three threads give the one-thread run's positions, and so does every rerun.
+    assert!(text.contains("3 threads: ") && text.contains("positions identical to 1 thread: true"), "{text}");
+    assert!(text.contains("every round's positions identical to the first's: true"), "{text}");
+    assert!(text.contains("median [range] of 2 rounds"), "{text}");
+    let rows: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let threads: Vec<u64> = rows.iter().map(|r| r["threads"].as_u64().unwrap()).collect();
+    assert_eq!(threads, [1, 3, 1, 3], "one row per round and count, the counts alternating");
+    for r in &rows {
+        assert_eq!(r["particles"].as_u64().unwrap(), n);
+        let rate = r["particle_steps_per_second"].as_f64().unwrap();
+        assert!(rate.is_finite() && rate > 0.0, "{r}");
+    }
+    // One count, one round: one row, nothing compared.
+    let o = bimix(&["bench", "--from", case.to_str().unwrap(), "--steps", "50", "--threads", "2", "--repeats", "1", "--out", json.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("2 threads: ") && !text.contains("1 thread") && !text.contains("identical"), "{text}");
+    let rows: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(rows.len(), 1);
+}
+
 fn fails_with(args: &[&str], needles: &[&str]) {
     let o = bimix(args);
     assert_eq!(o.status.code(), Some(2), "must fail: {args:?}");

@@ -26,6 +26,8 @@ fn flags_that_crashed_or_ran_are_refused_by_name() {
     refused(&["bench", "--threads", "0"], &["--threads", "1 to 1024"]);
     refused(&["bench", "--threads", "1,2000"], &["--threads", "2000"]);
     refused(&["bench", "--vs", "liggghts", "--threads", "1000000000000"], &["--threads"]);
+    refused(&["bench", "--repeats", "0"], &["--repeats", "1 to 1000"]);
+    refused(&["bench", "--scaling", "--repeats", "1000000000000"], &["--repeats"]);
     refused(&["scene", "--dim", "2", "--alpha", "2", "--p", "50", "--box-mm", "1e308"], &["--box-mm"]);
     // Accepted without a word: a 1e-15 s timestep, a repeated flag.
     refused(&["prepare", "--dim", "2", "--alpha", "2", "--p", "50", "--kn", "1e30"], &["--kn", "timestep", "deposit.max_steps"]);

@@ -32,8 +32,10 @@ pub(super) struct BenchArgs {
     /// count timed in turn, the later ones compared with the first, bit for bit).
     #[arg(long, value_delimiter = ',', default_value = "1,2")]
     pub(super) threads: Vec<usize>,
-    /// Rounds of the race and of the scaling study: every cell (scene, code, threads) or row is
-    /// timed this many times, the rounds one after another, and reported as its median and range.
+    /// Rounds of the race, of the scaling study and of a plain `bench`: every cell (scene, code,
+    /// threads) or row is timed this many times, the rounds one after another, and reported as
+    /// its median and range (a plain bench: the thread counts alternate, and each round's ratio
+    /// is taken within the round).
     #[arg(long, default_value_t = 3)]
     pub(super) repeats: usize,
     /// Race only the scene given by --dim, --alpha and --n.
@@ -51,21 +53,25 @@ pub(super) struct BenchArgs {
 }
 
 impl BenchArgs {
-    /// Every thread (rank) count between 1 and 1024, and at least one: checked before anything
-    /// is settled or timed.
-    pub(super) fn check_threads(&self) -> Result<()> {
-        const MAX: usize = 1024;
+    /// Every thread (rank) count between 1 and 1024, at least one, and 1 to 1000 rounds: checked
+    /// before anything is settled or timed.
+    pub(super) fn check_counts(&self) -> Result<()> {
+        const MAX_THREADS: usize = 1024;
+        const MAX_ROUNDS: usize = 1000;
         if self.threads.is_empty() {
             return Err(BimixError::invalid("--threads", "(none)", "give at least one thread count"));
         }
-        match self.threads.iter().find(|&&t| t == 0 || t > MAX) {
-            Some(&t) => Err(BimixError::invalid("--threads", t, &format!("a thread count is 1 to {MAX}"))),
-            None => Ok(()),
+        if let Some(&t) = self.threads.iter().find(|&&t| t == 0 || t > MAX_THREADS) {
+            return Err(BimixError::invalid("--threads", t, &format!("a thread count is 1 to {MAX_THREADS}")));
         }
+        if !(1..=MAX_ROUNDS).contains(&self.repeats) {
+            return Err(BimixError::invalid("--repeats", self.repeats, &format!("1 to {MAX_ROUNDS} rounds")));
+        }
+        Ok(())
     }
 
     pub(super) fn run(self) -> Result<()> {
-        self.check_threads()?;
+        self.check_counts()?;
         let BenchArgs { dim, alpha, n, steps, out, uniform_grid, from, vs, threads, repeats, single, scaling, replot, dir: bench_dir } = self;
         if scaling && replot {
             for &t in &threads {
@@ -104,11 +110,11 @@ impl BenchArgs {
         }
         let rows = if let Some(dir) = from {
             let s = crate::protocol::load::load_scene(&dir)?;
-            crate::with_dim!(s.dim, D => bench_sim::<D>(&crate::protocol::load::load_prepared(&dir)?.1, steps, uniform_grid, &threads)?)
+            crate::with_dim!(s.dim, D => bench_sim::<D>(&crate::protocol::load::load_prepared(&dir)?.1, steps, uniform_grid, &threads, repeats)?)
         } else {
             let s = crate::bench::bench_scene(dim, alpha, n)?;
             eprintln!("settling a {dim}D packing of ~{n} particles (alpha {alpha}) ...");
-            crate::with_dim!(dim, D => bench_sim::<D>(&crate::bench::settled::<D>(&s)?, steps, uniform_grid, &threads)?)
+            crate::with_dim!(dim, D => bench_sim::<D>(&crate::bench::settled::<D>(&s)?, steps, uniform_grid, &threads, repeats)?)
         };
         if let Some(o) = out {
             crate::io::write_atomic(&o, serde_json::to_string_pretty(&rows).unwrap().as_bytes())?;
@@ -122,37 +128,59 @@ fn threads_label(t: usize) -> String {
     if t == 1 { "1 thread".into() } else { format!("{t} threads") }
 }
 
-/// Time `sim` on each of `threads` in turn; every later count is compared with the first, in
-/// rate and bit for bit, and the host's memory sweep of the same bytes is timed on each.
-fn bench_sim<D: crate::dim::Dim>(sim: &crate::engine::Simulation<D>, steps: u64, uniform: bool, threads: &[usize]) -> Result<Vec<crate::bench::Rate>> {
-    let first = threads[0]; // at least one: `BenchArgs::check_threads`
+/// "v" for one round, "median [lowest-highest]" for several.
+fn spread(v: &[f64], fmt: impl Fn(f64) -> String) -> String {
+    let (m, lo, hi) = crate::stats::median_range(v);
+    if v.len() == 1 { fmt(m) } else { format!("{} [{}-{}]", fmt(m), fmt(lo), fmt(hi)) }
+}
+
+/// Time `sim` on each of `threads`, `rounds` times with the counts alternating, so that each
+/// round's ratio to the first count is taken within minutes of the host's state; every run's
+/// positions are compared bit for bit with the first's, and after each round the host's memory
+/// sweep of the same bytes is timed on each count. Returns every round's rows, in order.
+fn bench_sim<D: crate::dim::Dim>(sim: &crate::engine::Simulation<D>, steps: u64, uniform: bool, threads: &[usize], rounds: usize) -> Result<Vec<crate::bench::Rate>> {
+    let first = threads[0]; // at least one: `BenchArgs::check_counts`
     if uniform {
         let mut u = sim.clone();
         u.use_uniform_grid();
         let (ru, _) = crate::bench::rate(&u, steps, 1)?;
         println!("uniform grid, 1 thread: {:.3e} particle-steps/s, one rebuild {:.2} ms", ru.particle_steps_per_second, ru.rebuild_ms);
     }
-    let runs = threads.iter().map(|&t| crate::bench::rate(sim, steps, t)).collect::<Result<Vec<_>>>()?;
-    let (r0, x0) = &runs[0];
-    println!("particles {}  steps {}  grid levels {}  candidate pairs {}", r0.particles, steps, sim.neighbours.n_levels(), r0.candidate_pairs);
+    // runs[k][c]: round k, thread count c; sweeps[k][c] likewise, in GB/s.
+    let (mut runs, mut sweeps) = (vec![], vec![]);
+    for _ in 0..rounds {
+        let round = threads.iter().map(|&t| crate::bench::rate(sim, steps, t)).collect::<Result<Vec<_>>>()?;
+        let bytes = round[0].0.heap_bytes();
+        sweeps.push(threads.iter().map(|&t| crate::bench::host::sweep_rate(bytes, t)).collect::<Result<Vec<_>>>()?);
+        runs.push(round);
+    }
+    let (r0, x0) = &runs[0][0];
+    let rate = |k: usize, c: usize| runs[k][c].0.particle_steps_per_second;
+    let per_round = |f: &dyn Fn(usize) -> f64| (0..rounds).map(f).collect::<Vec<f64>>();
+    let sci = |x: f64| format!("{x:.3e}");
+    let two = |x: f64| format!("{x:.2}");
+    let rounds_note = if rounds > 1 { format!(", median [range] of {rounds} rounds") } else { String::new() };
+    println!("particles {}  steps {}  grid levels {}  candidate pairs {}{rounds_note}", r0.particles, steps, sim.neighbours.n_levels(), r0.candidate_pairs);
     let width = threads.iter().map(|&t| threads_label(t).len()).max().unwrap_or(0);
-    println!("{:width$}: {:.3e} particle-steps/s ({} rebuilds; one rebuild {:.2} ms)", threads_label(first), r0.particle_steps_per_second, r0.rebuilds, r0.rebuild_ms);
-    for (&t, (r, x)) in threads.iter().zip(&runs).skip(1) {
+    println!("{:width$}: {} particle-steps/s ({} rebuilds; one rebuild {:.2} ms)", threads_label(first), spread(&per_round(&|k| rate(k, 0)), sci), r0.rebuilds, r0.rebuild_ms);
+    for (c, &t) in threads.iter().enumerate().skip(1) {
+        let same = runs.iter().all(|round| round[c].1 == *x0);
         println!(
-            "{:width$}: {:.3e} particle-steps/s (x{:.2}), positions identical to {}: {}",
+            "{:width$}: {} particle-steps/s (x{}), positions identical to {}: {same}",
             threads_label(t),
-            r.particle_steps_per_second,
-            r.particle_steps_per_second / r0.particle_steps_per_second,
+            spread(&per_round(&|k| rate(k, c)), sci),
+            spread(&per_round(&|k| rate(k, c) / rate(k, 0)), two),
             threads_label(first),
-            x == x0
         );
     }
+    if rounds > 1 {
+        println!("every round's positions identical to the first's: {}", runs.iter().all(|round| round[0].1 == *x0));
+    }
     // The host's yardstick for the ratios: a memory-bound loop over as many bytes, right after.
-    let bytes = r0.heap_bytes();
-    let sweeps = threads.iter().map(|&t| crate::bench::host::sweep_rate(bytes, t)).collect::<Result<Vec<_>>>()?;
-    let each: Vec<String> = threads.iter().zip(&sweeps).map(|(&t, g)| format!("{} {g:.1} GB/s", threads_label(t))).collect();
-    let ratio = if sweeps.len() > 1 { format!(" (x{:.2})", sweeps[sweeps.len() - 1] / sweeps[0]) } else { String::new() };
-    println!("memory sweep of the same {:.1} MB: {}{ratio}", bytes as f64 / 1e6, each.join(", "));
-    Ok(runs.into_iter().map(|(r, _)| r).collect())
+    let each: Vec<String> = threads.iter().enumerate().map(|(c, &t)| format!("{} {} GB/s", threads_label(t), spread(&per_round(&|k| sweeps[k][c]), |x| format!("{x:.1}")))).collect();
+    let last = threads.len() - 1;
+    let ratio = if last > 0 { format!(" (x{})", spread(&per_round(&|k| sweeps[k][last] / sweeps[k][0]), two)) } else { String::new() };
+    println!("memory sweep of the same {:.1} MB: {}{ratio}", r0.heap_bytes() as f64 / 1e6, each.join(", "));
+    Ok(runs.into_iter().flatten().map(|(r, _)| r).collect())
 }
 

@@ -161,7 +161,7 @@ where
             check_out(flag, dir)?;
         }
         if let Cmd::Bench(b) = &cmd {
-            b.check_threads()?;
+            b.check_counts()?;
         }
         Ok(match &cmd {
             Cmd::Prepare(PrepareArgs { case, threads, scene, .. }) => {
