@@ -7,12 +7,17 @@ fn bimix(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_bimix")).args(args).output().unwrap()
 }
 
+/// A small 2D case (alpha 1, P 30 %, 15 mm box, seed 4) prepared by the CLI into `out`.
+fn prepare_small(out: &Path) {
+    let o = bimix(&["prepare", "--dim", "2", "--alpha", "1", "--p", "30", "--box-mm", "15", "--seed", "4", "--threads", "1", "--out", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+}
+
 #[test]
 fn prepare_writes_the_documented_outputs() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("case");
-    let o = bimix(&["prepare", "--dim", "2", "--alpha", "1", "--p", "30", "--box-mm", "15", "--seed", "4", "--threads", "1", "--out", out.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    prepare_small(&out);
     for f in ["summary.json", "particles.csv", "contacts.csv", "particles.vtk", "scene.toml"] {
         assert!(out.join(f).exists(), "{f} missing");
     }
@@ -52,8 +57,7 @@ fn scene_command_prints_a_scene_that_prepare_reads() {
 fn bench_times_the_thread_counts_asked_in_rounds_and_checks_every_run_bit_for_bit() {
     let dir = tempfile::tempdir().unwrap();
     let case = dir.path().join("case");
-    let o = bimix(&["prepare", "--dim", "2", "--alpha", "1", "--p", "30", "--box-mm", "15", "--seed", "4", "--threads", "1", "--out", case.to_str().unwrap()]);
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    prepare_small(&case);
     let n = {
         let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(case.join("summary.json")).unwrap()).unwrap();
         v["n_small"].as_u64().unwrap() + v["n_large"].as_u64().unwrap()
