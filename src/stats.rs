@@ -31,6 +31,13 @@ pub fn median_range(v: &[f64]) -> (f64, f64, f64) {
     (median(v), lo, hi)
 }
 
+/// A timing's rounds as text: the one value, or "median [lowest - highest]", the median and the
+/// bounds each written by their own format (bench.md and `bimix bench` print rounds so).
+pub fn spread(v: &[f64], median_fmt: impl Fn(f64) -> String, bound_fmt: impl Fn(f64) -> String) -> String {
+    let (m, lo, hi) = median_range(v);
+    if v.len() == 1 { median_fmt(m) } else { format!("{} [{} - {}]", median_fmt(m), bound_fmt(lo), bound_fmt(hi)) }
+}
+
 /// The upper `q` quantile of Student's t with `df` degrees of freedom (q = 0.95 gives the
 /// one-sided 5 % point used by a 90 % two-sided interval). Infinite below one degree of freedom.
 pub fn student_t(q: f64, df: f64) -> f64 {
@@ -148,6 +155,14 @@ pub fn welch(a: &[f64], b: &[f64], margin: f64) -> Equivalence {
 mod tests {
     use super::*;
     use approx::assert_relative_eq;
+
+    #[test]
+    fn a_spread_is_the_one_value_or_the_median_with_its_bounds() {
+        let two = |x: f64| format!("{x:.2}");
+        assert_eq!(spread(&[1.5], two, two), "1.50");
+        assert_eq!(spread(&[3.0, 1.0, 2.0], two, |x| format!("{x:.0}")), "2.00 [1 - 3]");
+        assert_eq!(spread(&[4.0, 1.0], two, two), "2.50 [1.00 - 4.00]");
+    }
 
     #[test]
     fn student_quantiles_match_the_tables() {

@@ -225,7 +225,7 @@ pub fn fill_ratios(rows: &mut [RaceRow]) {
 /// bench.md: one line per scene and code; per thread count the median rate over the rounds with
 /// its range, the ratios as medians of the same round's ratios, and x2 likewise.
 pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
-    use crate::stats::{median, median_range};
+    use crate::stats::{median, spread};
     use std::fmt::Write;
     let rounds = rows.iter().map(|r| r.repeat + 1).max().unwrap_or(0);
     let mut s = String::new();
@@ -255,12 +255,7 @@ pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
                 return "-".into();
             }
             let v: Vec<f64> = c.iter().map(|r| r.particle_steps_per_second).collect();
-            if c.len() == 1 {
-                format!("{:.3e}", v[0])
-            } else {
-                let (m, lo, hi) = median_range(&v);
-                format!("{m:.3e} [{lo:.2e} - {hi:.2e}]")
-            }
+            spread(&v, |m| format!("{m:.3e}"), |x| format!("{x:.2e}"))
         };
         let ratio = |c: &[&RaceRow]| -> String {
             let v: Vec<f64> = c.iter().map(|r| r.ratio_vs_bimix).filter(|x| x.is_finite()).collect();
@@ -277,16 +272,8 @@ pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
         let x2 = per_round(&|r| Some(r.particle_steps_per_second));
         let x2 = if x2.is_empty() { "-".to_string() } else { format!("{:.2}", median(&x2)) };
         let host = per_round(&|r| r.host_sweep_gbps);
-        let host = if host.is_empty() {
-            "-".to_string()
-        } else {
-            let (m, lo, hi) = median_range(&host);
-            if host.len() == 1 {
-                format!("{m:.2}")
-            } else {
-                format!("{m:.2} [{lo:.2} - {hi:.2}]")
-            }
-        };
+        let two = |x: f64| format!("{x:.2}");
+        let host = if host.is_empty() { "-".to_string() } else { spread(&host, two, two) };
         let dmax = rows.iter().filter(|r| r.scene == scene && r.code == code).map(|r| r.max_displacement_m).fold(0.0, f64::max);
         let _ = writeln!(
             s,

@@ -2,6 +2,7 @@
 
 use super::progress::with_progress;
 use crate::error::{BimixError, Result};
+use crate::stats::spread;
 use std::path::PathBuf;
 
 #[derive(clap::Args)]
@@ -56,7 +57,7 @@ impl BenchArgs {
     /// Every thread (rank) count between 1 and 1024, at least one, and 1 to 1000 rounds: checked
     /// before anything is settled or timed.
     pub(super) fn check_counts(&self) -> Result<()> {
-        const MAX_THREADS: usize = 1024;
+        use crate::protocol::MAX_THREADS;
         const MAX_ROUNDS: usize = 1000;
         if self.threads.is_empty() {
             return Err(BimixError::invalid("--threads", "(none)", "give at least one thread count"));
@@ -128,12 +129,6 @@ fn threads_label(t: usize) -> String {
     if t == 1 { "1 thread".into() } else { format!("{t} threads") }
 }
 
-/// "v" for one round, "median [lowest-highest]" for several.
-fn spread(v: &[f64], fmt: impl Fn(f64) -> String) -> String {
-    let (m, lo, hi) = crate::stats::median_range(v);
-    if v.len() == 1 { fmt(m) } else { format!("{} [{}-{}]", fmt(m), fmt(lo), fmt(hi)) }
-}
-
 /// Time `sim` on each of `threads`, `rounds` times with the counts alternating, so that each
 /// round's ratio to the first count is taken within minutes of the host's state; every run's
 /// positions are compared bit for bit with the first's, and after each round the host's memory
@@ -159,17 +154,18 @@ fn bench_sim<D: crate::dim::Dim>(sim: &crate::engine::Simulation<D>, steps: u64,
     let per_round = |f: &dyn Fn(usize) -> f64| (0..rounds).map(f).collect::<Vec<f64>>();
     let sci = |x: f64| format!("{x:.3e}");
     let two = |x: f64| format!("{x:.2}");
+    let one = |x: f64| format!("{x:.1}");
     let rounds_note = if rounds > 1 { format!(", median [range] of {rounds} rounds") } else { String::new() };
     println!("particles {}  steps {}  grid levels {}  candidate pairs {}{rounds_note}", r0.particles, steps, sim.neighbours.n_levels(), r0.candidate_pairs);
     let width = threads.iter().map(|&t| threads_label(t).len()).max().unwrap_or(0);
-    println!("{:width$}: {} particle-steps/s ({} rebuilds; one rebuild {:.2} ms)", threads_label(first), spread(&per_round(&|k| rate(k, 0)), sci), r0.rebuilds, r0.rebuild_ms);
+    println!("{:width$}: {} particle-steps/s ({} rebuilds; one rebuild {:.2} ms)", threads_label(first), spread(&per_round(&|k| rate(k, 0)), sci, sci), r0.rebuilds, r0.rebuild_ms);
     for (c, &t) in threads.iter().enumerate().skip(1) {
         let same = runs.iter().all(|round| round[c].1 == *x0);
         println!(
             "{:width$}: {} particle-steps/s (x{}), positions identical to {}: {same}",
             threads_label(t),
-            spread(&per_round(&|k| rate(k, c)), sci),
-            spread(&per_round(&|k| rate(k, c) / rate(k, 0)), two),
+            spread(&per_round(&|k| rate(k, c)), sci, sci),
+            spread(&per_round(&|k| rate(k, c) / rate(k, 0)), two, two),
             threads_label(first),
         );
     }
@@ -177,9 +173,9 @@ fn bench_sim<D: crate::dim::Dim>(sim: &crate::engine::Simulation<D>, steps: u64,
         println!("every round's positions identical to the first's: {}", runs.iter().all(|round| round[0].1 == *x0));
     }
     // The host's yardstick for the ratios: a memory-bound loop over as many bytes, right after.
-    let each: Vec<String> = threads.iter().enumerate().map(|(c, &t)| format!("{} {} GB/s", threads_label(t), spread(&per_round(&|k| sweeps[k][c]), |x| format!("{x:.1}")))).collect();
+    let each: Vec<String> = threads.iter().enumerate().map(|(c, &t)| format!("{} {} GB/s", threads_label(t), spread(&per_round(&|k| sweeps[k][c]), one, one))).collect();
     let last = threads.len() - 1;
-    let ratio = if last > 0 { format!(" (x{})", spread(&per_round(&|k| sweeps[k][last] / sweeps[k][0]), two)) } else { String::new() };
+    let ratio = if last > 0 { format!(" (x{})", spread(&per_round(&|k| sweeps[k][last] / sweeps[k][0]), two, two)) } else { String::new() };
     println!("memory sweep of the same {:.1} MB: {}{ratio}", r0.heap_bytes() as f64 / 1e6, each.join(", "));
     Ok(runs.into_iter().flatten().map(|(r, _)| r).collect())
 }

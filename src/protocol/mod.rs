@@ -15,9 +15,11 @@ use crate::engine::Simulation;
 use crate::error::{BimixError, Result};
 use serde::Serialize;
 
+/// The most threads (or jobs) any command takes.
+pub const MAX_THREADS: usize = 1024;
+
 /// A rayon pool of `threads` workers (0 = one per core); `field` names the option in errors.
 pub fn thread_pool(threads: usize, field: &str) -> Result<rayon::ThreadPool> {
-    const MAX_THREADS: usize = 1024;
     if threads > MAX_THREADS {
         return Err(BimixError::invalid(field, threads, &format!("at most {MAX_THREADS} (0 = one per core)")));
     }
