@@ -356,6 +356,13 @@ fn race_runs_the_same_scene_in_all_three_codes() {
             (Code::Bimix, None) => panic!("a bimix cell without its memory sweep: {r:?}"),
             (_, h) => assert_eq!(h, None, "{r:?}"),
         }
+        // ... and the hand-off costs of that round (parked slower than awake: a spinning thread
+        // is handed a job in about a microsecond, a parked one needs the OS to wake it).
+        match (r.code, r.handoff) {
+            (Code::Bimix, Some(h)) => assert!(h.rayon_awake_us > 0.0 && h.rayon_parked_us > h.rayon_awake_us, "{r:?}"),
+            (Code::Bimix, None) => panic!("a bimix cell without its hand-off costs: {r:?}"),
+            (_, h) => assert_eq!(h, None, "{r:?}"),
+        }
         let rel = (r.max_displacement_m - bimix_d).abs() / bimix_d;
         assert!(rel < 0.05, "{} on {} threads moved the packing by {:.3e} m, bimix by {bimix_d:.3e} m", r.code, r.threads, r.max_displacement_m);
     }

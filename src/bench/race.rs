@@ -79,6 +79,10 @@ pub struct RaceRow {
     /// memory-bound loop of that size in that minute. None for the peers and for older rows.
     #[serde(default)]
     pub host_sweep_gbps: Option<f64>,
+    /// bimix rows: the host's hand-off costs measured right after the round's bimix cells
+    /// ([`super::host::handoff`]). None for the peers and for older rows.
+    #[serde(default)]
+    pub handoff: Option<super::host::Handoff>,
 }
 
 pub struct RaceOptions {
@@ -131,7 +135,12 @@ where
             max_displacement_m: r.max_displacement_m,
             repeat,
             host_sweep_gbps: Some(host),
+            handoff: None,
         });
+    }
+    let handoff = super::host::handoff()?;
+    for r in &mut rows {
+        r.handoff = Some(handoff);
     }
     Ok(rows)
 }
@@ -201,6 +210,7 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
                         max_displacement_m: r.max_displacement_m,
                         repeat: k,
                         host_sweep_gbps: None,
+                        handoff: None,
                     });
                     save(&mut rows)?;
                 }
@@ -232,14 +242,14 @@ pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
     let _ = writeln!(s, "# The race: particle-steps per second on the same settled scenes\n");
     let _ = writeln!(
         s,
-        "Written by `bimix bench --vs yade,liggghts`; rows in bench.json ({rounds} round(s): every cell timed once per round, each round running every code before the next starts). Rates: the median over the rounds, [min - max] beside it. bimix / code = how many times faster bimix is on the same thread count (the median of the same round's ratios); x2 = the code's own rate on 2 threads (ranks) over 1 (median of the rounds' ratios); host x2 (bimix rows) = the same for a memory-bound sweep over as many bytes as bimix's simulation holds, timed right after each bimix cell: what this host gives a loop of that working set from a second core, in the same minutes.\n"
+        "Written by `bimix bench --vs yade,liggghts`; rows in bench.json ({rounds} round(s): every cell timed once per round, each round running every code before the next starts). Rates: the median over the rounds, [min - max] beside it. bimix / code = how many times faster bimix is on the same thread count (the median of the same round's ratios); x2 = the code's own rate on 2 threads (ranks) over 1 (median of the rounds' ratios); host x2 (bimix rows) = the same for a memory-bound sweep over as many bytes as bimix's simulation holds, timed right after each bimix cell on as many long-lived threads: what this host gives a loop of that working set from a second core, in the same minutes; hand-off (bimix rows) = how long a job forked in a two-thread rayon pool takes to start on the other worker when that worker has parked / when bimix holds it awake (`engine::KeepAwake`), microseconds, median of the rounds.\n"
     );
     let _ = writeln!(
         s,
         "Each peer at its best settings for these scenes: the box trimmed to the lid (`export_prepared_for_race`: no empty headroom for a domain decomposition to split); LIGGGHTS `processors * 1 1` in 2D and `* * 1` in 3D (ranks split the width the particles fill, so each of 2 ranks holds half of them), `newton off`, `neighbor SKIN bin` (SKIN: the scene's Verlet skin, `integration.skin_fraction` x DS, the same for every code), `pair_style gran model hooke/stiffness` with `tangential no_history` for these frictionless scenes; YADE `-jT` (OpenMP threads), `InsertionSortCollider` with `verletDist` = the skin and `Law2_ScGeom_FrictPhys_CundallStrack` with friction 0; bimix `--threads T`. Timed: the stepping loop only, after 10 warm-up steps, walls fixed.\n"
     );
-    let _ = writeln!(s, "| scene | code | particles | steps | 1 thread | 2 threads | bimix / code (1) | bimix / code (2) | x2 | host x2 | max displacement (m) |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "| scene | code | particles | steps | 1 thread | 2 threads | bimix / code (1) | bimix / code (2) | x2 | host x2 | hand-off parked / awake (us) | max displacement (m) |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut keys: Vec<(String, Code)> = vec![];
     for r in rows {
         if !keys.contains(&(r.scene.clone(), r.code)) {
@@ -274,10 +284,13 @@ pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
         let host = per_round(&|r| r.host_sweep_gbps);
         let two = |x: f64| format!("{x:.2}");
         let host = if host.is_empty() { "-".to_string() } else { spread(&host, two, two) };
+        let hand = |of: fn(&super::host::Handoff) -> f64| -> Vec<f64> { c1.iter().chain(&c2).filter_map(|r| r.handoff.as_ref().map(of)).collect() };
+        let (parked, awake) = (hand(|h| h.rayon_parked_us), hand(|h| h.rayon_awake_us));
+        let hand = if parked.is_empty() { "-".to_string() } else { format!("{:.1} / {:.2}", median(&parked), median(&awake)) };
         let dmax = rows.iter().filter(|r| r.scene == scene && r.code == code).map(|r| r.max_displacement_m).fold(0.0, f64::max);
         let _ = writeln!(
             s,
-            "| {scene} | {code} | {} | {} | {} | {} | {} | {} | {x2} | {host} | {dmax:.1e} |",
+            "| {scene} | {code} | {} | {} | {} | {} | {} | {} | {x2} | {host} | {hand} | {dmax:.1e} |",
             any.particles,
             any.steps,
             rate(&c1),

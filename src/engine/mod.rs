@@ -19,6 +19,7 @@ macro_rules! hot_loop {
 }
 pub(crate) use hot_loop;
 
+pub mod awake;
 pub mod forces;
 pub mod guard;
 pub mod integrate;
@@ -30,6 +31,7 @@ pub mod state;
 pub mod timestep;
 pub mod walls;
 
+pub use awake::KeepAwake;
 pub use guard::Guard;
 pub use simulation::{ContactRecord, Simulation};
 pub use state::Particles;

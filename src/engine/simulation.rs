@@ -194,8 +194,11 @@ impl<D: Dim> Simulation<D> {
         })
     }
 
+    /// `steps` steps, the pool's threads kept awake throughout ([`crate::engine::KeepAwake`]).
     pub fn run(&mut self, steps: u64) -> Result<()> {
+        let awake = crate::engine::KeepAwake::start();
         for _ in 0..steps {
+            awake.touch();
             self.step(false)?;
         }
         Ok(())

@@ -175,10 +175,14 @@ pub fn run_until<D: Dim>(
         }
         e => e,
     };
+    // The pool's threads stay awake from step to step (they park when a check takes long).
+    let awake = crate::engine::KeepAwake::start();
     while sim.step - start < max_steps {
         for _ in 1..interval {
+            awake.touch();
             sim.step(false).map_err(|e| in_stage(e, sim))?;
         }
+        awake.touch();
         sim.step(true).map_err(|e| in_stage(e, sim))?;
         let (ok, msg) = done(sim);
         monitor.tick(sim.step - start, &msg);

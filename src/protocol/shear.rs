@@ -220,7 +220,9 @@ pub fn run_shear<D: Dim>(sim: &mut Simulation<D>, setup: &ShearSetup, monitor: &
     let (l0, u0, s0) = reactions(sim);
     let mut rows = vec![row(sim, l0, u0, s0)];
     let (mut sum_l, mut sum_u, mut sum_s, mut n) = (0.0, 0.0, 0.0, 0u64);
+    let awake = crate::engine::KeepAwake::start();
     while sim.step - start < total {
+        awake.touch();
         sim.step(false)?;
         let (l, u, s) = reactions(sim);
         sum_l += l;
