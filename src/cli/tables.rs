@@ -31,11 +31,14 @@ impl ReproduceArgs {
             None => crate::report::ReportPlan::for_scale(scale, seeds),
         };
         let r = crate::report::reproduce(&plan, &out, jobs)?;
-        let reproduced = r.judgements.iter().filter(|j| j.verdict.starts_with("reproduced")).count();
+        let count = |word: &str| r.judgements.iter().filter(|j| j.verdict.starts_with(word)).count();
         println!(
-            "report: {} of {} paper thresholds reproduced inside bimix's seed interval; {:.0} s -> {}",
-            reproduced,
+            "report: {} of {} paper thresholds reproduced (inside bimix's one-run interval, itself within +-{:.0} points), {} differ, {} inconclusive; {:.0} s -> {}",
+            count("reproduced"),
             r.judgements.len(),
+            crate::report::verdict::MARGIN_POINTS,
+            count("differs"),
+            count("inconclusive"),
             r.wall_seconds,
             out.join("REPORT.md").display()
         );

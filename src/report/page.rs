@@ -85,10 +85,15 @@ pub(super) fn markdown(
         md,
         "A paper value is one run (one seed) of the paper's code, so it is compared with the spread of one bimix run: \
          `reproduced` when it lies inside bimix's 90 % prediction interval for one run (mean +- t s sqrt(1 + 1/n) over \
-         n seeds), `differs` with the size of the difference otherwise. With one seed there is no interval. Table 5's \
+         n seeds) and that interval is no wider than +-{margin:.0} points of P, `differs` with the size of the difference \
+         when the interval excludes it, and `inconclusive` when it lies inside an interval wider than the margin, saying \
+         what would decide it: more seeds (how many, at today's spread), or, where one run's own spread exceeds the \
+         margin (1.645 s > {margin:.0}), a larger box, since no number of seeds narrows one run's interval below 1.645 s. \
+         With one seed there is no interval. Table 5's \
          ranges (one assembly per case, as the paper) are `reproduced` when bimix's range (the two sheared P that \
          bracket the onset) is the paper's, `consistent` when a coarser sheared P grid gives a range that contains the \
-         paper's; the columns then give range midpoints and bimix's range.\n"
+         paper's; the columns then give range midpoints and bimix's range.\n",
+        margin = super::verdict::MARGIN_POINTS
     );
     let _ = writeln!(md, "| table | quantity | alpha | paper (%) | bimix (%) | 90 % interval of one run | seeds | verdict | measured cause |");
     let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|");
@@ -113,11 +118,12 @@ pub(super) fn markdown(
     let reproduced = judgements.iter().filter(|j| j.verdict.starts_with("reproduced")).count();
     let differs = judgements.iter().filter(|j| j.verdict.starts_with("differs")).count();
     let consistent = judgements.iter().filter(|j| j.verdict.starts_with("consistent")).count();
+    let inconclusive = judgements.iter().filter(|j| j.verdict.starts_with("inconclusive")).count();
     let _ = writeln!(
         md,
-        "\n{reproduced} reproduced, {consistent} consistent, {differs} differ, {} without a verdict. A measured cause is given where one is known \
+        "\n{reproduced} reproduced, {consistent} consistent, {differs} differ, {inconclusive} inconclusive, {} without a verdict. A measured cause is given where one is known \
          (alpha 1, where ZL = Z x P); this report measures, it does not tune anything to the paper.\n",
-        judgements.len() - reproduced - consistent - differs
+        judgements.len() - reproduced - consistent - differs - inconclusive
     );
 
     // Table 1.

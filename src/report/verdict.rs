@@ -47,22 +47,52 @@ pub(super) fn alpha1_cause(j: &Judgement, runs: &[AlphaRun]) -> Option<String> {
     })
 }
 
+/// The margin, in points of P, inside which one bimix run's 90 % prediction interval must lie for
+/// a paper value in it to be called `reproduced`: an interval wider than this contains almost any
+/// value and decides nothing.
+pub const MARGIN_POINTS: f64 = 3.0;
+
+/// Half-width of the 90 % prediction interval of one run from `n` seeds of spread `s`.
+fn one_run_half_width(s: f64, n: usize) -> f64 {
+    student_t(0.95, n as f64 - 1.0) * s * (1.0 + 1.0 / n as f64).sqrt()
+}
+
+/// What would decide a paper value that lies inside a too-wide interval: the seeds at which the
+/// half-width (at today's spread) falls inside the margin, or, where one run's own spread is
+/// wider than the margin (1.645 s > margin, the limit of infinitely many seeds), a larger box.
+fn what_decides(s: f64, n: usize) -> String {
+    let limit = 1.6448536269514722 * s;
+    if limit >= MARGIN_POINTS {
+        return format!(
+            "no number of seeds decides it: one run's own spread (s = {s:.1} points, 1.645 s = {limit:.1}) exceeds the margin; a larger box              (a smaller spread per run) would"
+        );
+    }
+    let needed = (n.max(2)..=10_000).find(|&m| one_run_half_width(s, m) <= MARGIN_POINTS).unwrap_or(10_000);
+    format!("about {needed} seeds would decide it at today's spread (s = {s:.1} points)")
+}
+
 pub(super) fn judge(table: u32, r: &TableRow) -> Judgement {
     let n = r.seeds;
-    let interval = match (r.ours_percent, r.seed_std_points) {
-        (Some(m), Some(s)) if n >= 2 => {
-            let h = student_t(0.95, n as f64 - 1.0) * s * (1.0 + 1.0 / n as f64).sqrt();
-            Some((m - h, m + h))
-        }
+    let half = match (r.ours_percent, r.seed_std_points) {
+        (Some(_), Some(s)) if n >= 2 => Some(one_run_half_width(s, n)),
         _ => None,
     };
+    let interval = r.ours_percent.zip(half).map(|(m, h)| (m - h, m + h));
     let verdict = match (r.paper_percent, r.ours_percent, interval) {
         (None, _, _) => "no paper value".to_string(),
         // One size at alpha 1: porosity has no minimum in P to read (the paper's Eq. 4 gives 0).
         (Some(_), None, _) if r.quantity.contains("min porosity") && r.alpha == 1.0 => "not measured (one size at alpha 1)".to_string(),
         (Some(_), None, _) => "not reached (the curve does not cross the level)".to_string(),
-        (Some(p), Some(m), Some((lo, hi))) if (lo..=hi).contains(&p) => format!("reproduced ({:+.1} points, inside the interval)", m - p),
-        (Some(p), Some(m), Some(_)) => format!("differs by {:+.1} points", m - p),
+        (Some(p), Some(m), Some((lo, hi))) if !(lo..=hi).contains(&p) => format!("differs by {:+.1} points", m - p),
+        (Some(p), Some(m), Some(_)) if half.is_some_and(|h| h <= MARGIN_POINTS) => {
+            format!("reproduced ({:+.1} points, inside an interval of +-{:.1}, within the +-{MARGIN_POINTS:.0}-point margin)", m - p, half.unwrap_or(0.0))
+        }
+        (Some(p), Some(m), Some(_)) => format!(
+            "inconclusive ({:+.1} points, inside an interval of +-{:.1}, wider than the +-{MARGIN_POINTS:.0}-point margin: {})",
+            m - p,
+            half.unwrap_or(0.0),
+            what_decides(r.seed_std_points.unwrap_or(f64::NAN), n)
+        ),
         (Some(p), Some(m), None) => format!("{:+.1} points (one seed: no interval)", m - p),
     };
     Judgement {
@@ -125,18 +155,28 @@ mod tests {
     }
 
     #[test]
-    fn a_paper_value_inside_the_prediction_interval_is_reproduced_and_outside_differs() {
-        // 3 seeds, s = 2 points: half-width t(0.95, 2) 2 sqrt(4/3) = 2.920 x 2.309 = 6.74 points.
-        let j = judge(6, &row(55.0, 60.0, Some(2.0), 3));
+    fn a_paper_value_inside_a_narrow_interval_is_reproduced_outside_differs_and_inside_a_wide_one_is_inconclusive() {
+        // Narrow and inside: 8 seeds, s = 1 point: half-width t(0.95, 7) 1 sqrt(9/8) = 1.895 x 1.061 = 2.01 <= 3.
+        let j = judge(6, &row(55.0, 56.0, Some(1.0), 8));
         assert!(j.verdict.starts_with("reproduced"), "{}", j.verdict);
-        assert!((j.interval_hi.unwrap() - 60.0 - 6.743).abs() < 0.01, "{:?}", j.interval_hi);
-        let j = judge(6, &row(50.0, 60.0, Some(2.0), 3));
-        assert_eq!(j.verdict, "differs by +10.0 points");
+        assert!((j.interval_hi.unwrap() - 56.0 - 2.010).abs() < 0.01, "{:?}", j.interval_hi);
+        // Narrow and outside: differs.
+        let j = judge(6, &row(50.0, 56.0, Some(1.0), 8));
+        assert_eq!(j.verdict, "differs by +6.0 points");
+        // Wide and inside: 3 seeds, s = 1.5: half-width 2.920 x 1.5 x 1.155 = 5.06 > 3, and 1.645 s = 2.47 < 3,
+        // so more seeds decide it: the first n with t(0.95, n - 1) 1.5 sqrt(1 + 1/n) <= 3 is 9
+        // (n = 8: 1.895 x 1.5 x 1.061 = 3.02; n = 9: 1.860 x 1.5 x 1.054 = 2.94).
+        let j = judge(6, &row(55.0, 58.0, Some(1.5), 3));
+        assert!(j.verdict.starts_with("inconclusive"), "{}", j.verdict);
+        assert!(j.verdict.contains("about 9 seeds"), "{}", j.verdict);
+        // Wide because one run's own spread exceeds the margin: no number of seeds helps, a box would.
+        let j = judge(6, &row(55.0, 60.0, Some(2.0), 3));
+        assert!(j.verdict.starts_with("inconclusive") && j.verdict.contains("larger box") && !j.verdict.contains("seeds would"), "{}", j.verdict);
+        // Wide and outside still differs: the interval excludes the paper's value.
+        let j = judge(6, &row(40.0, 60.0, Some(2.0), 3));
+        assert!(j.verdict.starts_with("differs"), "{}", j.verdict);
         // One seed: no interval, no verdict either way.
         let j = judge(6, &row(55.0, 60.0, None, 1));
         assert!(j.interval_lo.is_none() && j.verdict.contains("one seed"), "{}", j.verdict);
-        // More seeds with the same spread narrow the interval: 12 seeds decide what 3 could not.
-        let j = judge(6, &row(53.0, 60.0, Some(2.0), 12));
-        assert!(j.verdict.starts_with("differs"), "{}", j.verdict);
     }
 }
