@@ -127,9 +127,10 @@ fn spin(shared: &Shared) {
 mod tests {
     use super::*;
 
-    /// This process's CPU time (user + system), from /proc/self/stat; None off Linux.
-    fn cpu_seconds() -> Option<f64> {
-        let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    /// CPU time (user + system) of one thread of this process, from /proc/self/task/TID/stat
+    /// (a thread's own, so that tests running beside it do not count); None off Linux.
+    fn thread_cpu_seconds(tid: &str) -> Option<f64> {
+        let stat = std::fs::read_to_string(format!("/proc/self/task/{tid}/stat")).ok()?;
         // Fields after the command's closing parenthesis: state is field 3, utime 14, stime 15.
         let rest = &stat[stat.rfind(')')? + 2..];
         let f: Vec<&str> = rest.split_whitespace().collect();
@@ -139,7 +140,18 @@ mod tests {
 
     #[test]
     fn a_spinner_runs_while_touched_and_parks_when_left_alone() {
-        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        // Each worker's thread id (Linux: /proc/thread-self is "PID/task/TID"), to read the
+        // spinner's own CPU time below.
+        let tids = Arc::new(std::sync::Mutex::new(vec![None; 2]));
+        let t = Arc::clone(&tids);
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(2)
+            .start_handler(move |i| {
+                let tid = std::fs::read_link("/proc/thread-self").ok().and_then(|p| p.file_name().map(|f| f.to_string_lossy().into_owned()));
+                t.lock().unwrap()[i] = tid;
+            })
+            .build()
+            .unwrap();
         pool.install(|| {
             let awake = KeepAwake::start();
             assert_eq!(awake.live(), 1, "one spinner for the pool's other worker");
@@ -157,15 +169,17 @@ mod tests {
                 std::thread::sleep(SPIN_BOUND * 2);
             }
             assert_eq!(awake.live(), 0, "the spinner left after {SPIN_BOUND:?} without work");
-            let Some(before) = cpu_seconds() else {
-                eprintln!("SKIPPED the CPU-time half of this test: no /proc/self/stat on this system");
+            let other = 1 - rayon::current_thread_index().unwrap();
+            let tid = tids.lock().unwrap()[other].clone();
+            let Some((tid, before)) = tid.and_then(|t| thread_cpu_seconds(&t).map(|c| (t, c))) else {
+                eprintln!("SKIPPED the CPU-time half of this test: no /proc/self/task/TID/stat on this system");
                 return;
             };
             let wait = Duration::from_millis(400);
             std::thread::sleep(wait);
-            let used = cpu_seconds().unwrap() - before;
-            // A spinning thread would use the whole 0.4 s; parked, a few ticks at most.
-            assert!(used < 0.1, "{used} s of CPU during a {wait:?} wait with the spinner parked");
+            let used = thread_cpu_seconds(&tid).unwrap() - before;
+            // A spinning thread would use the whole 0.4 s; parked, a tick or two at most.
+            assert!(used < 0.1, "the other worker used {used} s of CPU during a {wait:?} wait with its spinner parked");
             // Touched again, it comes back.
             awake.touch();
             assert_eq!(awake.live(), 1);
