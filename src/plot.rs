@@ -241,8 +241,11 @@ impl Chart {
     {
         root.fill(&WHITE).map_err(|e| e.to_string())?;
         let (x0, x1, y0, y1) = self.bounds();
-        let (x0, x1) = self.x_range.unwrap_or((x0, x1));
-        let (y0, y1) = self.y_range.unwrap_or((y0, y1));
+        // A given range with a non-finite or empty span falls back to the data's: plotters' tick
+        // search never ends on an infinite one (a one-seed cross-check's interval is (-inf, inf)).
+        let usable = |r: &(f64, f64)| r.0.is_finite() && r.1.is_finite() && r.1 > r.0;
+        let (x0, x1) = self.x_range.filter(usable).unwrap_or((x0, x1));
+        let (y0, y1) = self.y_range.filter(usable).unwrap_or((y0, y1));
         // A tick within round-off of zero is zero (not "-1e-17").
         let (xspan, yspan) = ((x1 - x0).abs(), (y1 - y0).abs());
         let snap = |v: f64, span: f64| if v.abs() < 1e-9 * span { 0.0 } else { v };
@@ -304,11 +307,11 @@ impl Chart {
                 for (k, s) in self.series.iter().enumerate() {
                     let (c, hollow) = series_style(s, k);
                     let pts: Vec<(f64, f64)> =
-                        s.points.iter().filter(|p| !self.log_y || p.1 > 0.0).map(|p| (p.0, p.1)).collect();
+                        s.points.iter().filter(|p| p.0.is_finite() && p.1.is_finite() && (!self.log_y || p.1 > 0.0)).map(|p| (p.0, p.1)).collect();
                     if s.line {
                         chart.draw_series(LineSeries::new(pts.clone(), c.stroke_width(2))).map_err(|e| e.to_string())?;
                     }
-                    for p in s.points.iter().filter(|p| self.x_errors && p.2 > 0.0 && !self.log_x) {
+                    for p in s.points.iter().filter(|p| self.x_errors && p.2 > 0.0 && p.2.is_finite() && p.1.is_finite() && !self.log_x) {
                         let h = 0.01 * yspan;
                         for seg in [vec![(p.0 - p.2, p.1), (p.0 + p.2, p.1)], vec![(p.0 - p.2, p.1 - h), (p.0 - p.2, p.1 + h)], vec![(p.0 + p.2, p.1 - h), (p.0 + p.2, p.1 + h)]] {
                             chart.draw_series(LineSeries::new(seg, c.stroke_width(1))).map_err(|e| e.to_string())?;
@@ -320,7 +323,9 @@ impl Chart {
                             Some(&(lo, hi)) => (lo.min(p.1), hi.max(p.1)),
                             None => (p.1 - p.2, p.1 + p.2),
                         };
-                        if high > low && (!self.log_y || p.1 > 0.0) {
+                        // A bar without a finite end is drawn to the frame.
+                        let (low, high) = (low.max(y0), high.min(y1));
+                        if high > low && p.0.is_finite() && p.1.is_finite() && (!self.log_y || p.1 > 0.0) {
                             // On a log axis a bar reaching below a third of its value is cut there.
                             let lo = if self.log_y { low.max(p.1 / 3.0) } else { low };
                             chart
@@ -507,6 +512,33 @@ impl Drawing for Chart {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Infinite and NaN values (a one-seed interval, a missing reading) are left out or drawn to
+    /// the frame, and the chart is written in bounded time (it used to spin in plotters' ticks).
+    #[test]
+    fn non_finite_values_and_ranges_draw_in_bounded_time() {
+        let dir = tempfile::tempdir().unwrap();
+        let stem = dir.path().join("nonfinite");
+        let chart = Chart {
+            series: vec![Series {
+                name: "difference".into(),
+                points: vec![(0.0, 0.01, f64::INFINITY), (50.0, f64::NAN, 0.0), (f64::INFINITY, 1.0, 0.0), (100.0, -0.02, 0.005)],
+                line: false,
+                hollow: false,
+            }],
+            ranges: vec![vec![(f64::NEG_INFINITY, f64::INFINITY), (0.0, 1.0), (0.0, 1.0), (-0.03, -0.01)]],
+            hlines: vec![(0.005, "+0.005".into()), (-0.005, "-0.005".into())],
+            y_range: Some((f64::NEG_INFINITY, f64::INFINITY)),
+            x_range: Some((f64::NAN, 100.0)),
+            ..Default::default()
+        };
+        let (tx, rx) = std::sync::mpsc::channel();
+        let s = stem.clone();
+        std::thread::spawn(move || tx.send(chart.save(&s).map_err(|e| e.to_string())).unwrap());
+        let r = rx.recv_timeout(std::time::Duration::from_secs(60)).expect("the chart was not written within 60 s");
+        r.unwrap();
+        assert!(stem.with_extension("png").exists() && stem.with_extension("svg").exists());
+    }
 
     /// A median with its range: the bar spans low..high (not y +- a half-width), the axis holds
     /// it, and the chart draws on a log x axis.

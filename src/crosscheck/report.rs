@@ -134,8 +134,9 @@ pub fn charts(out: &Path, rows: &[Row], dim: u32, verdicts: &[Verdict]) -> Resul
             legend_at: crate::plot::LegendAt::LowerLeft,
             y_range: {
                 let ivs = verdicts.iter().filter(|v| v.quantity == q);
-                let lo = ivs.clone().map(|v| v.lo).fold(-margin, f64::min);
-                let hi = ivs.map(|v| v.hi).fold(margin, f64::max);
+                // An interval without finite ends (one seed) is drawn to the frame.
+                let lo = ivs.clone().map(|v| v.lo).filter(|x| x.is_finite()).fold(-margin, f64::min);
+                let hi = ivs.map(|v| v.hi).filter(|x| x.is_finite()).fold(margin, f64::max);
                 Some((lo - 0.45 * (hi - lo), hi + 0.08 * (hi - lo)))
             },
             ..Default::default()
