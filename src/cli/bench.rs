@@ -177,7 +177,7 @@ fn bench_sim<D: crate::dim::Dim>(sim: &crate::engine::Simulation<D>, steps: u64,
     let last = threads.len() - 1;
     let ratio = if last > 0 { format!(" (x{})", spread(&per_round(&|k| sweeps[k][last] / sweeps[k][0]), two, two)) } else { String::new() };
     println!("memory sweep of the same {:.1} MB: {}{ratio}", r0.heap_bytes() as f64 / 1e6, each.join(", "));
-    // What a fork costs the second thread (the two-thread ratio's cause before engine::KeepAwake).
+    // What a fork costs the second thread: parked, or held awake (engine::KeepAwake).
     let h = crate::bench::host::handoff()?;
     println!(
         "hand-off to the other worker of a 2-thread pool: parked {:.1} us, held awake {:.2} us; std threads' round trip: condvar {:.1} us, spinning {:.2} us",
