@@ -146,8 +146,14 @@ pub fn welch(a: &[f64], b: &[f64], margin: f64) -> Equivalence {
         n: a.len().min(b.len()),
         sd: pooled,
         verdict: v,
-        // Equal seeds n per side: se = pooled sqrt(2 / n), df = 2n - 2.
-        seeds_to_decide: seeds_needed(pooled, room, 2.0, |n| 2.0 * n as f64 - 2.0),
+        // Equal seeds n per side at the observed spreads: se = pooled sqrt(2 / n) and Welch's
+        // df = (n - 1) (sa^2 + sb^2)^2 / (sa^4 + sb^4), the verdict's own (between n - 1 for very
+        // unequal spreads and 2n - 2 for equal ones), so that today's n never reads as enough.
+        seeds_to_decide: {
+            let (qa, qb) = (sa * sa, sb * sb);
+            let shape = if qa + qb > 0.0 { (qa + qb).powi(2) / (qa * qa + qb * qb) } else { 2.0 };
+            seeds_needed(pooled, room, 2.0, move |n| (n as f64 - 1.0) * shape)
+        },
     }
 }
 
@@ -184,6 +190,17 @@ mod tests {
         assert_relative_eq!(e.diff, m, epsilon = 1e-15);
         assert_relative_eq!(e.hi - e.diff, 1.895 * s / 8f64.sqrt(), epsilon = 1e-5);
         assert_eq!(e.verdict, Verdict::Agree);
+    }
+
+    #[test]
+    fn an_inconclusive_comparison_never_says_its_own_seeds_would_decide() {
+        // Very unequal spreads: Welch's df is near n - 1, not 2n - 2 (the old estimate's), and
+        // the seeds it names must be more than the two that left it inconclusive.
+        let a = [0.120, 0.120];
+        let b = [0.121, 0.131];
+        let e = welch(&a, &b, 0.005);
+        assert_eq!(e.verdict, Verdict::Inconclusive, "{e:?}");
+        assert!(e.seeds_to_decide.is_none_or(|n| n > 2), "{e:?}");
     }
 
     #[test]

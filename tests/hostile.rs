@@ -34,7 +34,13 @@ fn flags_that_crashed_or_ran_are_refused_by_name() {
     refused(&["prepare", "--dim", "2", "--dim", "3", "--alpha", "2", "--p", "50"], &["'--dim"]);
     // Messages that misled: a negative number read as a flag, an internal's name.
     refused(&["prepare", "--dim", "-inf", "--alpha", "2", "--p", "50"], &["'-inf'", "'--dim"]);
-    refused(&["prepare", "--dim", "-1", "--alpha", "2", "--p", "50"], &["'-1'", "'--dim"]);
+    refused(&["prepare", "--dim", "-1", "--alpha", "2", "--p", "50"], &["'-1'", "'--dim", "2 (disks) or 3 (spheres)"]);
+    refused(&["bench", "--dim", "4"], &["'--dim", "2 (disks) or 3 (spheres)"]);
+    refused(&["crosscheck", "--dim", "1", "--alpha", "2"], &["'--dim", "2 (disks) or 3 (spheres)"]);
+    // A content below one large grain in the box was built as one large grain and printed with
+    // hundreds of digits (the second fuzz run): refused, naming the flag and the content one grain is.
+    refused(&["prepare", "--dim", "2", "--alpha", "2", "--p", "1e-320"], &["--p (mixture.p_percent)", "1.000e-320", "one large grain is"]);
+
     refused(&["prepare", "--dim", "2", "--alpha", "-2", "--p", "50"], &["--alpha"]);
     refused(&["prepare", "--dim", "2", "--alpha", "2", "--p", "50", "--kn", "1e308"], &["--kn"]);
     refused(&["prepare", "--dim", "2", "--alpha", "2", "--p", "50", "--out", "/dev/null"], &["--out", "/dev/null", "not a folder"]);
@@ -202,4 +208,49 @@ fn ctrl_c_stops_the_cli_cleanly() {
     let staged = ["deposit", "compress"].iter().any(|stage| err.contains(&format!("interrupted during {stage} at step")));
     assert!(staged && err.contains("Ctrl-C"), "{err}");
     assert!(!out.join("summary.json").exists() && !out.join("particles.csv").exists(), "a half-written case");
+}
+
+#[test]
+fn a_sweep_folder_given_as_one_case_is_named_as_such() {
+    // `render --from SWEEP_DIR` (and every reader of a prepared folder) said only
+    // "i/o on DIR/scene.toml: No such file or directory".
+    let sweep = tempfile::tempdir().unwrap();
+    let case = sweep.path().join("p50_s1");
+    std::fs::create_dir_all(&case).unwrap();
+    std::fs::copy(prepared().join("scene.toml"), case.join("scene.toml")).unwrap();
+    let e = bimix::protocol::load::load_scene(sweep.path()).unwrap_err().to_string();
+    assert!(e.contains("is a sweep folder") && e.contains("p50_s1"), "{e}");
+    let out = Command::new(env!("CARGO_BIN_EXE_bimix")).args(["render", "--from"]).arg(sweep.path()).output().unwrap();
+    let text = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{text}");
+    assert!(text.contains("is a sweep folder"), "{text}");
+}
+
+#[test]
+fn the_timestep_advice_quotes_the_default_in_force() {
+    // It said "0.3 is the tested default" after the default became 0.5.
+    let mut s = Scene::default_for(2, 2.0, 50.0);
+    assert_eq!(s.integration.dt_fraction, bimix::engine::timestep::DEFAULT_DT_FRACTION);
+    s.integration.dt_fraction = 3.0;
+    let e = s.validate().unwrap_err().to_string();
+    assert!(e.contains("integration.dt_fraction") && e.contains(&format!("{} is the tested default", bimix::engine::timestep::DEFAULT_DT_FRACTION)), "{e}");
+}
+
+#[test]
+fn ctrl_c_in_a_sweep_reports_the_whole_queue() {
+    // It said "interrupted during sweep case 0 at step 0" though other cases had finished or
+    // were running.
+    let dir = tempfile::tempdir().unwrap();
+    let child = Command::new(env!("CARGO_BIN_EXE_bimix"))
+        .args(["sweep", "--dim", "2", "--alpha", "2", "--p", "0,50,100", "--box-mm", "40", "--seeds", "2", "--jobs", "2", "--out"])
+        .arg(dir.path())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(130), "{err}");
+    assert!(err.contains("of 6 cases finished and kept") && err.contains("stopped while running") && err.contains("not started"), "{err}");
 }

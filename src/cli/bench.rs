@@ -7,7 +7,7 @@ use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub(super) struct BenchArgs {
-    #[arg(long, default_value_t = 2)]
+    #[arg(long, default_value_t = 2, value_parser = super::case::dimension)]
     pub(super) dim: u32,
     #[arg(long, default_value_t = 1.0)]
     pub(super) alpha: f64,

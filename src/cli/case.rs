@@ -5,9 +5,19 @@ use crate::error::{BimixError, Result};
 use crate::scene::{CaseOptions, Scene};
 use std::path::PathBuf;
 
+/// `--dim`'s value: 2 (disks) or 3 (spheres), anything else refused saying so (clap's own
+/// message for `-1` was "-1 is not in 0..=4294967295").
+pub(super) fn dimension(s: &str) -> std::result::Result<u32, String> {
+    match s.trim() {
+        "2" => Ok(2),
+        "3" => Ok(3),
+        _ => Err(format!("{s} is not a dimension: 2 (disks) or 3 (spheres)")),
+    }
+}
+
 #[derive(clap::Args, Clone)]
 pub(super) struct CaseArgs {
-    #[arg(long)]
+    #[arg(long, value_parser = dimension)]
     pub(super) dim: Option<u32>,
     /// Size ratio DL/DS.
     #[arg(long)]

@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 #[derive(clap::Args)]
 pub(super) struct CrosscheckArgs {
-    #[arg(long)]
+    #[arg(long, value_parser = super::case::dimension)]
     pub(super) dim: u32,
     #[arg(long)]
     pub(super) alpha: f64,

@@ -109,8 +109,10 @@ impl SweepArgs {
                 BimixError::invalid("--case", k, &format!("the sweep has cases 0..{}", cases.len().saturating_sub(1)))
             })?;
             spec.claim(&out)?;
+            let reused = spec.finished(&out, c)?.is_some();
             let m = spec.run_case(&out, c, threads)?;
-            println!("case {k}: P {}% seed {}: porosity {:.4}, ZL {:.3}", c.p_percent, c.seed, m.porosity, m.zl);
+            let how = if reused { format!(" (reused: already finished in {})", spec.case_dir(&out, c).display()) } else { String::new() };
+            println!("case {k}: P {}% seed {}: porosity {:.4}, ZL {:.3}{how}", c.p_percent, c.seed, m.porosity, m.zl);
             return Ok(());
         }
         let rows = spec.run(&out, jobs, threads, "sweep")?;

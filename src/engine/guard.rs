@@ -34,7 +34,7 @@ impl Guard {
                     dt / dt_crit,
                     self.max_dt_fraction
                 ),
-                advice: "Lower integration.dt_fraction (0.3 is the tested default) or soften the stiffness".into(),
+                advice: format!("Lower integration.dt_fraction ({} is the tested default) or soften the stiffness", crate::engine::timestep::DEFAULT_DT_FRACTION),
             });
         }
         Ok(())

@@ -4,7 +4,7 @@
 //! particle in a dense packing feels several contacts at once and the packing's highest mode is
 //! faster than a single spring, so we follow PFC and use the conservative estimate
 //! dt_crit = min_i sqrt(m_i / k_i), k_i the stiffest contact particle i can have (with another
-//! particle or with a wall). The scene's `integration.dt_fraction` (default 0.3) multiplies it;
+//! particle or with a wall). The scene's `integration.dt_fraction` (default [`DEFAULT_DT_FRACTION`]) multiplies it;
 //! the stability map (`bimix tradeoff`, tests/stability.rs) shows where larger fractions fail.
 //!
 //! A law whose stiffness grows with the overlap (Hertz) is taken at the largest overlap the
@@ -14,6 +14,10 @@
 use crate::dim::Dim;
 use crate::engine::state::Particles;
 use crate::model::{Law, WALL_RADIUS};
+
+/// The default timestep as a fraction of the critical estimate: the stability map's tested value
+/// (the scene's `integration.dt_fraction`; messages that advise a timestep quote it).
+pub const DEFAULT_DT_FRACTION: f64 = 0.5;
 
 /// With `tangential` (a frictional law: shear springs and spins) the tangential mode of a pair
 /// contact counts too: a tangential spring ks acts on the contact point, whose effective mass is

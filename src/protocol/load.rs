@@ -13,8 +13,23 @@ use std::path::Path;
 
 pub fn load_scene(dir: &Path) -> Result<Scene> {
     let path = dir.join("scene.toml");
+    if !path.exists() {
+        if let Some(case) = a_case_inside(dir) {
+            return Err(BimixError::Input {
+                what: dir.display().to_string(),
+                detail: format!("is a sweep folder, not one case (it has no scene.toml; its cases are folders such as {}): pick one of them", case.display()),
+            });
+        }
+    }
     let text = crate::io::read_text(&path)?;
     Scene::from_toml(&text).map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() })
+}
+
+/// The first (by name) subfolder of `dir` that holds a case (a scene.toml).
+fn a_case_inside(dir: &Path) -> Option<std::path::PathBuf> {
+    let mut cases: Vec<_> = std::fs::read_dir(dir).ok()?.filter_map(|e| e.ok()).map(|e| e.path()).filter(|p| p.join("scene.toml").is_file()).collect();
+    cases.sort();
+    cases.into_iter().next()
 }
 
 /// The prepared assembly at rest in its box, top wall at the measured height, servo holding the

@@ -166,8 +166,9 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
 
     // Figures.
     figures::size_distributions(&runs6, &figs.join("fig2_size_distributions"))?;
-    figures::against_p(&runs6, "zl", "Fig. 6: 2D ZL against P (paper thresholds as hollow markers)", &figs.join("fig6_zl_vs_p"))?;
-    figures::against_p(&runs6, "porosity", "Fig. 8: 2D porosity against P", &figs.join("fig8_porosity_vs_p"))?;
+    // The paper's numbering: Fig. 6 is porosity against P, Fig. 8 is ZL against P.
+    figures::against_p(&runs6, "porosity", "Fig. 6: 2D porosity against P", &figs.join("fig6_porosity_vs_p"))?;
+    figures::against_p(&runs6, "zl", "Fig. 8: 2D ZL against P (paper thresholds as hollow markers)", &figs.join("fig8_zl_vs_p"))?;
     figures::against_p(&runs7, "zl", "Fig. 14: 3D ZL against P after 100 kPa", &figs.join("fig14_zl_vs_p"))?;
     let fig13_runs: Vec<&AlphaRun> = runs7.iter().filter(|r| r.alpha > 1.0).collect();
     let fig13 = figures::after_deposition(&fig13_runs, &figs.join("fig13_zl_after_deposition"))?;

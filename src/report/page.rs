@@ -162,8 +162,8 @@ pub(super) fn markdown(
     fig(&mut md, "fig2_size_distributions", "Fig. 2");
     if let Some(t) = tables.0 {
         let _ = writeln!(md, "## Figs. 6, 8, 9: 2D packings after 100 kPa\n");
-        fig(&mut md, "fig6_zl_vs_p", "Fig. 6");
-        fig(&mut md, "fig8_porosity_vs_p", "Fig. 8");
+        fig(&mut md, "fig6_porosity_vs_p", "Fig. 6");
+        fig(&mut md, "fig8_zl_vs_p", "Fig. 8");
         let _ = writeln!(md, "![Fig. 9](table6/zl_vs_porosity.png)\n");
         let _ = writeln!(md, "## Table 6 (2D)\n{}\n", body(&t.markdown));
         peers_section(&mut md, runs6);

@@ -3,11 +3,10 @@
 //! by the vertical mid-plane (y = B / 2): each sphere the plane cuts is drawn as its section.
 //! `bimix render --from DIR` writes DIR/render.png and .svg (or where --out says).
 
-use crate::error::{BimixError, Result};
+use crate::error::Result;
 use crate::io::{read_contacts, read_particles, read_summary};
 use crate::model::ContactType;
 use crate::plot::Drawing;
-use crate::scene::Scene;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;
@@ -40,9 +39,7 @@ pub struct Picture {
 impl Picture {
     /// Read particles.csv, contacts.csv, scene.toml and summary.json of a `prepare` folder.
     pub fn from_prepared(dir: &Path) -> Result<Picture> {
-        let scene_path = dir.join("scene.toml");
-        let text = std::fs::read_to_string(&scene_path).map_err(|e| BimixError::io(&scene_path, e))?;
-        let scene = Scene::from_toml(&text)?;
+        let scene = crate::protocol::load::load_scene(dir)?;
         let summary = read_summary(&dir.join("summary.json"))?;
         let rows = read_particles(&dir.join("particles.csv"))?;
         let contacts = read_contacts(&dir.join("contacts.csv"))?;

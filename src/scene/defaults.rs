@@ -55,7 +55,7 @@ impl Scene {
             friction: FrictionSpec { ll: 0.0, ls: 0.0, ss: 0.0, wall: 0.0 },
             damping: DampingSpec { local: 0.7, viscous_ratio: 0.0 },
             integration: IntegrationSpec {
-                dt_fraction: 0.5,
+                dt_fraction: crate::engine::timestep::DEFAULT_DT_FRACTION,
                 gravity: Quantity::new(9.81, "m/s^2"),
                 skin_fraction: 0.2,
                 check_interval: 100,

@@ -70,6 +70,21 @@ impl Scene {
             (p / a_l) / (p / a_l + (1.0 - p) / a_s)
         };
         let n = n_total.round() as usize;
+        // A content whose expected large grains round to none cannot be built as asked (it used to
+        // get one large grain, whatever P said: `--p 1e-320` built the same mixture as 0.5 %).
+        if p > 0.0 && p < 1.0 && n > 1 && (n as f64 * f_large) < 0.5 {
+            let one = 100.0 * a_l / (a_l + (n as f64 - 1.0) * a_s);
+            let shown = if m.p_percent >= 1e-3 { format!("{}", m.p_percent) } else { format!("{:.3e}", m.p_percent) };
+            return Err(BimixError::invalid(
+                "mixture.p_percent",
+                shown,
+                &format!(
+                    "is less than one large grain in this box of {n} particles ({:.2} expected): one large grain is {one:.3} % of the mass here; \
+                     use 0, at least that, or a larger box.width",
+                    n as f64 * f_large
+                ),
+            ));
+        }
         let n_large = (n as f64 * f_large).round() as usize;
         let n_large = if p > 0.0 && n_large == 0 { 1 } else { n_large };
         let n_small = n - n_large.min(n);

@@ -183,8 +183,9 @@ impl Scene {
                 self.integration.dt_fraction,
                 &format!(
                     "is past the stability limit (guard.max_dt_fraction = {} x the critical estimate \
-                     sqrt(m_min/k_max)); 0.3 is the tested default",
-                    self.guard.max_dt_fraction
+                     sqrt(m_min/k_max)); {} is the tested default",
+                    self.guard.max_dt_fraction,
+                    crate::engine::timestep::DEFAULT_DT_FRACTION
                 ),
             ));
         }

@@ -217,6 +217,32 @@ pub fn run_sweeps(sweeps: &[(&SweepSpec, &Path)], jobs: usize, threads: usize, l
         r
     })?;
     bar.finish_and_clear();
+    // An interruption reports the whole queue (what finished and is kept, what was stopped
+    // while running and where), not whichever case comes first.
+    let stopped = |r: &Result<Summary>| matches!(r, Err(BimixError::Interrupted { .. }));
+    let failed = |r: &Result<Summary>| r.is_err() && !stopped(r);
+    if results.iter().any(stopped) && !results.iter().any(failed) {
+        let finished = results.iter().filter(|r| r.is_ok()).count();
+        let running: Vec<(usize, &String, u64)> = tasks
+            .iter()
+            .zip(&results)
+            .filter_map(|((_, c, _), r)| match r {
+                Err(BimixError::Interrupted { stage, step }) if *step > 0 => Some((c.index, stage, *step)),
+                _ => None,
+            })
+            .collect();
+        let not_started = results.iter().filter(|r| stopped(r)).count() - running.len();
+        let (case, stage, step) = running.iter().max_by_key(|r| r.2).map_or((0, String::from("-"), 0), |r| (r.0, r.1.clone(), r.2));
+        let at = if running.is_empty() { String::new() } else { format!("; the furthest, case {case}, in its {stage} stage") };
+        return Err(BimixError::Interrupted {
+            stage: format!(
+                "{label} ({finished} of {} cases finished and kept, a rerun resumes them; {} stopped while running, {not_started} not started{at})",
+                tasks.len(),
+                running.len()
+            ),
+            step,
+        });
+    }
     let mut per_sweep: Vec<Vec<Summary>> = sweeps.iter().map(|_| vec![]).collect();
     for ((k, _, _), r) in tasks.iter().zip(results) {
         per_sweep[*k].push(r?);
