@@ -154,3 +154,18 @@ fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
     }
     out
 }
+
+#[test]
+fn progress_reaches_a_log_where_stderr_is_not_a_terminal() {
+    // With stderr redirected (a cluster job's log, CI) indicatif draws nothing; prepare and sweep
+    // used to print nothing until they finished.
+    let dir = tempfile::tempdir().unwrap();
+    let o = bimix(&["prepare", "--dim", "2", "--alpha", "1", "--p", "30", "--box-mm", "15", "--threads", "1", "--out", dir.path().join("case").to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("deposit: started") && err.contains("compress: started"), "{err}");
+    let o = bimix(&["sweep", "--dim", "2", "--alpha", "1", "--p", "0,100", "--box-mm", "12", "--seeds", "1", "--jobs", "2", "--out", dir.path().join("sweep").to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("sweep: 1/2 cases") && err.contains("sweep: 2/2 cases"), "{err}");
+}

@@ -21,6 +21,55 @@ fn body(md: &str) -> String {
 
 /// The peers' thresholds where reference/crosscheck holds a recorded set at one of the report's
 /// alphas and boxes (read off their mean ZL curves as bimix's are).
+/// Fig. 7's question with bimix's own packings: the porosity n0 of the one-size packings (P = 0
+/// and 100 %) in each run's box, beside the n0 = 0.39 (literature spheres) that Eq. 4 rests on,
+/// and what Eq. 3, PLm = (1 - 1/alpha^2) / (1 + n0), gives with bimix's n0.
+fn one_size_section(md: &mut String, runs6: &[AlphaRun], runs7: &[AlphaRun]) {
+    const PAPER_N0: f64 = 0.39;
+    let at = |run: &AlphaRun, p: f64| -> Option<(f64, f64, usize)> {
+        let v: Vec<f64> = run.summaries.iter().filter(|s| s.p_percent == p).map(|s| s.porosity).collect();
+        if v.is_empty() {
+            return None;
+        }
+        let (m, sd) = crate::stats::mean_std(&v);
+        Some((m, sd, v.len()))
+    };
+    let cell = |x: Option<(f64, f64, usize)>| x.map_or("-".to_string(), |(m, sd, n)| if n > 1 { format!("{m:.4} +- {sd:.4}") } else { format!("{m:.4}") });
+    let _ = writeln!(md, "## Fig. 7: the porosity of one-size packings, and Eq. 3 with bimix's n0
+");
+    let _ = writeln!(
+        md,
+        "Eq. 4 is Eq. 3, PLm = (1 - 1/alpha^2) / (1 + n0), with n0 = {PAPER_N0}, the mean porosity of random one-size packings of \
+         spheres and glass beads in the literature (the paper's Fig. 7). bimix's one-size packings are its P = 0 and 100 % samples \
+         (mean +- seed spread, in the measurement circle after 100 kPa); n0 below is their mean, and Eq. 3 is evaluated with it. A 2D \
+         packing of disks is far denser than one of spheres, so Eq. 4's n0 is a 3D value applied to a 2D model.\n"
+    );
+    let _ = writeln!(md, "| dim | alpha | box (mm) | porosity at P = 0 | porosity at P = 100 % | bimix n0 | Eq. 4 (n0 = {PAPER_N0}) PLm (%) | Eq. 3 with bimix n0 PLm (%) |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|");
+    for run in runs6.iter().chain(runs7) {
+        let (lo, hi) = (at(run, 0.0), at(run, 100.0));
+        let n0 = match (lo, hi) {
+            (Some(a), Some(b)) => Some(0.5 * (a.0 + b.0)),
+            (Some(a), None) | (None, Some(a)) => Some(a.0),
+            _ => None,
+        };
+        let eq3 = |n0: f64| 100.0 * (1.0 - 1.0 / (run.alpha * run.alpha)) / (1.0 + n0);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {:.1} | {} |",
+            run.dim,
+            run.alpha,
+            run.box_mm,
+            cell(lo),
+            cell(hi),
+            n0.map_or("-".into(), |n| format!("{n:.4}")),
+            eq3(PAPER_N0),
+            n0.map_or("-".into(), |n| format!("{:.1}", eq3(n)))
+        );
+    }
+    let _ = writeln!(md);
+}
+
 fn peers_section(md: &mut String, runs: &[AlphaRun]) {
     let mut lines = vec![];
     for run in runs {
@@ -165,6 +214,7 @@ pub(super) fn markdown(
         fig(&mut md, "fig6_porosity_vs_p", "Fig. 6");
         fig(&mut md, "fig8_zl_vs_p", "Fig. 8");
         let _ = writeln!(md, "![Fig. 9](table6/zl_vs_porosity.png)\n");
+        one_size_section(&mut md, runs6, runs7);
         let _ = writeln!(md, "## Table 6 (2D)\n{}\n", body(&t.markdown));
         peers_section(&mut md, runs6);
         let _ = writeln!(md, "## Fig. 10: thresholds against alpha\n");

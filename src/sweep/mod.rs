@@ -203,6 +203,7 @@ pub fn run_sweeps(sweeps: &[(&SweepSpec, &Path)], jobs: usize, threads: usize, l
     bar.set_style(ProgressStyle::with_template("{prefix} [{elapsed_precise}] {bar:30} {pos}/{len} cases (eta {eta}) {msg}").unwrap());
     bar.set_prefix(label.to_string());
     bar.set_position(n_done as u64);
+    let (plain, started) = (!std::io::IsTerminal::is_terminal(&std::io::stderr()), std::time::Instant::now());
     let results: Vec<Result<Summary>> = crate::protocol::run_queue(&tasks, &order, jobs, |(k, c, was_done)| {
         let (spec, out) = sweeps[*k];
         let r = if monitor.cancelled() {
@@ -213,6 +214,11 @@ pub fn run_sweeps(sweeps: &[(&SweepSpec, &Path)], jobs: usize, threads: usize, l
         if !*was_done {
             bar.inc(1);
             bar.set_message(format!("P {}% seed {}", c.p_percent, c.seed));
+            // indicatif draws nothing where stderr is not a terminal (a job log, CI): a line a case.
+            if plain {
+                let how = if r.is_ok() { "done" } else { "stopped" };
+                eprintln!("[{:.0} s] {label}: {}/{} cases, P {}% seed {} {how}", started.elapsed().as_secs_f64(), bar.position(), tasks.len(), c.p_percent, c.seed);
+            }
         }
         r
     })?;
