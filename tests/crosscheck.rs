@@ -413,3 +413,42 @@ fn a_signalled_liggghts_run_writes_no_restart_file() {
     assert_eq!(restarts(Path::new(".")), 0, "a restart file in the caller's directory");
     assert!(!out.join("run.json").exists(), "an interrupted run left a run.json: {log}");
 }
+
+/// The README's peer flow, run as the README writes it (its lines read from README.md, with
+/// `yade|liggghts` taken one way then the other), from a fresh folder that holds only the
+/// driver folders: every step succeeds, `bimix measure` writes a timed summary, and nothing is
+/// left beside `ex` and `res`. (The LIGGGHTS flow failed: no scene.toml in its result folder,
+/// wall_seconds -1, log.liggghts in the caller's folder.)
+#[test]
+fn the_readme_peer_flows_work_from_any_folder_and_leave_nothing_behind() {
+    if !peers_or_explain("the_readme_peer_flows_work_from_any_folder_and_leave_nothing_behind") {
+        return;
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let readme = std::fs::read_to_string(root.join("README.md")).unwrap();
+    let line = |start: &str| -> String {
+        let l = readme.lines().find(|l| l.starts_with(start)).unwrap_or_else(|| panic!("README has no line starting {start:?}"));
+        l.split('#').next().unwrap().trim().to_string()
+    };
+    let export = line("bimix export --to yade|liggghts --dim");
+    let measure = line("bimix measure --from res");
+    let bin = Path::new(env!("CARGO_BIN_EXE_bimix")).parent().unwrap().to_path_buf();
+    let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap_or_default());
+    for (code, run) in [("yade", line("yade -n -x yade_scripts/prepare.py")), ("liggghts", line("liggghts -log none -in liggghts_inputs/prepare.in"))] {
+        let cwd = tempfile::tempdir().unwrap();
+        for d in ["yade_scripts", "liggghts_inputs"] {
+            std::os::unix::fs::symlink(root.join(d), cwd.path().join(d)).unwrap();
+        }
+        for cmd in [export.replace("yade|liggghts", code), run.clone(), measure.clone()] {
+            let o = Command::new("sh").arg("-c").arg(&cmd).current_dir(cwd.path()).env("PATH", &path).output().unwrap();
+            assert!(o.status.success(), "{code}: `{cmd}` failed:\n{}\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
+        }
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(cwd.path().join("res/summary.json")).unwrap()).unwrap();
+        let t = v["wall_seconds"].as_f64().unwrap();
+        assert!(t > 0.0 && t < 3600.0, "{code}: wall_seconds {t}");
+        assert!(v["porosity"].as_f64().unwrap() > 0.05 && v["porosity"].as_f64().unwrap() < 0.3, "{code}: {v}");
+        let mut left: Vec<String> = std::fs::read_dir(cwd.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+        left.sort();
+        assert_eq!(left, ["ex", "liggghts_inputs", "res", "yade_scripts"], "{code}: the flow left files in the caller's folder");
+    }
+}

@@ -170,7 +170,21 @@ pub fn measure_peer(dir: &Path) -> Result<crate::record::Summary> {
         let lt = run.large_type.unwrap_or(2.0) as i64;
         dump_to_particles(&dir.join("atoms.dump"), &dir.join("particles.csv"), s.dim, lt)?;
     }
+    // A run by hand (not through bimix's runner, which times the process) has no wall time:
+    // LIGGGHTS' own "Loop time" lines in the folder's log give the stepping time.
+    let mut run = run;
+    if run.wall_seconds < 0.0 {
+        if let Some(t) = std::fs::read_to_string(dir.join("log.liggghts")).ok().and_then(|log| loop_time_total(&log)) {
+            run.wall_seconds = t;
+        }
+    }
     crate::with_dim!(s.dim, D => measure_peer_in::<D>(dir, &run))
+}
+
+/// The sum of a LIGGGHTS log's "Loop time of T on N procs for M steps" lines, s (None without any).
+pub fn loop_time_total(log: &str) -> Option<f64> {
+    let times: Vec<f64> = log.lines().filter_map(|l| l.trim().strip_prefix("Loop time of ")?.split_whitespace().next()?.parse().ok()).collect();
+    (!times.is_empty()).then(|| times.iter().sum())
 }
 
 fn measure_peer_in<D: Dim>(dir: &Path, run: &PeerRun) -> Result<crate::record::Summary> {
@@ -214,4 +228,14 @@ pub fn dump_to_particles(dump: &Path, csv_path: &Path, dim: u32, large_type: i64
     }
     rows.sort_by_key(|r| r.id);
     crate::io::write_csv(csv_path, rows)
+}
+
+#[cfg(test)]
+mod loop_time_tests {
+    #[test]
+    fn the_loop_times_of_a_log_add_up() {
+        let log = "Setting up run ...\nLoop time of 0.5 on 1 procs for 100 steps with 449 atoms\nx\nLoop time of 0.25 on 1 procs for 100 steps with 449 atoms\n";
+        assert_eq!(super::loop_time_total(log), Some(0.75));
+        assert_eq!(super::loop_time_total("no run here\n"), None);
+    }
 }
