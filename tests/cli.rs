@@ -169,3 +169,22 @@ fn progress_reaches_a_log_where_stderr_is_not_a_terminal() {
     assert!(o.status.success(), "{err}");
     assert!(err.contains("sweep: 1/2 cases") && err.contains("sweep: 2/2 cases"), "{err}");
 }
+
+#[test]
+fn prepare_into_a_folder_of_an_earlier_case_clears_its_files_and_says_so() {
+    // It overwrote the case and left the old render.png (and any file the new run does not write).
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("case");
+    prepare_small(&out);
+    std::fs::write(out.join("render.png"), b"old picture").unwrap();
+    std::fs::create_dir_all(out.join("shear_case2")).unwrap();
+    std::fs::write(out.join("notes.txt"), b"the user's own").unwrap();
+    let o = bimix(&["prepare", "--dim", "2", "--alpha", "1", "--p", "50", "--box-mm", "15", "--threads", "1", "--out", out.to_str().unwrap()]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("held an earlier case") && err.contains("render.png") && err.contains("shear_case2/"), "{err}");
+    assert!(!out.join("render.png").exists() && !out.join("shear_case2").exists(), "stale outputs left");
+    assert!(out.join("notes.txt").exists(), "a file bimix did not write was removed");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(v["p_percent"].as_f64(), Some(50.0));
+}

@@ -154,6 +154,12 @@ pub(super) fn prepare_case(s: &Scene, threads: usize, out: &std::path::Path, tra
         let monitor: &dyn Monitor = if trace { &recorder } else { bar };
         Ok((prepare(s, threads, monitor)?, recorder.take()))
     })?;
+    // A folder that held an earlier case gets none of its files mixed with this one's (its old
+    // render or shear tests beside the new packing), and is told so.
+    let removed = crate::io::clear_case(out)?;
+    if !removed.is_empty() {
+        eprintln!("prepare: {} held an earlier case; removed its files first: {}", out.display(), removed.join(", "));
+    }
     if trace {
         // Before summary.json, whose presence marks a finished case.
         crate::io::write_trace(&out.join("trace.csv"), &rows)?;

@@ -73,6 +73,36 @@ pub fn particle_rows(a: &Assembly) -> Vec<ParticleRow> {
         .collect()
 }
 
+/// The files and folders a `prepare` (and its follow-ups: a trace, a render, the shear tests of
+/// the packing) leaves in a case folder.
+const CASE_FILES: [&str; 8] = ["summary.json", "particles.csv", "contacts.csv", "particles.vtk", "scene.toml", "trace.csv", "render.png", "render.svg"];
+const CASE_FOLDERS: [&str; 4] = ["shear_case1", "shear_case2", "shear_case3", "shear_case4"];
+
+/// Remove an earlier case's outputs from `dir` (bimix's own files only, summary.json first, so that
+/// the folder never looks finished with another case's summary); returns what it removed. A folder
+/// without a scene.toml or summary.json holds no case and is left alone.
+pub fn clear_case(dir: &Path) -> Result<Vec<String>> {
+    if !dir.join("summary.json").exists() && !dir.join("scene.toml").exists() {
+        return Ok(vec![]);
+    }
+    let mut removed = vec![];
+    for f in CASE_FILES {
+        let p = dir.join(f);
+        if p.is_file() {
+            std::fs::remove_file(&p).map_err(|e| BimixError::io(&p, e))?;
+            removed.push(f.to_string());
+        }
+    }
+    for d in CASE_FOLDERS {
+        let p = dir.join(d);
+        if p.is_dir() {
+            std::fs::remove_dir_all(&p).map_err(|e| BimixError::io(&p, e))?;
+            removed.push(format!("{d}/"));
+        }
+    }
+    Ok(removed)
+}
+
 /// Write every output of a prepared case into `dir`, each atomically; summary.json goes last, so
 /// its presence marks a complete case.
 pub fn write_prepared(dir: &Path, p: &Prepared) -> Result<()> {
