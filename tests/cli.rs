@@ -188,3 +188,21 @@ fn prepare_into_a_folder_of_an_earlier_case_clears_its_files_and_says_so() {
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
     assert_eq!(v["p_percent"].as_f64(), Some(50.0));
 }
+
+#[test]
+fn two_sweeps_on_one_folder_share_its_cases() {
+    // Both used to compute every case (the same bits, the last writer winning).
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("sweep");
+    let args = ["sweep", "--dim", "2", "--alpha", "2", "--p", "0,50", "--box-mm", "40", "--seeds", "1", "--jobs", "1", "--out", out.to_str().unwrap()];
+    let spawn = || Command::new(env!("CARGO_BIN_EXE_bimix")).args(args).stderr(std::process::Stdio::piped()).stdout(std::process::Stdio::piped()).spawn().unwrap();
+    let a = spawn();
+    std::thread::sleep(std::time::Duration::from_millis(300));
+    let b = spawn();
+    let (a, b) = (a.wait_with_output().unwrap(), b.wait_with_output().unwrap());
+    let err = format!("{}\n{}", String::from_utf8_lossy(&a.stderr), String::from_utf8_lossy(&b.stderr));
+    assert!(a.status.success() && b.status.success(), "{err}");
+    assert!(err.contains("being computed by process"), "the second sweep did not wait for the first's case: {err}");
+    assert!(std::fs::read_dir(out.join("cases")).unwrap().all(|c| !c.unwrap().path().join(".bimix.lock").exists()), "a lock left behind");
+    assert_eq!(a.stdout, b.stdout, "the two sweeps report the same curves");
+}

@@ -8,6 +8,7 @@
 //!   over seeds per P; `zl_vs_p`, `porosity_vs_p`, `zl_vs_porosity` as PNG and SVG.
 
 pub mod curves;
+pub mod lock;
 
 use crate::error::{BimixError, Result};
 use crate::io::{read_summary, write_atomic, write_prepared};
@@ -151,6 +152,21 @@ impl SweepSpec {
 
     /// `run_case` with a monitor (progress, and cancellation from the Python module).
     pub fn run_case_with(&self, out: &Path, c: &Case, threads: usize, monitor: &dyn Monitor) -> Result<Summary> {
+        if let Some(s) = self.finished(out, c)? {
+            return Ok(s);
+        }
+        // One process per case: another sweep on the same folder waits for this one (lock.rs).
+        let _lock = loop {
+            match lock::take(&self.case_dir(out, c))? {
+                lock::Taken::Mine(l) => break l,
+                lock::Taken::WaitedFor { .. } => {
+                    if let Some(s) = self.finished(out, c)? {
+                        return Ok(s);
+                    }
+                }
+            }
+        };
+        // Finished by another process between the first look and the lock.
         if let Some(s) = self.finished(out, c)? {
             return Ok(s);
         }
