@@ -64,7 +64,7 @@ fn what_decides(s: f64, n: usize) -> String {
     let limit = 1.6448536269514722 * s;
     if limit >= MARGIN_POINTS {
         return format!(
-            "no number of seeds decides it: one run's own spread (s = {s:.1} points, 1.645 s = {limit:.1}) exceeds the margin; a larger box              (a smaller spread per run) would"
+            "no number of seeds decides it: one run's own spread (s = {s:.1} points, 1.645 s = {limit:.1}) exceeds the margin; a larger box (a smaller spread per run) would"
         );
     }
     let needed = (n.max(2)..=10_000).find(|&m| one_run_half_width(s, m) <= MARGIN_POINTS).unwrap_or(10_000);
