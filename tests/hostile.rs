@@ -188,22 +188,25 @@ fn prepared_folders_that_cannot_be_are_refused_by_file_row_and_field() {
 
 /// Ctrl-C on the command line: stops at the next check, says in which stage, exit 130, no case folder.
 #[cfg(unix)]
+/// Run bimix with `args`, send it SIGINT after 1.5 s, and return its stderr once it has exited
+/// with status 130 (asserted).
+fn interrupted(args: &[&str]) -> String {
+    let child = Command::new(env!("CARGO_BIN_EXE_bimix")).args(args).stderr(std::process::Stdio::piped()).spawn().unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(1500));
+    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).into_owned();
+    assert_eq!(o.status.code(), Some(130), "{args:?}: {err}");
+    err
+}
+
 #[test]
 fn ctrl_c_stops_the_cli_cleanly() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("case");
-    let child = Command::new(env!("CARGO_BIN_EXE_bimix"))
-        // A 60 mm box (2,800 disks, ~10 s on one thread here): the signal lands mid-run on a faster machine too.
-        .args(["prepare", "--dim", "2", "--alpha", "2", "--p", "50", "--box-mm", "60", "--threads", "1", "--out"])
-        .arg(&out)
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
-    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
-    let o = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(130), "{err}");
+    // A 60 mm box (2,800 disks, ~10 s on one thread here): the signal lands mid-run on a faster machine too.
+    let out_s = out.to_str().unwrap();
+    let err = interrupted(&["prepare", "--dim", "2", "--alpha", "2", "--p", "50", "--box-mm", "60", "--threads", "1", "--out", out_s]);
     // Which stage it lands in depends on the machine's speed; that it names the stage does not.
     let staged = ["deposit", "compress"].iter().any(|stage| err.contains(&format!("interrupted during {stage} at step")));
     assert!(staged && err.contains("Ctrl-C"), "{err}");
@@ -241,16 +244,6 @@ fn ctrl_c_in_a_sweep_reports_the_whole_queue() {
     // It said "interrupted during sweep case 0 at step 0" though other cases had finished or
     // were running.
     let dir = tempfile::tempdir().unwrap();
-    let child = Command::new(env!("CARGO_BIN_EXE_bimix"))
-        .args(["sweep", "--dim", "2", "--alpha", "2", "--p", "0,50,100", "--box-mm", "40", "--seeds", "2", "--jobs", "2", "--out"])
-        .arg(dir.path())
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    std::thread::sleep(std::time::Duration::from_millis(1500));
-    Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
-    let o = child.wait_with_output().unwrap();
-    let err = String::from_utf8_lossy(&o.stderr);
-    assert_eq!(o.status.code(), Some(130), "{err}");
+    let err = interrupted(&["sweep", "--dim", "2", "--alpha", "2", "--p", "0,50,100", "--box-mm", "40", "--seeds", "2", "--jobs", "2", "--out", dir.path().to_str().unwrap()]);
     assert!(err.contains("of 6 cases finished and kept") && err.contains("stopped while running") && err.contains("not started"), "{err}");
 }

@@ -123,7 +123,7 @@ fn rayon_handoff() -> Result<(f64, f64)> {
         }
         (seen.saturating_sub(t0)) as f64 / 1e3
     };
-    Ok(pool.install(|| {
+    Ok(pool.install(|| crate::engine::awake::on_own_pool(|| {
         let parked = (0..HANDOFFS / 4)
             .map(|_| {
                 std::thread::sleep(Duration::from_millis(2));
@@ -134,7 +134,7 @@ fn rayon_handoff() -> Result<(f64, f64)> {
         let spinning = (0..HANDOFFS).map(|_| once(Some(&awake))).collect();
         drop(awake);
         (median(parked), median(spinning))
-    }))
+    })))
 }
 
 /// A token bounced between two threads through a mutex and condition variable.

@@ -85,7 +85,7 @@ where
 {
     let pool = crate::protocol::thread_pool(threads, "--threads")?;
     let mut s = sim.clone();
-    pool.install(|| -> Result<_> {
+    pool.install(|| crate::engine::awake::on_own_pool(|| -> Result<_> {
         s.run(10)?; // warm caches and lists
         let start = s.particles.pos.clone();
         let rebuilds_before = s.neighbours.rebuilds;
@@ -117,5 +117,5 @@ where
             },
             flat,
         ))
-    })
+    }))
 }

@@ -16,7 +16,10 @@
 //! usual), so a stage that waits on I/O, a check that writes a file, or a process that waits on a
 //! peer code burns no core; the next step's [`KeepAwake::touch`] brings it back. Dropping the
 //! guard stops every spinner and waits for them to leave, so no spinner outlives its loop.
-//! On a one-thread pool (or outside any pool) the guard does nothing.
+//! On a one-thread pool (or outside any pool) the guard does nothing, and so it does on a pool
+//! that was not given to the loop alone ([`on_own_pool`]): in a sweep's pool the other workers run
+//! other cases, and a spinner picked up by one of them in a join would hold its own case back for
+//! as long as this loop forks.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
@@ -41,6 +44,25 @@ struct Shared {
     owner: usize,
 }
 
+thread_local! {
+    /// Set while this thread runs `on_own_pool`'s closure: the current pool is the loop's own.
+    static OWN_POOL: std::cell::Cell<bool> = const { std::cell::Cell::new(false) };
+}
+
+/// Run `f` (on a pool made for one case or one benchmark: `prepare`, `shear`, `bench`) with its
+/// stepping loops allowed to hold the pool's other workers awake.
+pub fn on_own_pool<R>(f: impl FnOnce() -> R) -> R {
+    let before = OWN_POOL.with(|o| o.replace(true));
+    struct Restore(bool);
+    impl Drop for Restore {
+        fn drop(&mut self) {
+            OWN_POOL.with(|o| o.set(self.0));
+        }
+    }
+    let _restore = Restore(before);
+    f()
+}
+
 /// The guard of one stepping loop (see the module's doc).
 pub struct KeepAwake {
     shared: Option<Arc<Shared>>,
@@ -49,6 +71,9 @@ pub struct KeepAwake {
 impl KeepAwake {
     /// Keep the current rayon pool's other workers polling until the guard drops.
     pub fn start() -> KeepAwake {
+        if !OWN_POOL.with(|o| o.get()) {
+            return KeepAwake { shared: None };
+        }
         let Some(owner) = rayon::current_thread_index() else { return KeepAwake { shared: None } };
         let wanted = rayon::current_num_threads().saturating_sub(1);
         if wanted == 0 {
@@ -152,7 +177,7 @@ mod tests {
             })
             .build()
             .unwrap();
-        pool.install(|| {
+        pool.install(|| on_own_pool(|| {
             let awake = KeepAwake::start();
             assert_eq!(awake.live(), 1, "one spinner for the pool's other worker");
             // Work forked while it spins runs, and the spinner is still there afterwards.
@@ -183,26 +208,31 @@ mod tests {
             // Touched again, it comes back.
             awake.touch();
             assert_eq!(awake.live(), 1);
-        });
+        }));
     }
 
     #[test]
     fn one_thread_or_no_pool_starts_no_spinner() {
         let one = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
-        one.install(|| assert_eq!(KeepAwake::start().live(), 0));
+        one.install(|| on_own_pool(|| assert_eq!(KeepAwake::start().live(), 0)));
         // Outside any pool (a plain thread): nothing to keep awake.
-        std::thread::spawn(|| assert_eq!(KeepAwake::start().live(), 0)).join().unwrap();
+        std::thread::spawn(|| on_own_pool(|| assert_eq!(KeepAwake::start().live(), 0))).join().unwrap();
+        // A pool shared with other work (a sweep's): no spinner either.
+        let shared = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        shared.install(|| assert_eq!(KeepAwake::start().live(), 0));
     }
 
     #[test]
     fn three_threads_get_two_spinners_and_drop_stops_them() {
         let pool = rayon::ThreadPoolBuilder::new().num_threads(3).build().unwrap();
         let left = pool.install(|| {
-            let awake = KeepAwake::start();
-            assert_eq!(awake.live(), 2);
-            let shared = Arc::clone(awake.shared.as_ref().unwrap());
-            drop(awake);
-            shared.live.load(Ordering::Acquire)
+            on_own_pool(|| {
+                let awake = KeepAwake::start();
+                assert_eq!(awake.live(), 2);
+                let shared = Arc::clone(awake.shared.as_ref().unwrap());
+                drop(awake);
+                shared.live.load(Ordering::Acquire)
+            })
         });
         assert_eq!(left, 0, "the guard's drop waits for every spinner to leave");
     }

@@ -16,7 +16,7 @@ use std::time::Instant;
 
 /// Run a case on `threads` worker threads (0 = rayon's default).
 pub fn prepare(scene: &Scene, threads: usize, monitor: &dyn Monitor) -> Result<Prepared> {
-    super::thread_pool(threads, "threads")?.install(|| prepare_on_current_pool(scene, monitor))
+    super::thread_pool(threads, "threads")?.install(|| crate::engine::awake::on_own_pool(|| prepare_on_current_pool(scene, monitor)))
 }
 
 /// Run a case on the rayon pool this is called from (no pool of its own): for sweeps, where a

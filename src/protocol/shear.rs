@@ -257,7 +257,7 @@ pub fn run_shear<D: Dim>(sim: &mut Simulation<D>, setup: &ShearSetup, monitor: &
 /// Shear the assembly of a `prepare` folder with Table 2's `case` (`displacement` in m replaces
 /// the scene's `shear.displacement_fraction` x B) on `threads` threads (0 = all cores).
 pub fn shear_prepared(dir: &Path, case: u32, displacement: Option<f64>, threads: usize, monitor: &dyn Monitor) -> Result<ShearOutcome> {
-    super::thread_pool(threads, "threads")?.install(|| shear_prepared_on_current_pool(dir, case, displacement, monitor))
+    super::thread_pool(threads, "threads")?.install(|| crate::engine::awake::on_own_pool(|| shear_prepared_on_current_pool(dir, case, displacement, monitor)))
 }
 
 /// `shear_prepared` on the caller's rayon pool (for table runs, like `prepare_on_current_pool`).
