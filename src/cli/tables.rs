@@ -31,14 +31,14 @@ impl ReproduceArgs {
             None => crate::report::ReportPlan::for_scale(scale, seeds),
         };
         let r = crate::report::reproduce(&plan, &out, jobs)?;
-        let count = |word: &str| r.judgements.iter().filter(|j| j.verdict.starts_with(word)).count();
+        let t = crate::report::verdict::tally(&r.judgements);
         println!(
             "report: {} of {} paper thresholds reproduced (inside bimix's one-run interval, itself within +-{:.0} points), {} differ, {} inconclusive; {:.0} s -> {}",
-            count("reproduced"),
+            t.reproduced,
             r.judgements.len(),
             crate::report::verdict::MARGIN_POINTS,
-            count("differs"),
-            count("inconclusive"),
+            t.differs,
+            t.inconclusive,
             r.wall_seconds,
             out.join("REPORT.md").display()
         );

@@ -212,13 +212,7 @@ pub fn race(code: Peer, export: &Path, out: &Path, steps: u64, threads: usize) -
 
 /// The time of the last LAMMPS/LIGGGHTS run of `steps` steps: "Loop time of T on R procs for S steps".
 pub fn loop_time(log: &str, steps: u64) -> Option<f64> {
-    log.lines().rev().find_map(|l| {
-        let rest = l.trim().strip_prefix("Loop time of ")?;
-        let w: Vec<&str> = rest.split_whitespace().collect();
-        let t: f64 = w.first()?.parse().ok()?;
-        let s: u64 = w.get(w.iter().position(|x| *x == "for")? + 1)?.parse().ok()?;
-        (s == steps).then_some(t)
-    })
+    crate::protocol::load::loop_times(log).into_iter().rev().find(|t| t.1 == steps).map(|t| t.0)
 }
 
 #[cfg(test)]

@@ -181,10 +181,22 @@ pub fn measure_peer(dir: &Path) -> Result<crate::record::Summary> {
     crate::with_dim!(s.dim, D => measure_peer_in::<D>(dir, &run))
 }
 
-/// The sum of a LIGGGHTS log's "Loop time of T on N procs for M steps" lines, s (None without any).
+/// A LIGGGHTS log's "Loop time of T on N procs for M steps" lines, in order, as (T s, M).
+pub fn loop_times(log: &str) -> Vec<(f64, u64)> {
+    log.lines()
+        .filter_map(|l| {
+            let w: Vec<&str> = l.trim().strip_prefix("Loop time of ")?.split_whitespace().collect();
+            let t: f64 = w.first()?.parse().ok()?;
+            let steps: u64 = w.get(w.iter().position(|x| *x == "for")? + 1)?.parse().ok()?;
+            Some((t, steps))
+        })
+        .collect()
+}
+
+/// The sum of a LIGGGHTS log's loop times, s (None without any).
 pub fn loop_time_total(log: &str) -> Option<f64> {
-    let times: Vec<f64> = log.lines().filter_map(|l| l.trim().strip_prefix("Loop time of ")?.split_whitespace().next()?.parse().ok()).collect();
-    (!times.is_empty()).then(|| times.iter().sum())
+    let times = loop_times(log);
+    (!times.is_empty()).then(|| times.iter().map(|t| t.0).sum())
 }
 
 fn measure_peer_in<D: Dim>(dir: &Path, run: &PeerRun) -> Result<crate::record::Summary> {

@@ -19,8 +19,6 @@ fn body(md: &str) -> String {
     md.lines().skip_while(|l| !l.starts_with('#')).skip(1).collect::<Vec<_>>().join("\n")
 }
 
-/// The peers' thresholds where reference/crosscheck holds a recorded set at one of the report's
-/// alphas and boxes (read off their mean ZL curves as bimix's are).
 /// Fig. 7's question with bimix's own packings: the porosity n0 of the one-size packings (P = 0
 /// and 100 %) in each run's box, beside the n0 = 0.39 (literature spheres) that Eq. 4 rests on,
 /// and what Eq. 3, PLm = (1 - 1/alpha^2) / (1 + n0), gives with bimix's n0.
@@ -35,8 +33,7 @@ fn one_size_section(md: &mut String, runs6: &[AlphaRun], runs7: &[AlphaRun]) {
         Some((m, sd, v.len()))
     };
     let cell = |x: Option<(f64, f64, usize)>| x.map_or("-".to_string(), |(m, sd, n)| if n > 1 { format!("{m:.4} +- {sd:.4}") } else { format!("{m:.4}") });
-    let _ = writeln!(md, "## Fig. 7: the porosity of one-size packings, and Eq. 3 with bimix's n0
-");
+    let _ = writeln!(md, "## Fig. 7: the porosity of one-size packings, and Eq. 3 with bimix's n0\n");
     let _ = writeln!(
         md,
         "Eq. 4 is Eq. 3, PLm = (1 - 1/alpha^2) / (1 + n0), with n0 = {PAPER_N0}, the mean porosity of random one-size packings of \
@@ -70,6 +67,8 @@ fn one_size_section(md: &mut String, runs6: &[AlphaRun], runs7: &[AlphaRun]) {
     let _ = writeln!(md);
 }
 
+/// The peers' thresholds where reference/crosscheck holds a recorded set at one of the report's
+/// alphas and boxes (read off their mean ZL curves as bimix's are).
 fn peers_section(md: &mut String, runs: &[AlphaRun]) {
     let mut lines = vec![];
     for run in runs {
@@ -164,10 +163,7 @@ pub(super) fn markdown(
             if j.cause.is_empty() { "-" } else { &j.cause }
         );
     }
-    let reproduced = judgements.iter().filter(|j| j.verdict.starts_with("reproduced")).count();
-    let differs = judgements.iter().filter(|j| j.verdict.starts_with("differs")).count();
-    let consistent = judgements.iter().filter(|j| j.verdict.starts_with("consistent")).count();
-    let inconclusive = judgements.iter().filter(|j| j.verdict.starts_with("inconclusive")).count();
+    let super::verdict::Tally { reproduced, consistent, differs, inconclusive } = super::verdict::tally(judgements);
     let _ = writeln!(
         md,
         "\n{reproduced} reproduced, {consistent} consistent, {differs} differ, {inconclusive} inconclusive, {} without a verdict. A measured cause is given where one is known \

@@ -47,6 +47,21 @@ pub(super) fn alpha1_cause(j: &Judgement, runs: &[AlphaRun]) -> Option<String> {
     })
 }
 
+/// How many judgements carry each verdict.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Tally {
+    pub reproduced: usize,
+    pub consistent: usize,
+    pub differs: usize,
+    pub inconclusive: usize,
+}
+
+/// The verdicts of `judgements`, counted (the report's summary line and `reproduce`'s last line).
+pub fn tally(judgements: &[Judgement]) -> Tally {
+    let count = |word: &str| judgements.iter().filter(|j| j.verdict.starts_with(word)).count();
+    Tally { reproduced: count("reproduced"), consistent: count("consistent"), differs: count("differs"), inconclusive: count("inconclusive") }
+}
+
 /// The margin, in points of P, inside which one bimix run's 90 % prediction interval must lie for
 /// a paper value in it to be called `reproduced`: an interval wider than this contains almost any
 /// value and decides nothing.
