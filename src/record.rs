@@ -144,6 +144,25 @@ pub struct Prepared {
 }
 
 
+/// What one stage of the protocol cost ([`crate::protocol::Monitor::finished`]): its steps and
+/// wall time, the time its convergence checks took, and where the steps' time went when the
+/// simulation's clock was on ([`crate::engine::StepTimes`]).
+#[derive(Clone, Debug, Serialize, PartialEq)]
+pub struct StageCost {
+    pub stage: String,
+    pub particles: usize,
+    pub steps: u64,
+    pub wall_s: f64,
+    pub checks_s: f64,
+    pub times: Option<crate::engine::StepTimes>,
+}
+
+impl StageCost {
+    pub fn particle_steps_per_second(&self) -> f64 {
+        self.particles as f64 * self.steps as f64 / self.wall_s
+    }
+}
+
 /// One row of a stage's convergence history, taken at every check: the quantities the stage
 /// criteria look at, whether or not the stage uses them, so that one trace shows what each
 /// criterion costs (steps from the moment it would have been met to the stage's end).

@@ -46,3 +46,38 @@ fn small_3d_packing_is_dense_and_near_z_6() {
     assert!(m.porosity_bulk > m.porosity - 0.02, "walls loosen the sample");
     assert!(m.z_nr > 5.6 && m.z_nr < 6.6, "Z_nr {}", m.z_nr);
 }
+
+#[test]
+fn the_settle_schedule_runs_its_three_phases_and_ends_at_the_same_criteria_in_fewer_steps() {
+    use bimix::protocol::Trace;
+    use bimix::scene::GravityFactor;
+    // 2D alpha 5, P 50 %: the fall's factor is small (2.25), so the landed pile's compaction is
+    // most of the deposit (README, "Where the steps go").
+    let mut on = Scene::default_for(2, 5.0, 50.0);
+    on.box_.width = Quantity::new(50.0, "mm");
+    assert_eq!(on.deposit.settle_gravity_factor, GravityFactor::Auto, "the default");
+    let mut off = on.clone();
+    off.deposit.settle_gravity_factor = GravityFactor::Fixed(0.0);
+    let trace = Trace::new(&Silent);
+    let (a, b) = (prepare(&off, 2, &Silent).unwrap(), prepare(&on, 2, &trace).unwrap());
+    let mut stages: Vec<String> = trace.take().into_iter().map(|p| p.stage).collect();
+    stages.dedup();
+    // The auto factor: half the target load (1e5 Pa x 0.05 m per unit thickness) over the pile's weight.
+    let weight: f64 = b.assembly.radius.iter().map(|r| 2650.0 * std::f64::consts::PI * r * r * 9.81).sum();
+    let settle = 0.5 * 1e5 * 0.05 / weight;
+    assert!(settle > on.deposit_gravity() && settle < 64.0, "{settle} against the fall's {}", on.deposit_gravity());
+    assert_eq!(stages, ["deposit (fall)".to_string(), format!("deposit (settle at {settle:.1} g)"), "deposit (back at the fall's gravity)".into(), "compress".into()]);
+    assert_eq!(on.settle_gravity(weight / 9.81), Some(settle));
+    // Off when set so, and off where it would not exceed the fall's factor.
+    assert_eq!(off.settle_gravity(weight / 9.81), None);
+    on.deposit.settle_gravity_factor = GravityFactor::Fixed(1.5);
+    assert_eq!(on.settle_gravity(weight / 9.81), None);
+    // The same end criteria, in fewer deposit steps. One seed's porosity differs between the two by
+    // up to ~0.02 in this 50 mm box (the circle holds ~20 large disks); the equivalence over 32
+    // paired seeds is reference/methods/equivalence/settle_32seeds/ (mean -0.0002 [-0.0032, +0.0029]).
+    for m in [&a.summary, &b.summary] {
+        assert!((m.stress_top_pa - 1e5).abs() / 1e5 < 0.01 && m.unbalanced_ratio < 1e-3, "{} {}", m.stress_top_pa, m.unbalanced_ratio);
+        assert!(m.porosity > 0.03 && m.porosity < 0.2 && m.z_nr > 3.9 && m.z_nr < 4.6, "porosity {} Z_nr {}", m.porosity, m.z_nr);
+    }
+    assert!(b.summary.steps_deposit < a.summary.steps_deposit, "{} against {}", b.summary.steps_deposit, a.summary.steps_deposit);
+}

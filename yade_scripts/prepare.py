@@ -100,16 +100,41 @@ interval = int(spec['check_interval'])
 
 # The stage checks run inside the simulation loop (a PyRunner every `interval` steps) and pause
 # it when done: O.run(n, True) from Python polls with a sleep, which would cost ~40 ms per call.
-state = {'stage': 'deposit', 'start': 0, 'failed': None}
+# With a settle factor (bimix's deposit.settle_gravity_factor, resolved by the exporter; 0 = off)
+# the deposition has three phases as in bimix: 'fall' until the kinetic energy is below a tenth of
+# its peak, 'settle' at the settle factor to the deposit criteria, then 'deposit' (the same
+# criteria at the fall's factor).
+SETTLE = spec.get('deposit_settle_gravity_factor', 0.0)
+LANDED = spec.get('deposit_landed_energy_fraction', 0.1)
+state = {'stage': 'fall' if SETTLE > 0 else 'deposit', 'start': 0, 'failed': None, 'peak': 0.0}
+
+
+def deposit_settled(r):
+    return r < spec['deposit_unbalanced_tolerance'] and floating_fraction() <= spec['deposit_max_floating_fraction']
 
 
 def check():
     steps = O.iter - state['start']
     r = unbalanced_ratio()
-    if state['stage'] == 'deposit':
+    if state['stage'] == 'fall':
+        e = utils.kineticEnergy()
+        state['peak'] = max(state['peak'], e)
+        if e < LANDED * state['peak']:
+            log.write("fall ends at %d (kinetic energy %.3e J, peak %.3e J)\n" % (steps, e, state['peak'])); log.flush()
+            state['stage'] = 'settle'
+            newton.gravity = sc.gvec * SETTLE
+        elif steps >= spec['deposit_max_steps']:
+            state['failed'] = "deposit (fall) did not land within %d steps" % steps
+            O.pause()
+    elif state['stage'] == 'settle':
+        if deposit_settled(r):
+            log.write("settle ends at %d\n" % steps); log.flush()
+            state['stage'] = 'deposit'
+            newton.gravity = sc.gvec * spec.get('deposit_gravity_factor', 1.0)
+    elif state['stage'] == 'deposit':
         if steps % (100 * interval) == 0:
             log.write("deposit %d ratio %.3e\n" % (steps, r)); log.flush()
-        if r < spec['deposit_unbalanced_tolerance'] and floating_fraction() <= spec['deposit_max_floating_fraction']:
+        if deposit_settled(r):
             O.pause()
         elif steps >= spec['deposit_max_steps']:
             state['failed'] = "deposit did not converge within %d steps (ratio %.3e)" % (steps, r)

@@ -7,6 +7,7 @@
 //! and alpha.
 
 pub mod host;
+pub mod protocol;
 pub mod race;
 pub mod scaling;
 

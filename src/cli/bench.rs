@@ -48,7 +48,15 @@ pub(super) struct BenchArgs {
     /// With --scaling: redraw the charts from the recorded scaling.csv of each thread count, no timing.
     #[arg(long, requires = "scaling")]
     pub(super) replot: bool,
-    /// Working and output folder of the race and the scaling study.
+    /// The protocol's own workload: prepare the --dim/--alpha/--n scene (or --scene) with the
+    /// engine's clock on, on each of --threads; per stage: particle-steps/s against the settled
+    /// result's, and where the time went (DIR/protocol.md, protocol.json).
+    #[arg(long)]
+    pub(super) protocol: bool,
+    /// With --protocol: prepare this scene (a TOML file, as `bimix scene` writes) instead.
+    #[arg(long, requires = "protocol")]
+    pub(super) scene: Option<PathBuf>,
+    /// Working and output folder of the race, the scaling study and --protocol.
     #[arg(long, default_value = "out/bench")]
     pub(super) dir: PathBuf,
 }
@@ -73,7 +81,20 @@ impl BenchArgs {
 
     pub(super) fn run(self) -> Result<()> {
         self.check_counts()?;
-        let BenchArgs { dim, alpha, n, steps, out, uniform_grid, from, vs, threads, repeats, single, scaling, replot, dir: bench_dir } = self;
+        let BenchArgs { dim, alpha, n, steps, out, uniform_grid, from, vs, threads, repeats, single, scaling, replot, protocol, scene, dir: bench_dir } = self;
+        if protocol {
+            let s = match &scene {
+                Some(f) => crate::io::read_text(f).and_then(|t| crate::scene::Scene::from_toml(&t)).map_err(|e| super::case::with_flag("--scene", e))?,
+                None => crate::bench::bench_scene(dim, alpha, n)?,
+            };
+            let rows = with_progress(|bar| threads.iter().map(|&t| crate::bench::protocol::protocol_bench(&s, t, steps, bar)).collect::<Result<Vec<_>>>())?;
+            let md: String = rows.iter().map(|r| r.markdown() + "\n").collect();
+            print!("{md}");
+            crate::io::write_atomic(&bench_dir.join("protocol.md"), format!("# The protocol's workload, stage by stage (`bimix bench --protocol`)\n\n{md}").as_bytes())?;
+            crate::io::write_atomic(&bench_dir.join("protocol.json"), serde_json::to_string_pretty(&rows).unwrap().as_bytes())?;
+            println!("-> {}/protocol.md, protocol.json", bench_dir.display());
+            return Ok(());
+        }
         if scaling && replot {
             for &t in &threads {
                 let dir = bench_dir.join(format!("scaling_t{t}"));

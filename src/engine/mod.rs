@@ -29,10 +29,12 @@ pub mod pair_avx2;
 pub mod simulation;
 pub mod state;
 pub mod timestep;
+pub mod timing;
 pub mod walls;
 
 pub use awake::KeepAwake;
 pub use guard::Guard;
 pub use simulation::{ContactRecord, Simulation};
 pub use state::Particles;
+pub use timing::StepTimes;
 pub use walls::{Servo, Wall};

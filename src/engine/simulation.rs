@@ -17,6 +17,7 @@ use crate::engine::integrate::{advance, ordered_sum, MotionStats, Step};
 use crate::engine::neighbour::{NeighbourList, SECOND};
 use crate::engine::state::Particles;
 use crate::engine::timestep::critical_timestep;
+use crate::engine::timing::StepTimes;
 use crate::engine::walls::{Servo, ServoWatch, Wall};
 use crate::error::{BimixError, Result};
 use crate::model::{ContactLaw, ContactModel, ContactType, WALL_RADIUS};
@@ -41,6 +42,8 @@ pub struct Simulation<D: Dim> {
     /// Largest overlap / smaller radius seen at any step since it was last reset (walls
     /// included): how far from rigid a stage went, e.g. at the impacts of the deposition.
     pub overlap_high_water: f64,
+    /// Where the steps' time goes, accumulated when set (benchmarks); None: the clock is not read.
+    pub timing: Option<StepTimes>,
 }
 
 /// One contact, as measured (overlap > 0).
@@ -74,6 +77,7 @@ impl<D: Dim> Simulation<D> {
             unbalanced: vec![],
             last_motion: MotionStats::default(),
             overlap_high_water: 0.0,
+            timing: None,
         }
     }
 
@@ -116,14 +120,28 @@ impl<D: Dim> Simulation<D> {
     fn step_with<L: ContactLaw<D>>(&mut self, law: &L, measure: bool) -> Result<()> {
         debug_assert!(self.dt > 0.0, "set a timestep before stepping");
         // 1. neighbour update
+        let clock = self.timing.map(|_| std::time::Instant::now());
         if L::TANGENTIAL {
             self.neighbours.ensure_history();
         }
-        if self.neighbours.needs_rebuild(self.last_motion.max_disp, &self.walls) {
+        let rebuilt = self.neighbours.needs_rebuild(self.last_motion.max_disp, &self.walls);
+        if rebuilt {
             self.neighbours.rebuild(&self.particles.pos, &self.particles.radius, &self.walls, L::TANGENTIAL);
             self.last_motion.max_disp = 0.0;
         }
+        let clock = match (&mut self.timing, clock) {
+            (Some(t), Some(c)) => {
+                t.steps += 1;
+                t.rebuilds += rebuilt as u64;
+                Some(StepTimes::lap(&mut t.rebuild_s, c))
+            }
+            _ => None,
+        };
         let (peak, wpeak) = self.contact_forces(law);
+        let clock = match (&mut self.timing, clock) {
+            (Some(t), Some(c)) => Some(StepTimes::lap(&mut t.forces_s, c)),
+            _ => None,
+        };
         // 4. law of motion
         let s = Step {
             nl: &self.neighbours,
@@ -167,7 +185,11 @@ impl<D: Dim> Simulation<D> {
         self.last_motion = motion;
         self.overlap_high_water = self.overlap_high_water.max(peak.ratio).max(wpeak.ratio);
         // 6. guard
-        self.guard.check_step(self.step, peak, wpeak, motion)
+        let checked = self.guard.check_step(self.step, peak, wpeak, motion);
+        if let (Some(t), Some(c)) = (&mut self.timing, clock) {
+            StepTimes::lap(&mut t.motion_s, c);
+        }
+        checked
     }
 
     /// Engines 2 and 3: particle contacts, then wall contacts and the walls' totals, into the slots.

@@ -86,6 +86,10 @@ impl<D: Dim> Particles<D> {
     pub fn count(&self, k: Kind) -> usize {
         self.kind.iter().filter(|&&x| x == k).count()
     }
+    /// Total mass of the particles that move (inverse mass above zero).
+    pub fn mobile_mass(&self) -> f64 {
+        self.mass.iter().zip(&self.inv_mass).filter(|(_, &im)| im > 0.0).map(|(&m, _)| m).sum()
+    }
     pub fn kinetic_energy(&self) -> f64 {
         // Translational part only is what the guard and tests need; spins are added when present.
         let mut e = 0.0;

@@ -95,6 +95,8 @@ pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path, race: bool) -> 
         ("dt", spec.dt),
         ("gravity", spec.gravity),
         ("dep_gravity", spec.gravity * spec.deposit_gravity_factor),
+        ("settle_gravity", spec.gravity * spec.deposit_settle_gravity_factor),
+        ("landed", spec.deposit_landed_energy_fraction),
         ("damping", spec.local_damping),
         ("kn_pp", spec.pair_kn),
         ("ks_pp", spec.pair_ks),

@@ -73,6 +73,13 @@ pub struct ExportSpec {
     /// Gravity during deposition / `gravity` (scene deposit.gravity_factor; 1 in older exports).
     #[serde(default = "crate::scene::one")]
     pub deposit_gravity_factor: f64,
+    /// Gravity while the landed pile settles / `gravity` (scene deposit.settle_gravity_factor as
+    /// resolved for this cloud; 0 = off, as in older exports).
+    #[serde(default)]
+    pub deposit_settle_gravity_factor: f64,
+    /// The fall ends (the settling starts) when the kinetic energy is below this fraction of its peak.
+    #[serde(default)]
+    pub deposit_landed_energy_fraction: f64,
     pub compress_stress_tolerance: f64,
     pub compress_unbalanced_tolerance: f64,
     pub compress_max_steps: u64,
@@ -146,6 +153,8 @@ impl ExportSpec {
             deposit_max_floating_fraction: s.deposit.max_floating_fraction,
             deposit_max_steps: s.deposit.max_steps,
             deposit_gravity_factor: s.deposit_gravity(),
+            deposit_settle_gravity_factor: s.settle_gravity(sim.particles.mobile_mass()).unwrap_or(0.0),
+            deposit_landed_energy_fraction: crate::protocol::deposit::LANDED_ENERGY_FRACTION,
             compress_stress_tolerance: s.compress.stress_tolerance,
             compress_unbalanced_tolerance: s.compress.unbalanced_tolerance,
             compress_max_steps: s.compress.max_steps,

@@ -3,6 +3,14 @@
 //! ratio is below the scene's tolerance. The ratio alone is not enough: early in the fall the few
 //! particles that have landed carry impact forces much larger than the weights of those still
 //! falling, and the ratio can dip below the tolerance for a moment (seen in YADE with the same rule).
+//!
+//! With `deposit.settle_gravity_factor` the stage has three phases: the fall at the fall's factor
+//! until the cloud has landed, the settling of the landed pile at the settle factor until the
+//! criteria hold, and the same criteria again at the fall's factor (the state the compression
+//! starts from is then an equilibrium under the same gravity as without the schedule). The
+//! settling ends at the stage's own tolerance: a tighter one (0.01) moved ZL at alpha 9.5 P 70 %
+//! by -0.07 [-0.12, -0.02] over 32 seeds, and by -0.04 even at the fall's gravity
+//! (reference/methods/equivalence/settle/).
 
 use super::{run_until, Monitor};
 use crate::dim::Dim;
@@ -10,15 +18,57 @@ use crate::engine::Simulation;
 use crate::error::Result;
 use crate::scene::Scene;
 
+/// The cloud has landed once its kinetic energy has fallen below this fraction of its peak: the
+/// fall's impacts are over and what remains is the compaction of the loose pile.
+pub const LANDED_ENERGY_FRACTION: f64 = 0.1;
+
 pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor) -> Result<u64> {
+    let g = sim.gravity;
+    let fall = s.deposit_gravity();
+    sim.gravity = g * fall;
+    sim.overlap_high_water = 0.0;
+    let steps = match s.settle_gravity(sim.particles.mobile_mass()) {
+        Some(settle) => scheduled(sim, s, g, settle, monitor),
+        None => until_settled(sim, s, "deposit", monitor),
+    };
+    sim.gravity = g;
+    steps
+}
+
+/// Fall, settle at `settle` x `g`, then the criteria again at the fall's gravity (already set).
+fn scheduled<D: Dim>(sim: &mut Simulation<D>, s: &Scene, g: D::Vec, settle: f64, monitor: &dyn Monitor) -> Result<u64> {
+    let fall_gravity = sim.gravity;
+    let mut peak = 0.0f64;
+    let fall = run_until(
+        sim,
+        "deposit (fall)",
+        s.deposit.max_steps,
+        s.integration.check_interval,
+        monitor,
+        |sim| {
+            let e = sim.particles.kinetic_energy();
+            peak = peak.max(e);
+            (
+                e < LANDED_ENERGY_FRACTION * peak,
+                format!("kinetic energy {e:.2e} J, {:.0}% of its peak (landed below {:.0}%)", 100.0 * e / peak.max(f64::MIN_POSITIVE), 100.0 * LANDED_ENERGY_FRACTION),
+            )
+        },
+        "Raise deposit.max_steps",
+    )?;
+    sim.gravity = g * settle;
+    let settled = until_settled(sim, s, &format!("deposit (settle at {settle:.1} g)"), monitor)?;
+    sim.gravity = fall_gravity;
+    let back = until_settled(sim, s, "deposit (back at the fall's gravity)", monitor)?;
+    Ok(fall + settled + back)
+}
+
+/// Step until the deposit's criteria hold (unbalanced ratio and floating fraction).
+fn until_settled<D: Dim>(sim: &mut Simulation<D>, s: &Scene, name: &str, monitor: &dyn Monitor) -> Result<u64> {
     let tol = s.deposit.unbalanced_tolerance;
     let float_tol = s.deposit.max_floating_fraction;
-    let g = sim.gravity;
-    sim.gravity = g * s.deposit_gravity();
-    sim.overlap_high_water = 0.0;
-    let steps = run_until(
+    run_until(
         sim,
-        "deposit",
+        name,
         s.deposit.max_steps,
         s.integration.check_interval,
         monitor,
@@ -36,7 +86,5 @@ pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor
             )
         },
         "Raise deposit.max_steps or deposit.unbalanced_tolerance",
-    );
-    sim.gravity = g;
-    steps
+    )
 }

@@ -90,6 +90,8 @@ pub trait Monitor: Sync {
     }
     /// What a stage's criteria saw at one check (`bimix prepare --trace` records these).
     fn probe(&self, _probe: &Probe) {}
+    /// A stage has ended at its criteria: what it cost (`bimix bench --protocol` keeps these).
+    fn finished(&self, _cost: &StageCost) {}
     /// Polled at every convergence check: true stops the stage with `BimixError::Interrupted`.
     /// By default, whether the process was asked to stop ([`request_stop`], Ctrl-C on the CLI).
     fn cancelled(&self) -> bool {
@@ -111,7 +113,7 @@ pub fn stop_requested() -> bool {
 pub struct Silent;
 impl Monitor for Silent {}
 
-pub use crate::record::Probe;
+pub use crate::record::{Probe, StageCost};
 
 /// A monitor that keeps every probe (and passes everything on to `inner`).
 pub struct Trace<'a> {
@@ -141,6 +143,9 @@ impl Monitor for Trace<'_> {
     fn probe(&self, p: &Probe) {
         self.rows.lock().expect("trace lock").push(p.clone());
         self.inner.probe(p)
+    }
+    fn finished(&self, cost: &StageCost) {
+        self.inner.finished(cost)
     }
     fn cancelled(&self) -> bool {
         self.inner.cancelled()
@@ -175,6 +180,8 @@ pub fn run_until<D: Dim>(
         }
         e => e,
     };
+    let (t0, times0) = (std::time::Instant::now(), sim.timing);
+    let mut checks_s = 0.0;
     // The pool's threads stay awake from step to step (they park when a check takes long).
     let awake = crate::engine::KeepAwake::start();
     while sim.step - start < max_steps {
@@ -184,7 +191,9 @@ pub fn run_until<D: Dim>(
         }
         awake.touch();
         sim.step(true).map_err(|e| in_stage(e, sim))?;
+        let tc = std::time::Instant::now();
         let (ok, msg) = done(sim);
+        checks_s += tc.elapsed().as_secs_f64();
         monitor.tick(sim.step - start, &msg);
         if monitor.wants_probes() {
             monitor.probe(&Probe::of(sim, name, sim.step - start));
@@ -193,7 +202,10 @@ pub fn run_until<D: Dim>(
             return Err(BimixError::Interrupted { stage: name.into(), step: sim.step });
         }
         if ok {
-            return Ok(sim.step - start);
+            let times = sim.timing.zip(times0).map(|(now, then)| now.since(&then));
+            let (particles, steps, wall_s) = (sim.particles.len(), sim.step - start, t0.elapsed().as_secs_f64());
+            monitor.finished(&StageCost { stage: name.into(), particles, steps, wall_s, checks_s, times });
+            return Ok(steps);
         }
         last = msg;
     }

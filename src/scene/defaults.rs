@@ -70,6 +70,8 @@ impl Scene {
                 gravity_factor: GravityFactor::Auto,
                 impact_overlap: impact_overlap(),
                 max_gravity_factor: max_gravity_factor(),
+                settle_gravity_factor: GravityFactor::Auto,
+                settle_load_fraction: settle_load_fraction(),
             },
             compress: CompressSpec {
                 target_stress: Quantity::new(100.0, "kPa"),

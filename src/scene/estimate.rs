@@ -39,6 +39,24 @@ impl Scene {
         }
     }
 
+    /// The settle factor (`deposit.settle_gravity_factor`) for a pile of total mass `pile_mass`
+    /// (kg; per unit thickness in 2D), or None where the schedule is off: a fixed factor as given,
+    /// "auto" the largest at which the pile's weight is settle_load_fraction of the target load
+    /// (the bottom wall, frictionless side walls, carries all of it), at most max_gravity_factor.
+    /// Off where that does not exceed the fall's factor.
+    pub fn settle_gravity(&self, pile_mass: f64) -> Option<f64> {
+        let g = match self.deposit.settle_gravity_factor {
+            GravityFactor::Fixed(g) => g,
+            GravityFactor::Auto => {
+                // The top wall's area: B in 2D (per unit thickness), B^2 in 3D.
+                let load = self.compress.target_stress.value() * self.box_.width.value().powi(self.dim as i32 - 1);
+                let weight = pile_mass * self.integration.gravity.value();
+                (self.deposit.settle_load_fraction * load / weight).min(self.deposit.max_gravity_factor)
+            }
+        };
+        (g.is_finite() && g > self.deposit_gravity()).then_some(g)
+    }
+
     /// Before anything is built: the timestep the engine will take (its critical estimate for
     /// the smallest grain present, times integration.dt_fraction), the height of the generated
     /// cloud (its solid measure spread over the column at box.generation_fraction) and the steps

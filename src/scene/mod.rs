@@ -117,6 +117,29 @@ mod tests {
     }
 
     #[test]
+    fn the_settle_factor_reads_off_auto_or_a_number_and_refuses_what_is_neither() {
+        let mut s = Scene::default_for(2, 9.5, 10.0);
+        assert_eq!(s.deposit.settle_gravity_factor, GravityFactor::Auto, "auto by default");
+        s.deposit.settle_gravity_factor = GravityFactor::Fixed(0.0);
+        // A file written before the field existed: off.
+        let old: String = s.to_toml().lines().filter(|l| !l.starts_with("settle_")).map(|l| format!("{l}\n")).collect();
+        assert_eq!(Scene::from_toml(&old).unwrap().deposit.settle_gravity_factor, GravityFactor::Fixed(0.0));
+        let auto = s.to_toml().replace("settle_gravity_factor = 0.0", "settle_gravity_factor = \"auto\"");
+        let auto = Scene::from_toml(&auto).unwrap();
+        assert_eq!(auto.deposit.settle_gravity_factor, GravityFactor::Auto);
+        // Half of 100 kPa x 0.25 m over the weight of 40 kg (per unit thickness) at 9.81 m/s^2.
+        assert!((auto.settle_gravity(40.0).unwrap() - 0.5 * 1e5 * 0.25 / (40.0 * 9.81)).abs() < 1e-9);
+        // Capped at max_gravity_factor; off where not above the fall's factor (1 here).
+        assert_eq!(auto.settle_gravity(1e-3), Some(64.0));
+        assert_eq!(auto.settle_gravity(1e4), None);
+        for bad in ["0.5", "-1", "\"fast\""] {
+            let e = Scene::from_toml(&s.to_toml().replace("settle_gravity_factor = 0.0", &format!("settle_gravity_factor = {bad}"))).and_then(|s| s.validate().map(|_| s));
+            let e = e.unwrap_err().to_string();
+            assert!(e.contains("settle_gravity_factor"), "{bad}: {e}");
+        }
+    }
+
+    #[test]
     fn kn_flag_switches_3d_rule_to_particle_stiffness() {
         let mut s = Scene::default_for(3, 1.4, 50.0);
         s.override_with(&Overrides { kn: Some(2e4), ..Default::default() });

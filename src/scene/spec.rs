@@ -212,6 +212,22 @@ pub struct DepositSpec {
     /// "auto": never more than this.
     #[serde(default = "max_gravity_factor")]
     pub max_gravity_factor: f64,
+    /// Gravity while the landed pile settles, as a multiple of integration.gravity: 0 (off: the
+    /// fall's factor throughout), a number, or "auto". Once the cloud has landed (its kinetic
+    /// energy below a tenth of its peak) the loose pile compacts by short falls through the gaps
+    /// between its grains: at alpha 5 and 9.5, where the fall's factor is 1, most of a deposit's
+    /// steps. Those falls are short, so their impacts stay small at a larger factor; "auto" takes
+    /// the largest (at most max_gravity_factor) at which the pile's weight stays within
+    /// settle_load_fraction of the compression's target load, so that the compression, not the
+    /// settling, sets the packing's stress history. The settling ends at the stage's criteria, then
+    /// the stage returns to the fall's factor and ends at the same criteria there. Off where it
+    /// would not exceed the fall's factor.
+    /// (0 in scene files written before it existed.)
+    #[serde(default = "settle_off")]
+    pub settle_gravity_factor: GravityFactor,
+    /// "auto" settle factor: the pile's weight at most this fraction of target stress x top area.
+    #[serde(default = "settle_load_fraction")]
+    pub settle_load_fraction: f64,
 }
 
 /// Serde default of the fields that were absent (= 1) in files written before them.
@@ -223,6 +239,12 @@ pub(super) fn impact_overlap() -> f64 {
 }
 pub(super) fn max_gravity_factor() -> f64 {
     64.0
+}
+pub(super) fn settle_off() -> GravityFactor {
+    GravityFactor::Fixed(0.0)
+}
+pub(super) fn settle_load_fraction() -> f64 {
+    0.5
 }
 
 /// `deposit.gravity_factor`: a fixed multiple, or chosen from the scene's stiffness and masses.

@@ -137,6 +137,12 @@ impl Scene {
         }
         frac("deposit.impact_overlap", self.deposit.impact_overlap, 1e-6, 1.0)?;
         frac("deposit.max_gravity_factor", self.deposit.max_gravity_factor, 1.0, 1e4)?;
+        if let GravityFactor::Fixed(g) = self.deposit.settle_gravity_factor {
+            if !(g == 0.0 || (g.is_finite() && (1.0..=1e4).contains(&g))) {
+                return Err(bad("deposit.settle_gravity_factor", number(g), "must be 0 (off), \"auto\" or lie in [1, 10000]"));
+            }
+        }
+        frac("deposit.settle_load_fraction", self.deposit.settle_load_fraction, 1e-3, 10.0)?;
         pos("compress.target_stress", self.compress.target_stress.value())?;
         // The servo multiplies the stress error by about (1 - gain) per step: 2 or more diverges.
         if !(self.compress.servo_gain > 0.0 && self.compress.servo_gain < 2.0) {

@@ -26,6 +26,7 @@ pub fn legacy(s: &mut Scene) {
     s.integration.dt_fraction = 0.3;
     s.box_.generation_fraction = if three { 0.25 } else { 0.40 };
     s.deposit.gravity_factor = crate::scene::GravityFactor::Fixed(1.0);
+    s.deposit.settle_gravity_factor = crate::scene::GravityFactor::Fixed(0.0);
     s.deposit.unbalanced_tolerance = 5e-2;
     s.deposit.max_floating_fraction = 0.0;
     s.deposit.max_steps = 2_000_000;
