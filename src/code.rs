@@ -7,9 +7,10 @@ use serde::{Deserialize, Serialize};
 
 /// A code whose results bimix reads. Declared in alphabetical order so that sorted lists (the
 /// cross-check's tables, the race's rows) come out as they did when codes were strings.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "lowercase")]
 pub enum Code {
+    #[default]
     Bimix,
     Liggghts,
     Yade,

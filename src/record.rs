@@ -10,7 +10,7 @@ use crate::scene::Scene;
 use serde::{Deserialize, Serialize};
 
 /// What `bimix prepare` reports in summary.json (SI units unless a name says otherwise).
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Summary {
     pub code: crate::code::Code,
     pub dim: u32,
@@ -166,7 +166,7 @@ impl StageCost {
 /// One row of a stage's convergence history, taken at every check: the quantities the stage
 /// criteria look at, whether or not the stage uses them, so that one trace shows what each
 /// criterion costs (steps from the moment it would have been met to the stage's end).
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
 pub struct Probe {
     pub stage: String,
     /// Steps since the stage began.

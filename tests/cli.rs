@@ -163,7 +163,7 @@ fn progress_reaches_a_log_where_stderr_is_not_a_terminal() {
     let o = bimix(&["prepare", "--dim", "2", "--alpha", "1", "--p", "30", "--box-mm", "15", "--threads", "1", "--out", dir.path().join("case").to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    assert!(err.contains("deposit: started") && err.contains("compress: started"), "{err}");
+    assert!(err.contains("deposit (fall): started") && err.contains("deposit (settle at") && err.contains("compress: started"), "{err}");
     let o = bimix(&["sweep", "--dim", "2", "--alpha", "1", "--p", "0,100", "--box-mm", "12", "--seeds", "1", "--jobs", "2", "--out", dir.path().join("sweep").to_str().unwrap()]);
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");

@@ -70,7 +70,7 @@ fn offline(name: &str, spec: SweepSpec) {
 
 #[test]
 fn recorded_peers_agree_with_bimix_2d() {
-    let s = bimix::crosscheck::scene(2, 2.0, Some(24.0), None, 1).unwrap();
+    let s = recorded_protocol("2d_alpha2_b24", bimix::crosscheck::scene(2, 2.0, Some(24.0), None, 1).unwrap());
     offline("2d_alpha2_b24", SweepSpec::new(s, vec![0.0, 50.0, 100.0], 4).unwrap());
 }
 
@@ -103,7 +103,7 @@ fn recorded_peers_agree_with_bimix_2d_alpha5() {
 
 #[test]
 fn recorded_peers_agree_with_bimix_3d() {
-    let s = bimix::crosscheck::scene(3, 1.0, Some(6.0), None, 1).unwrap();
+    let s = recorded_protocol("3d_alpha1_b6", bimix::crosscheck::scene(3, 1.0, Some(6.0), None, 1).unwrap());
     offline("3d_alpha1_b6", SweepSpec::new(s, vec![0.0, 50.0, 100.0], 4).unwrap());
 }
 
@@ -356,10 +356,15 @@ fn race_runs_the_same_scene_in_all_three_codes() {
             (Code::Bimix, None) => panic!("a bimix cell without its memory sweep: {r:?}"),
             (_, h) => assert_eq!(h, None, "{r:?}"),
         }
-        // ... and the hand-off costs of that round (parked slower than awake: a spinning thread
-        // is handed a job in about a microsecond, a parked one needs the OS to wake it).
+        // ... and the hand-off costs of that round, measured (times, not ordered here: on an idle
+        // host parked is the slower, 79-1,896 us against 0.2-1.2 us, but beside a test run the
+        // spinning thread can wait for a core longer than a parked one takes to wake: 3,986 us
+        // awake against 1,919 parked was seen; the ordering is the bench's to record, not a test's).
         match (r.code, r.handoff) {
-            (Code::Bimix, Some(h)) => assert!(h.rayon_awake_us > 0.0 && h.rayon_parked_us > h.rayon_awake_us, "{r:?}"),
+            (Code::Bimix, Some(h)) => {
+                let times = [h.rayon_awake_us, h.rayon_parked_us, h.condvar_round_trip_us, h.spin_round_trip_us];
+                assert!(times.iter().all(|t| t.is_finite() && *t > 0.0), "{r:?}")
+            }
             (Code::Bimix, None) => panic!("a bimix cell without its hand-off costs: {r:?}"),
             (_, h) => assert_eq!(h, None, "{r:?}"),
         }

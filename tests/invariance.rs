@@ -96,10 +96,16 @@ fn same_bits_as_recorded(name: &str, now: &[f64]) {
 /// before the hot loops got AVX2 clones chosen at run time): the clones must not change a bit
 /// (Rust never fuses a multiply and an add on its own), and neither may the next speed lever
 /// unless it says so.
+/// The recordings predate the settling schedule (deposit.settle_gravity_factor, 2026-12-19): they
+/// run without it, as they were made (they gate the engine's arithmetic, not the protocol).
 #[test]
 fn the_same_bits_as_the_recorded_build() {
-    same_bits_as_recorded("bits_2d_alpha1_b30.hex", &trajectory(&small_scene()));
+    let off = bimix::scene::GravityFactor::Fixed(0.0);
+    let mut s = small_scene();
+    s.deposit.settle_gravity_factor = off;
+    same_bits_as_recorded("bits_2d_alpha1_b30.hex", &trajectory(&s));
     let mut s = Scene::default_for(3, 1.4, 50.0);
     s.box_.width = Quantity::new(10.0, "mm");
+    s.deposit.settle_gravity_factor = off;
     same_bits_as_recorded("bits_3d_alpha1.4_b10.hex", &trajectory(&s));
 }

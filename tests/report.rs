@@ -44,7 +44,7 @@ fn images(md: &str) -> Vec<String> {
 fn tiny_report_holds_every_table_and_figure_with_the_papers_values() {
     let dir = tiny();
     let md = std::fs::read_to_string(dir.join("REPORT.md")).unwrap();
-    for section in ["## Verdicts", "## Table 1", "## Table 3", "## Fig. 2", "## Figs. 6, 8, 9", "## Table 6", "## Fig. 10", "## Fig. 11", "## Fig. 13", "## Fig. 14 and Table 7", "## Tables 4 and 5"] {
+    for section in ["## Verdicts", "## The same numbers under two other readings", "## Table 1", "## Table 3", "## Fig. 2", "## Figs. 6, 8, 9", "## Table 6", "## Fig. 10", "## Fig. 11", "## Fig. 13", "## Fig. 14 and Table 7", "## Tables 4 and 5"] {
         assert!(md.contains(section), "REPORT.md lacks {section}");
     }
     // The paper's numbers stand beside bimix's: Table 6 (alpha 1: PLm 41, PSm 21), Table 7
@@ -60,6 +60,13 @@ fn tiny_report_holds_every_table_and_figure_with_the_papers_values() {
     assert_eq!(rows.len(), 2 * 3 + 2 * 4 + 2, "{csv}");
     assert!(rows.iter().filter(|r| !r.starts_with("5,")).all(|r| !r.contains("reproduced")), "{csv}");
     assert_eq!(rows.iter().filter(|r| r.starts_with("5,P") && r.contains(" deg),2.0,")).count(), 2, "{csv}");
+    // The two other readings stand beside every number of Tables 6-7: the gap fitted in each
+    // dimension on alpha 1's Z (its own number marked as fitted, not judged), the circle without
+    // a parameter.
+    let header = csv.lines().next().unwrap();
+    assert!(header.contains("gap_percent,gap_verdict,circle_percent,circle_verdict"), "{header}");
+    assert!(md.contains("2D: g = ") && md.contains("3D: g = "), "the fitted gaps are stated");
+    assert!(md.contains("| 6 | PLm: P at ZL = 2 | 1 | 41.0 |") && md.contains("| fitted |"), "the calibration's number is marked");
     // Sheared at P = 0 and 100 only, a range can contain the paper's but never be it.
     assert!(rows.iter().filter(|r| r.starts_with("5,")).all(|r| r.contains("consistent") || r.contains("differs") || r.contains("no onset")), "{csv}");
     // Every image the page shows exists, is a PNG, and is big enough to be a drawn chart.

@@ -98,11 +98,17 @@ fn friction_cases_share_the_assembly_and_order_the_peaks() {
     let c4 = shear_prepared(dir.path(), 4, None, 1, &Silent).unwrap();
     // Same assembly: the first row (before any motion) is identical; only friction differs.
     assert_eq!(c2.rows[0], c4.rows[0]);
+    // Case 4 (f = 0.5) peaks inside the default 6 % of B. Case 2 (f = 1) does on 7 of seeds 1-8
+    // (0.56-1.03 mm) but not on this one: seed 1, prepared with the settling schedule, is still
+    // hardening at 1.44 mm = 6 % of B (40.4 deg there); the report flags such a case.
+    assert!(!c4.summary.peak_at_end, "case 4 reaches its peak within the default displacement");
     assert!(c2.summary.phi_max_deg > c4.summary.phi_max_deg + 2.0, "{} vs {}", c2.summary.phi_max_deg, c4.summary.phi_max_deg);
     for o in [&c2, &c4] {
         let m = &o.summary;
         assert!(m.quasi_static && m.inertial_number < 1e-4, "I = {}", m.inertial_number);
-        assert!(!m.peak_at_end, "the default displacement reaches the peak");
+        // The flag tells the truth: set exactly when the largest ratio is the last row's.
+        let last = o.rows.last().unwrap();
+        assert_eq!(m.peak_at_end, m.displacement_at_peak_m == last.displacement_m, "{m:?}");
         // The shear force read on the lower half equals the upper half's reaction at the peak.
         let r = o.rows.iter().find(|r| r.displacement_m == m.displacement_at_peak_m).unwrap();
         assert!((r.tau_pa - r.tau_upper_pa).abs() < 0.03 * r.tau_pa, "lower {} upper {}", r.tau_pa, r.tau_upper_pa);

@@ -166,6 +166,53 @@ fn row(quantity: &str, alpha: f64, paper: Option<f64>, ours: Option<f64>, seeds:
     }
 }
 
+/// One alpha's numbers of Table 6 or 7 from its finished cases, read as the paper reads them.
+pub struct AlphaRows {
+    pub rows: Vec<TableRow>,
+    /// The mean curve's thresholds (the fits of Eqs. 5-6 take these).
+    pub pl: Option<f64>,
+    pub ps: Option<f64>,
+    pub mean: Vec<CurvePoint>,
+}
+
+/// Table 6's (2D) or 7's (3D) rows for one alpha from its cases' summaries: the mean curve's
+/// crossings of the ZL levels and its porosity minimum, with the per-seed spread. Any reading of
+/// ZL (a recount, `analysis::calibration`) goes through the same rows.
+pub fn alpha_rows(table: u32, alpha: f64, summaries: &[Summary]) -> Result<AlphaRows> {
+    let dim = if table == 6 { 2 } else { 3 };
+    let (lv_l, lv_s) = zl_levels(dim);
+    let mean = mean_curve(summaries);
+    let p: Vec<f64> = mean.iter().map(|c| c.p_percent).collect();
+    let zl: Vec<f64> = mean.iter().map(|c| c.zl).collect();
+    let por: Vec<f64> = mean.iter().map(|c| c.porosity).collect();
+    let pl = crossing(&p, &zl, lv_l);
+    let ps = crossing(&p, &zl, lv_s);
+    let pl_seeds = per_seed(summaries, |p, y| crossing(p, y, lv_l), |r| r.zl);
+    let ps_seeds = per_seed(summaries, |p, y| crossing(p, y, lv_s), |r| r.zl);
+    let pmin_seeds = per_seed(summaries, |p, y| argmin(p, y).map(|x| x.1), |r| r.porosity);
+    let pmin = argmin(&p, &por).map(|x| x.1);
+    let mut rows = vec![];
+    if table == 6 {
+        let t = paper::table6()?;
+        rows.push(row("PLm: P at ZL = 2", alpha, paper::lookup(&t.alpha, &t.plm_zl2, alpha), pl, &pl_seeds));
+        rows.push(row(
+            "PLm: P at min porosity (paper: Eq. 4)",
+            alpha,
+            paper::lookup(&t.alpha, &t.plm_eq4, alpha),
+            if alpha > 1.0 { pmin } else { None },
+            if alpha > 1.0 { &pmin_seeds } else { &[] },
+        ));
+        rows.push(row("PSm: P at ZL = 1", alpha, paper::lookup(&t.alpha, &t.psm_zl1, alpha), ps, &ps_seeds));
+    } else {
+        let t = paper::table7()?;
+        rows.push(row("PL: P at ZL = 3", alpha, paper::lookup(&t.alpha, &t.p_zl3, alpha), pl, &pl_seeds));
+        rows.push(row("PL: Eq. 5", alpha, Some(100.0 * paper::eq5_pl(alpha)), pl, &pl_seeds));
+        rows.push(row("PS: P at ZL = 1.5", alpha, paper::lookup(&t.alpha, &t.p_zl15, alpha), ps, &ps_seeds));
+        rows.push(row("PS: Eq. 6", alpha, Some(100.0 * paper::eq6_ps(alpha)), ps, &ps_seeds));
+    }
+    Ok(AlphaRows { rows, pl, ps, mean })
+}
+
 /// Run (or reuse) the sweeps of Table 6 or 7 and write `table{N}.md`, `table{N}.csv` and charts.
 pub fn run_table(table: u32, plan: &TablePlan, out: &Path, jobs: usize) -> Result<TableResult> {
     if table != 6 && table != 7 {
@@ -184,41 +231,15 @@ pub fn run_table(table: u32, plan: &TablePlan, out: &Path, jobs: usize) -> Resul
     // once instead of each sweep's last case holding a core alone.
     let (_, _, all) = plan.prepare_all(table, out, jobs, &format!("Table {table}"))?;
     for (&alpha, summaries) in list.iter().zip(all) {
-        let mean = mean_curve(&summaries);
-        let p: Vec<f64> = mean.iter().map(|c| c.p_percent).collect();
-        let zl: Vec<f64> = mean.iter().map(|c| c.zl).collect();
-        let por: Vec<f64> = mean.iter().map(|c| c.porosity).collect();
-        let pl = crossing(&p, &zl, lv_l);
-        let ps = crossing(&p, &zl, lv_s);
-        let pl_seeds = per_seed(&summaries, |p, y| crossing(p, y, lv_l), |r| r.zl);
-        let ps_seeds = per_seed(&summaries, |p, y| crossing(p, y, lv_s), |r| r.zl);
-        let pmin_seeds = per_seed(&summaries, |p, y| argmin(p, y).map(|x| x.1), |r| r.porosity);
-        let pmin = argmin(&p, &por).map(|x| x.1);
-        if let Some(v) = pl {
+        let a = alpha_rows(table, alpha, &summaries)?;
+        if let Some(v) = a.pl {
             ours_pl.push((alpha, v));
         }
-        if let Some(v) = ps {
+        if let Some(v) = a.ps {
             ours_ps.push((alpha, v));
         }
-        if table == 6 {
-            let t = paper::table6()?;
-            rows.push(row("PLm: P at ZL = 2", alpha, paper::lookup(&t.alpha, &t.plm_zl2, alpha), pl, &pl_seeds));
-            rows.push(row(
-                "PLm: P at min porosity (paper: Eq. 4)",
-                alpha,
-                paper::lookup(&t.alpha, &t.plm_eq4, alpha),
-                if alpha > 1.0 { pmin } else { None },
-                if alpha > 1.0 { &pmin_seeds } else { &[] },
-            ));
-            rows.push(row("PSm: P at ZL = 1", alpha, paper::lookup(&t.alpha, &t.psm_zl1, alpha), ps, &ps_seeds));
-        } else {
-            let t = paper::table7()?;
-            rows.push(row("PL: P at ZL = 3", alpha, paper::lookup(&t.alpha, &t.p_zl3, alpha), pl, &pl_seeds));
-            rows.push(row("PL: Eq. 5", alpha, Some(100.0 * paper::eq5_pl(alpha)), pl, &pl_seeds));
-            rows.push(row("PS: P at ZL = 1.5", alpha, paper::lookup(&t.alpha, &t.p_zl15, alpha), ps, &ps_seeds));
-            rows.push(row("PS: Eq. 6", alpha, Some(100.0 * paper::eq6_ps(alpha)), ps, &ps_seeds));
-        }
-        curves.push((alpha, mean));
+        rows.extend(a.rows);
+        curves.push((alpha, a.mean));
     }
     charts(out, dim, &curves)?;
     let wall_seconds = t0.elapsed().as_secs_f64();

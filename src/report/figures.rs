@@ -19,6 +19,8 @@ pub struct AlphaRun {
     pub alpha: f64,
     pub box_mm: f64,
     pub summaries: Vec<Summary>,
+    /// Each summary's case folder.
+    pub dirs: Vec<std::path::PathBuf>,
     /// (P, case folder) of seed 1.
     pub seed1: Vec<(f64, std::path::PathBuf)>,
 }

@@ -8,6 +8,7 @@
 pub mod figures;
 pub mod html;
 mod page;
+pub mod readings;
 pub mod render;
 pub mod verdict;
 
@@ -127,17 +128,17 @@ fn alpha_run(plan: &TablePlan, table: u32, out: &Path, alpha: f64) -> Result<Alp
     let dim = if table == 6 { 2 } else { 3 };
     let spec = plan.sweep_spec(table, alpha)?;
     let dir = TablePlan::sweep_dir(out, dim, alpha);
-    let mut summaries = vec![];
-    let mut seed1 = vec![];
+    let (mut summaries, mut dirs, mut seed1) = (vec![], vec![], vec![]);
     for c in spec.cases() {
         if let Some(s) = spec.finished(&dir, &c)? {
             summaries.push(s);
+            dirs.push(spec.case_dir(&dir, &c));
             if c.seed == 1 {
                 seed1.push((c.p_percent, spec.case_dir(&dir, &c)));
             }
         }
     }
-    Ok(AlphaRun { dim, alpha, box_mm: plan.geometry(table, alpha).0, summaries, seed1 })
+    Ok(AlphaRun { dim, alpha, box_mm: plan.geometry(table, alpha).0, summaries, dirs, seed1 })
 }
 
 fn thresholds(rows: &[TableRow], prefix: &str) -> Thresholds {
@@ -186,14 +187,18 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
     }
 
     let mut judgements: Vec<Judgement> = vec![];
+    let mut other_readings = vec![];
     for (table, t) in [(6, &t6), (7, &t7)] {
         if let Some(t) = t {
             let runs = if table == 6 { &runs6 } else { &runs7 };
-            judgements.extend(t.rows.iter().filter(|r| r.paper_percent.is_some()).map(|r| {
-                let mut j = judge(table, r);
+            let r = readings::readings(table, runs)?;
+            judgements.extend(t.rows.iter().filter(|r| r.paper_percent.is_some()).map(|row| {
+                let mut j = judge(table, row);
                 j.cause = alpha1_cause(&j, runs).unwrap_or_default();
+                r.fill(&mut j);
                 j
             }));
+            other_readings.push(r);
         }
     }
     if let Some(t5) = &shear {
@@ -201,7 +206,7 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
         judgements.extend(t5.rows.iter().map(|r| judge_range(r, &paper5, &plan.shear_p)));
     }
     let wall_seconds = t0.elapsed().as_secs_f64();
-    let md = page::markdown(plan, out, &judgements, (&t6, &t7), shear.is_some(), &runs6, &runs7, fig13, &pictures, wall_seconds)?;
+    let md = page::markdown(plan, out, &judgements, &other_readings, (&t6, &t7), shear.is_some(), &runs6, &runs7, fig13, &pictures, wall_seconds)?;
     write_atomic(&out.join("REPORT.md"), md.as_bytes())?;
     write_atomic(&out.join("report.html"), html::to_html(&md, out, "bimix: the paper regenerated")?.as_bytes())?;
     crate::io::write_csv(&out.join("verdicts.csv"), &judgements)?;

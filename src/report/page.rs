@@ -102,6 +102,7 @@ pub(super) fn markdown(
     plan: &ReportPlan,
     out: &Path,
     judgements: &[Judgement],
+    readings: &[super::readings::Readings],
     tables: (&Option<TableResult>, &Option<TableResult>),
     sheared: bool,
     runs6: &[AlphaRun],
@@ -170,6 +171,8 @@ pub(super) fn markdown(
          (alpha 1, where ZL = Z x P); this report measures, it does not tune anything to the paper.\n",
         judgements.len() - reproduced - consistent - differs - inconclusive
     );
+
+    readings_section(&mut md, judgements, readings);
 
     // Table 1.
     let _ = writeln!(md, "## Table 1: samples\n");
@@ -249,4 +252,70 @@ pub(super) fn markdown(
         let _ = writeln!(md, "![Fig. 4](table6/fig4_dps.png)\n\n![Fig. 5](table6/fig5_dpl.png)\n");
     }
     Ok(md)
+}
+
+/// The two other readings of "contact" (report::readings): what each says, number by number, and
+/// how many numbers each reproduces beside the default.
+fn readings_section(md: &mut String, judgements: &[Judgement], readings: &[super::readings::Readings]) {
+    use super::readings::is_calibration_number;
+    let rows: Vec<&Judgement> = judgements.iter().filter(|j| j.table == 6 || j.table == 7).collect();
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(md, "## The same numbers under two other readings of \"contact\"\n");
+    let gaps: Vec<String> = readings
+        .iter()
+        .map(|r| match r.gap {
+            Some(g) => format!("{}D: g = {:.1} % DS (bimix's Z at alpha 1 = {:.2}, the Z the paper's PL at alpha 1 implies)", if r.table == 6 { 2 } else { 3 }, 100.0 * g, r.target_z),
+            None => format!("{}D: no gap up to {:.0} % DS reaches Z = {:.2} (or no alpha-1 run)", if r.table == 6 { 2 } else { 3 }, 100.0 * crate::analysis::calibration::MAX_GAP, r.target_z),
+        })
+        .collect();
+    let _ = writeln!(
+        md,
+        "The deviation study (reference/deviations/) found that PFC's count may include pairs closer than a small gap \
+         (its contact objects outlive the touch). Here that reading is a test, not a fit: one parameter, the gap g within \
+         which a pair counts as a contact, is fitted on one number, the Z at alpha 1 that the paper's PL there implies \
+         (ZL = Z x P at alpha 1), separately in 2D and 3D; {}. Every other number is then a prediction at that g, judged \
+         by the same rule as the default. The second reading, the contacts of the particles whose centres lie in the \
+         measurement circle (sphere) only, has no parameter. Porosity, and so Eq. 4's minimum, does not depend on the \
+         reading.\n",
+        gaps.join("; ")
+    );
+    // The verdict without its explanation: "differs by +6.0 points", "inconclusive", "not reached".
+    let word = |v: &str| v.split(" (").next().unwrap_or("").trim().to_string();
+    let _ = writeln!(md, "| table | quantity | alpha | paper (%) | default: bimix (%) | verdict | gap g: bimix (%) | verdict | circle: bimix (%) | verdict |");
+    let _ = writeln!(md, "|---|---|---|---|---|---|---|---|---|---|");
+    for j in &rows {
+        let _ = writeln!(
+            md,
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            j.table,
+            j.quantity,
+            j.alpha,
+            f1(j.paper_percent),
+            f1(j.bimix_percent),
+            word(&j.verdict),
+            f1(j.gap_percent),
+            if j.gap_verdict.is_empty() { "-".into() } else if is_calibration_number(j) { "fitted".into() } else { word(&j.gap_verdict) },
+            f1(j.circle_percent),
+            if j.circle_verdict.is_empty() { "-".into() } else { word(&j.circle_verdict) },
+        );
+    }
+    let count = |f: &dyn Fn(&Judgement) -> &str, w: &str, skip_fitted: bool| rows.iter().filter(|j| !(skip_fitted && is_calibration_number(j))).filter(|j| f(j).starts_with(w)).count();
+    let out_of_sample = rows.iter().filter(|j| !is_calibration_number(j)).count();
+    let line = |name: &str, f: &dyn Fn(&Judgement) -> &str, skip: bool| {
+        let (r, d, i) = (count(f, "reproduced", skip), count(f, "differs", skip), count(f, "inconclusive", skip));
+        let judged = if skip { out_of_sample } else { rows.len() };
+        format!("{name}: {r} reproduced, {d} differ, {i} inconclusive, {} without a verdict (one seed, or no crossing)", judged - r - d - i)
+    };
+    let _ = writeln!(
+        md,
+        "\nOf these {} numbers of Tables 6 and 7 ({out_of_sample} not used by the calibration): {}; {} (the {out_of_sample} \
+         predictions only); {}. One parameter fitted on one number per dimension: a reading that reproduces the \
+         predictions would name the count as the cause; one that does not is not the whole cause.\n",
+        rows.len(),
+        line("default", &|j| j.verdict.as_str(), false),
+        line("gap g", &|j| j.gap_verdict.as_str(), true),
+        line("circle only", &|j| j.circle_verdict.as_str(), false),
+    );
 }

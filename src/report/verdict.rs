@@ -22,6 +22,12 @@ pub struct Judgement {
     pub verdict: String,
     /// A measured cause of the difference, where one is known.
     pub cause: String,
+    /// Under the gap reading calibrated on one number (`report::readings`): bimix's value and verdict.
+    pub gap_percent: Option<f64>,
+    pub gap_verdict: String,
+    /// Counting the measurement circle's particles only.
+    pub circle_percent: Option<f64>,
+    pub circle_verdict: String,
 }
 
 /// At alpha = 1 the large particles are the small ones relabelled, so ZL = Z x_L with x_L = P:
@@ -121,6 +127,10 @@ pub(super) fn judge(table: u32, r: &TableRow) -> Judgement {
         interval_hi: interval.map(|x| x.1),
         verdict,
         cause: String::new(),
+        gap_percent: None,
+        gap_verdict: String::new(),
+        circle_percent: None,
+        circle_verdict: String::new(),
     }
 }
 
@@ -149,6 +159,10 @@ pub(super) fn judge_range(r: &TableRow, paper: &crate::analysis::shear_tables::P
         interval_hi: ours.map(|x| x.1),
         verdict,
         cause: String::new(),
+        gap_percent: None,
+        gap_verdict: String::new(),
+        circle_percent: None,
+        circle_verdict: String::new(),
     }
 }
 
