@@ -10,7 +10,7 @@
 //! starts from is then an equilibrium under the same gravity as without the schedule). The
 //! settling ends at the stage's own tolerance: a tighter one (0.01) moved ZL at alpha 9.5 P 70 %
 //! by -0.07 [-0.12, -0.02] over 32 seeds, and by -0.04 even at the fall's gravity
-//! (reference/methods/equivalence/settle/).
+//! (reference/methods/equivalence/settle_variants_a9.5.md).
 
 use super::{run_until, Monitor};
 use crate::dim::Dim;
