@@ -96,6 +96,24 @@ fn same_bits_as_recorded(name: &str, now: &[f64]) {
 /// before the hot loops got AVX2 clones chosen at run time): the clones must not change a bit
 /// (Rust never fuses a multiply and an add on its own), and neither may the next speed lever
 /// unless it says so.
+/// The deposit's skin (deposit.skin_fraction) is a speed knob only: the lists hold every touching
+/// pair at any skin, so a preparation with it and one without give the same bits (2D and 3D).
+#[test]
+fn the_deposit_skin_changes_no_bit() {
+    for (dim, alpha, b) in [(2, 2.0, 24.0), (3, 1.4, 10.0)] {
+        let mut wide = Scene::default_for(dim, alpha, 50.0);
+        wide.box_.width = Quantity::new(b, "mm");
+        assert_eq!(wide.deposit.skin_fraction, 0.5, "the default");
+        let mut same = wide.clone();
+        same.deposit.skin_fraction = 0.0;
+        let (a, c) = (prepare(&wide, 2, &Silent).unwrap(), prepare(&same, 2, &Silent).unwrap());
+        assert_eq!(a.assembly.pos, c.assembly.pos, "{dim}D positions");
+        assert_eq!(a.assembly.contacts, c.assembly.contacts, "{dim}D contacts");
+        assert_eq!((a.summary.steps_deposit, a.summary.steps_compress), (c.summary.steps_deposit, c.summary.steps_compress));
+        assert!(a.summary.neighbour_rebuilds < c.summary.neighbour_rebuilds, "{dim}D: {} rebuilds against {}", a.summary.neighbour_rebuilds, c.summary.neighbour_rebuilds);
+    }
+}
+
 /// The recordings predate the settling schedule (deposit.settle_gravity_factor, 2026-12-19): they
 /// run without it, as they were made (they gate the engine's arithmetic, not the protocol).
 #[test]
@@ -103,9 +121,11 @@ fn the_same_bits_as_the_recorded_build() {
     let off = bimix::scene::GravityFactor::Fixed(0.0);
     let mut s = small_scene();
     s.deposit.settle_gravity_factor = off;
+    s.deposit.skin_fraction = 0.0;
     same_bits_as_recorded("bits_2d_alpha1_b30.hex", &trajectory(&s));
     let mut s = Scene::default_for(3, 1.4, 50.0);
     s.box_.width = Quantity::new(10.0, "mm");
     s.deposit.settle_gravity_factor = off;
+    s.deposit.skin_fraction = 0.0;
     same_bits_as_recorded("bits_3d_alpha1.4_b10.hex", &trajectory(&s));
 }

@@ -81,6 +81,15 @@ impl<D: Dim> Simulation<D> {
         }
     }
 
+    /// A new Verlet skin (m), the lists rebuilt at once for it: the lists built with the old skin
+    /// would miss pairs the new one's rebuild trigger lets come into contact. Contact history is
+    /// kept. A speed knob only: the lists hold every touching pair at any skin.
+    pub fn set_skin(&mut self, skin: f64) {
+        self.neighbours.skin = skin;
+        self.neighbours.rebuild(&self.particles.pos, &self.particles.radius, &self.walls, self.tangential());
+        self.last_motion.max_disp = 0.0;
+    }
+
     /// Replace the neighbour grid by a single uniform one (for measurements only).
     pub fn use_uniform_grid(&mut self) {
         self.neighbours = NeighbourList::with_grid(&self.particles.radius, self.neighbours.skin, false);

@@ -71,6 +71,7 @@ impl Scene {
                 impact_overlap: impact_overlap(),
                 max_gravity_factor: max_gravity_factor(),
                 settle_gravity_factor: GravityFactor::Auto,
+                skin_fraction: 0.5,
                 settle_load_fraction: settle_load_fraction(),
             },
             compress: CompressSpec {

@@ -225,6 +225,14 @@ pub struct DepositSpec {
     /// (0 in scene files written before it existed.)
     #[serde(default = "settle_off")]
     pub settle_gravity_factor: GravityFactor,
+    /// Verlet skin during the deposition, fraction of the nominal small diameter (0: the
+    /// integration's skin_fraction throughout). A speed knob only (the lists hold every touching
+    /// pair at any skin: the same bits): the fall and the settling move fast and rebuild the lists
+    /// every ~15-40 steps at 0.2 DS, so a wider skin pays there, and the compression returns to
+    /// integration.skin_fraction, which suits its slow motion (reference/methods/bench/protocol.md).
+    /// (0 in scene files written before it existed.)
+    #[serde(default)]
+    pub skin_fraction: f64,
     /// "auto" settle factor: the pile's weight at most this fraction of target stress x top area.
     #[serde(default = "settle_load_fraction")]
     pub settle_load_fraction: f64,

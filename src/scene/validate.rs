@@ -142,6 +142,9 @@ impl Scene {
                 return Err(bad("deposit.settle_gravity_factor", number(g), "must be 0 (off), \"auto\" or lie in [1, 10000]"));
             }
         }
+        if self.deposit.skin_fraction != 0.0 {
+            frac("deposit.skin_fraction", self.deposit.skin_fraction, 1e-3, 2.0)?;
+        }
         frac("deposit.settle_load_fraction", self.deposit.settle_load_fraction, 1e-3, 10.0)?;
         pos("compress.target_stress", self.compress.target_stress.value())?;
         // The servo multiplies the stress error by about (1 - gain) per step: 2 or more diverges.
