@@ -206,3 +206,26 @@ fn two_sweeps_on_one_folder_share_its_cases() {
     assert!(std::fs::read_dir(out.join("cases")).unwrap().all(|c| !c.unwrap().path().join(".bimix.lock").exists()), "a lock left behind");
     assert_eq!(a.stdout, b.stdout, "the two sweeps report the same curves");
 }
+
+#[test]
+fn a_set_field_is_applied_before_the_scene_is_validated() {
+    // The report's own alpha 9.5 box: the default clearance (4 DL) leaves no circle in 64 mm, the
+    // reduced Table 6 lowers it to 1.5; `scene` (and every case command) takes that change first.
+    let args = ["scene", "--dim", "2", "--alpha", "9.5", "--p", "50", "--box-mm", "64"];
+    let o = bimix(&args);
+    assert!(!o.status.success() && String::from_utf8_lossy(&o.stderr).contains("measure.clearance_large_diameters"));
+    let o = bimix(&[&args[..], &["--set", "measure.clearance_large_diameters=1.5"]].concat());
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(out.lines().any(|l| l == "clearance_large_diameters = 1.5"), "{out}");
+    // A bad value or an unknown field is refused by name.
+    for (set, named) in [("measure.clearance_large_diameters=-3", "measure.clearance_large_diameters"), ("deposit.nonsense=1", "deposit.nonsense"), ("garbage", "patch")] {
+        let o = bimix(&[&args[..], &["--set", set]].concat());
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(named), "{set}: {err}");
+    }
+    // The cross-check's scene likewise.
+    let patch = bimix::scene::patch::parse_list("measure.clearance_large_diameters=1.5").unwrap();
+    assert!(bimix::crosscheck::scene(2, 9.5, Some(64.0), None, 1).is_err());
+    assert_eq!(bimix::crosscheck::scene_with(2, 9.5, Some(64.0), None, 1, &patch).unwrap().measure.clearance_large_diameters, 1.5);
+}

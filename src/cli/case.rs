@@ -34,6 +34,10 @@ pub(super) struct CaseArgs {
     /// Seed of the random streams (`sweep`: the first of --seeds).
     #[arg(long)]
     pub(super) seed: Option<u64>,
+    /// Change one scene field, `field.path=value` as `bimix scene` names it (repeatable),
+    /// applied before the scene is validated, e.g. `--set measure.clearance_large_diameters=1.5`.
+    #[arg(long = "set", value_name = "FIELD=VALUE")]
+    pub(super) set: Vec<String>,
 }
 
 impl CaseArgs {
@@ -46,6 +50,7 @@ impl CaseArgs {
             box_mm: self.box_mm.or(d.box_mm),
             kn: self.kn.or(d.kn),
             seed: self.seed.or(d.seed),
+            set: self.set,
         }
     }
 
@@ -59,7 +64,8 @@ impl CaseArgs {
             return Err(BimixError::invalid("--p", list, "takes one value here (a list of P is for `bimix sweep`)"));
         }
         let case = CaseOptions { dim: self.dim, alpha: self.alpha, p_percent: self.p.first().copied(), box_mm: self.box_mm, kn: self.kn, seed: self.seed };
-        Scene::for_case(base, &case, "--")
+        let patch = self.set.iter().map(|a| crate::scene::patch::Assignment::parse(a)).collect::<Result<Vec<_>>>()?;
+        Scene::for_case_with(base, &case, "--", &patch)
     }
 }
 

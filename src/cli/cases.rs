@@ -17,7 +17,7 @@ impl DemoArgs {
     pub(super) fn run(self) -> Result<()> {
         let DemoArgs { out } = self;
         for (dim, alpha, b) in [(2u32, 2.0, Some(40.0)), (3, 1.4, None)] {
-            let case = CaseArgs { dim: Some(dim), alpha: Some(alpha), p: vec![50.0], box_mm: b, kn: None, seed: None };
+            let case = CaseArgs { dim: Some(dim), alpha: Some(alpha), p: vec![50.0], box_mm: b, kn: None, seed: None, set: vec![] };
             let dir = out.join(format!("{dim}d_alpha{alpha}_p50"));
             eprintln!("demo: bimix prepare --dim {dim} --alpha {alpha} --p 50{}", b.map(|b| format!(" --box-mm {b}")).unwrap_or_default());
             prepare_case(&case.scene(None)?, 0, &dir, true)?;

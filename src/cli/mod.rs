@@ -107,7 +107,7 @@ impl Cmd {
             }
             Cmd::Crosscheck(CrosscheckArgs { dim, alpha, p_list, box_mm, kn, seed, seeds, set, rejudge: None, .. }) => {
                 let patch = set.iter().map(|a| crate::scene::patch::Assignment::parse(a)).collect::<Result<Vec<_>>>()?;
-                let scene = crate::crosscheck::scene(*dim, *alpha, *box_mm, *kn, *seed)?.patched(&patch)?;
+                let scene = crate::crosscheck::scene_with(*dim, *alpha, *box_mm, *kn, *seed, &patch)?;
                 crate::sweep::SweepSpec::new(scene, p_list.clone(), *seeds)?
             }
             _ => return Ok(None),

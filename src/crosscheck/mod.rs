@@ -163,11 +163,20 @@ pub fn read_rows(path: &Path) -> Result<Vec<Row>> {
 /// peers take one stiffness per contact type): kn = 4e4 N/m per particle, 2e4 N/m per contact,
 /// = 4 Ec R at R = 0.5 mm, unless `kn` is given.
 pub fn scene(dim: u32, alpha: f64, box_mm: Option<f64>, kn: Option<f64>, seed: u64) -> Result<Scene> {
+    scene_with(dim, alpha, box_mm, kn, seed, &[])
+}
+
+/// [`scene`] with `patch` (`--set`) applied before it is validated.
+pub fn scene_with(dim: u32, alpha: f64, box_mm: Option<f64>, kn: Option<f64>, seed: u64, patch: &[crate::scene::patch::Assignment]) -> Result<Scene> {
     let mut s = Scene::default_for(dim, alpha, 0.0);
     let kn = kn.or(if dim == 3 { Some(4e4) } else { None });
     s.override_with(&crate::scene::Overrides { box_mm, kn, seed: Some(seed), ..Default::default() });
-    s.validate()?;
-    Ok(s)
+    if patch.is_empty() {
+        s.validate()?;
+        Ok(s)
+    } else {
+        s.patched(patch)
+    }
 }
 
 pub fn default_out(dim: u32, alpha: f64) -> PathBuf {

@@ -47,6 +47,13 @@ impl Scene {
     /// The scene of a case, validated. `prefix` is how the caller spells option names in errors
     /// ("--" for the CLI's `--alpha`, "" for Python's `alpha=`).
     pub fn for_case(base: Option<Scene>, c: &CaseOptions, prefix: &str) -> Result<Scene> {
+        Self::for_case_with(base, c, prefix, &[])
+    }
+
+    /// [`Scene::for_case`] with `patch` (`--set field=value`) applied before anything is
+    /// validated: a change the defaults need (a clearance for a small box) is not refused for
+    /// the default it replaces.
+    pub fn for_case_with(base: Option<Scene>, c: &CaseOptions, prefix: &str, patch: &[super::patch::Assignment]) -> Result<Scene> {
         let name = |f: &str| format!("{prefix}{f}");
         let mut s = match base {
             Some(s) => {
@@ -71,6 +78,9 @@ impl Scene {
             }
         };
         s.override_with(&Overrides { alpha: c.alpha, p_percent: c.p_percent, box_mm: c.box_mm, kn: c.kn, seed: c.seed });
+        if !patch.is_empty() {
+            s = s.patched(patch)?;
+        }
         s.validate().map_err(|e| match e {
             // A field the caller set by an option: name the option as they wrote it.
             BimixError::Invalid { field, value, why } => {
