@@ -4,10 +4,8 @@
 use super::readings::*;
 use crate::analysis::thresholds::crossing;
 use crate::error::Result;
-use crate::io::read_particles;
 use crate::record::Summary;
-use crate::measure::recount::Packing;
-use crate::model::Kind;
+use crate::analysis::calibration::Case;
 use crate::paper;
 use crate::stats::mean_std;
 use crate::sweep::curves::zl_levels;
@@ -23,30 +21,22 @@ pub(super) struct Counted {
     pub(super) wall_seconds: f64,
 }
 
-/// Count the finished case in `dir` whose summary is `sum` under every count reading.
+/// Count the finished case in `dir` whose summary is `sum` under every count reading (the
+/// recounts are the report's: `analysis::calibration::Case`).
 pub(super) fn count_case(dir: &Path, sum: &Summary) -> Result<Counted> {
-    let rows = read_particles(&dir.join("particles.csv"))?;
-    let kind: Vec<Kind> = rows.iter().map(|r| r.kind).collect();
-    let radius: Vec<f64> = rows.iter().map(|r| r.radius).collect();
-    let pos: Vec<[f64; 3]> = rows.iter().map(|r| [r.x, r.y, r.z.unwrap_or(0.0)]).collect();
-    let dim = sum.dim as usize;
-    let (width, height) = (sum.box_mm * 1e-3, sum.sample_height_mm * 1e-3);
-    let packing = Packing { dim, kind: &kind, radius: &radius, pos: &pos, width, height };
-    let ds = crate::scene::Scene::from_toml(&crate::io::read_text(&dir.join("scene.toml"))?)?.mixture.d_small.value();
-    let mut centre = [0.5 * width; 3];
-    centre[dim - 1] = 0.5 * height;
-    if dim == 2 {
-        centre[2] = 0.0;
-    }
+    let case = Case::load(dir, sum)?;
     let z_zl = Count::all()
         .iter()
         .map(|c| match c {
             Count::Overlap => (sum.z, sum.zl),
             Count::Gap(g) => {
-                let k = packing.coordination_within(g * ds, dim as u32 + 1);
+                let k = case.within_gap(*g);
                 (k.z, k.zl)
             }
-            Count::Circle => packing.coordination_inside(0.0, centre, sum.measure_radius_mm * 1e-3),
+            Count::Circle => {
+                let k = case.in_circle();
+                (k.z, k.zl)
+            }
             Count::NoRattlers => (sum.z_nr, sum.zl_nr),
         })
         .collect();
