@@ -114,18 +114,21 @@ fn the_deposit_skin_changes_no_bit() {
     }
 }
 
-/// The recordings predate the settling schedule (deposit.settle_gravity_factor, 2026-12-19): they
-/// run without it, as they were made (they gate the engine's arithmetic, not the protocol).
+/// The recordings predate the settling schedule (deposit.settle_gravity_factor) and the
+/// compression's density scaling (compress.density_scale): they run without them, as they were
+/// made (they gate the engine's arithmetic, not the protocol).
 #[test]
 fn the_same_bits_as_the_recorded_build() {
     let off = bimix::scene::GravityFactor::Fixed(0.0);
     let mut s = small_scene();
     s.deposit.settle_gravity_factor = off;
     s.deposit.skin_fraction = 0.0;
+    s.compress.density_scale = 1.0;
     same_bits_as_recorded("bits_2d_alpha1_b30.hex", &trajectory(&s));
     let mut s = Scene::default_for(3, 1.4, 50.0);
     s.box_.width = Quantity::new(10.0, "mm");
     s.deposit.settle_gravity_factor = off;
     s.deposit.skin_fraction = 0.0;
+    s.compress.density_scale = 1.0;
     same_bits_as_recorded("bits_3d_alpha1.4_b10.hex", &trajectory(&s));
 }

@@ -174,6 +174,19 @@ else:
     tp[vert] = pile + spec['lid_gap']
 O.bodies[top].state.pos = tp
 
+# PFC's density scaling in the compression (bimix's compress.density_scale; 1 = off): inertial
+# masses and inertias x the scale, weights unchanged (gravity / the scale; the equilibrium ratio's
+# weights use the scaled masses), timestep compress_dt = dt x sqrt(scale).
+DENSITY = spec.get('compress_density_scale', 1.0)
+if DENSITY != 1.0:
+    for k in range(N):
+        st = O.bodies[k].state
+        st.mass = st.mass * DENSITY
+        st.inertia = st.inertia * DENSITY
+        mass[k] = mass[k] * DENSITY
+    newton.gravity = sc.gvec / DENSITY
+    O.dt = spec['compress_dt']
+
 
 def servo():
     ksum = 0.0

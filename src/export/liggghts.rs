@@ -23,11 +23,12 @@ fn density_for(spec: &ExportSpec, r: f64) -> f64 {
 /// ctrlPV controller is normalised: v = vel_max kp (F0 - F) / F0 (measured: the mesh moved at
 /// vel_max kp with F = 0), so kp = g F0 / (sum k dt vel_max), the contact stiffness sum estimated as
 /// one wall contact per mean diameter of wall length (per mean diameter squared in 3D).
-fn kp(spec: &ExportSpec, a: &Assembly) -> f64 {
+/// `dt`: the compression's timestep (the gain closes a fraction of the error per step).
+fn kp(spec: &ExportSpec, a: &Assembly, dt: f64) -> f64 {
     let d_mean = 2.0 * a.radius.iter().sum::<f64>() / a.radius.len().max(1) as f64;
     let contacts = (spec.box_width / d_mean).powi(spec.dim as i32 - 1);
     let f0 = spec.target_stress * spec.top_area;
-    spec.servo_gain * f0 / (contacts * spec.wall_kn * spec.dt * spec.max_wall_speed)
+    spec.servo_gain * f0 / (contacts * spec.wall_kn * dt * spec.max_wall_speed)
 }
 
 /// The top wall as an STL rectangle at height 0 (the deck moves it above the pile): x in [0, B],
@@ -88,6 +89,7 @@ pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path, race: bool) -> 
     }
     write_atomic(&out.join("particles.data"), s.as_bytes())?;
     write_atomic(&out.join("top.stl"), top_stl(spec, zlo, zhi).as_bytes())?;
+    let cmp_dt = if spec.compress_dt > 0.0 { spec.compress_dt } else { spec.dt };
     let mut v = String::new();
     let _ = writeln!(v, "# written by bimix from export.json; included by liggghts_inputs/prepare.in");
     for (k, val) in [
@@ -127,7 +129,10 @@ pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path, race: bool) -> 
         ("zlo", zlo),
         ("zhi", zhi),
         ("n_particles", a.pos.len() as f64),
-        ("kp", kp(spec, a)),
+        ("kp", kp(spec, a, cmp_dt)),
+        ("cmp_mass_scale", spec.compress_density_scale),
+        ("cmp_dt", cmp_dt),
+        ("cmp_gravity", spec.gravity / spec.compress_density_scale),
         ("rmax", a.radius.iter().cloned().fold(0.0, f64::max)),
     ] {
         let _ = writeln!(v, "variable {k} equal {val:e}");

@@ -83,6 +83,14 @@ pub struct ExportSpec {
     pub compress_stress_tolerance: f64,
     pub compress_unbalanced_tolerance: f64,
     pub compress_max_steps: u64,
+    /// Inertial masses (and inertias) x this during the compression, weights unchanged (scene
+    /// compress.density_scale, PFC's density scaling: the drivers scale the masses and divide the
+    /// stage's gravity by it); 1 = off, as in older exports.
+    #[serde(default = "crate::scene::one")]
+    pub compress_density_scale: f64,
+    /// The compression's timestep: dt x sqrt(compress_density_scale) (0 in older exports: dt).
+    #[serde(default)]
+    pub compress_dt: f64,
     pub skin: f64,
     /// A prepared (compressed) assembly: the drivers skip deposition and start the servo with the
     /// lid where `prepare` left it (a released compressed packing would spring apart first).
@@ -158,6 +166,9 @@ impl ExportSpec {
             compress_stress_tolerance: s.compress.stress_tolerance,
             compress_unbalanced_tolerance: s.compress.unbalanced_tolerance,
             compress_max_steps: s.compress.max_steps,
+            compress_density_scale: s.compress.density_scale,
+            // The critical timestep scales as sqrt(mass) (every mass scaled alike).
+            compress_dt: sim.dt * s.compress.density_scale.sqrt(),
             skin: sim.neighbours.skin,
             prepared: false,
         })

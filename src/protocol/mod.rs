@@ -38,9 +38,14 @@ pub fn run_jobs_in_order<T: Sync, R: Send>(tasks: &[T], order: &[usize], jobs: u
     use indicatif::{ProgressBar, ProgressStyle};
     let bar = ProgressBar::new(tasks.len() as u64);
     bar.set_style(ProgressStyle::with_template(template).expect("a valid progress template"));
+    // indicatif draws nothing where stderr is not a terminal (a job log, CI): a line a task.
+    let (plain, started) = (!std::io::IsTerminal::is_terminal(&std::io::stderr()), std::time::Instant::now());
     let out = run_queue(tasks, order, jobs, |t| {
         let r = f(t);
         bar.inc(1);
+        if plain {
+            eprintln!("[{:.0} s] {}/{} done", started.elapsed().as_secs_f64(), bar.position(), tasks.len());
+        }
         r
     })?;
     bar.finish_and_clear();

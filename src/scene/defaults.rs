@@ -84,9 +84,14 @@ impl Scene {
                 stress_tolerance: 0.01,
                 unbalanced_tolerance: 1e-3,
                 max_steps: 2_000_000,
-                density_scale: 1.0,
+                // PFC's density scaling of this quasi-static stage: x16 takes 0.38-0.40 of the
+                // compression's steps in 2D, 0.68-0.74 in 3D, every porosity, ZL and Z within the
+                // equivalence margins over 32 paired seeds (reference/methods/equivalence/compress_32seeds/).
+                density_scale: 16.0,
                 friction_case: 0,
                 friction_after_servo: false,
+                approach_speed: approach_off(),
+                approach_stress_fraction: approach_stress_fraction(),
             },
             measure: MeasureSpec {
                 clearance_large_diameters: if three { 2.0 } else { 4.0 },

@@ -35,6 +35,7 @@ pub fn legacy(s: &mut Scene) {
     s.compress.stress_tolerance = 0.01;
     s.compress.unbalanced_tolerance = 1e-3;
     s.compress.max_steps = 2_000_000;
+    s.compress.density_scale = 1.0;
     s.integration.check_interval = 100;
 }
 
