@@ -37,4 +37,4 @@ pub use guard::Guard;
 pub use simulation::{ContactRecord, Simulation};
 pub use state::Particles;
 pub use timing::StepTimes;
-pub use walls::{Approach, Servo, Wall};
+pub use walls::{Servo, Wall};

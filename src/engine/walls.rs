@@ -132,33 +132,18 @@ pub struct Servo {
     pub area: f64,
     pub gain: f64,
     pub v_max: f64,
-    /// A faster speed limit while the measured stress is below a level (the lid closing on a
-    /// loose pile): None = v_max at any stress.
-    pub approach: Option<Approach>,
-}
-
-/// The servo's speed limit is `speed` (instead of v_max) at any step whose measured stress is
-/// below `below`.
-#[derive(Clone, Copy, Debug)]
-pub struct Approach {
-    pub speed: f64,
-    pub below: f64,
 }
 
 impl Servo {
     /// The wall velocity along its normal (positive: into the sample) for the measured state.
     pub fn normal_speed<D: Dim>(&self, wall: &Wall<D>, dt: f64) -> f64 {
         let stress = wall.normal_stress(self.area);
-        let v_max = match self.approach {
-            Some(a) if stress < a.below => a.speed,
-            _ => self.v_max,
-        };
         let v = if wall.stiffness_sum > 0.0 {
             self.gain * self.area / (wall.stiffness_sum * dt) * (self.target - stress)
         } else {
-            v_max
+            self.v_max
         };
-        v.clamp(-v_max, v_max)
+        v.clamp(-self.v_max, self.v_max)
     }
 }
 

@@ -5,7 +5,7 @@
 use super::build::TOP;
 use super::{run_until, Monitor};
 use crate::dim::{Dim, Linear};
-use crate::engine::{Approach, Servo, Simulation};
+use crate::engine::{Servo, Simulation};
 use crate::model::FrictionTable;
 use crate::error::Result;
 use crate::scene::Scene;
@@ -30,7 +30,6 @@ pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monito
         area,
         gain: s.compress.servo_gain,
         v_max: s.compress.max_wall_speed.value(),
-        approach: s.compress.approach().map(|speed| Approach { speed, below: s.compress.approach_stress_fraction * target }),
     });
     // Density scaling: heavier inertia, longer stable timestep; both undone after the stage.
     let scaled = s.compress.density_scale != 1.0;

@@ -136,7 +136,6 @@ pub fn simulation_from_rows<D: Dim>(s: &Scene, rows: &[crate::io::ParticleRow], 
         area: top_area(width, D::D),
         gain: s.compress.servo_gain,
         v_max: s.compress.max_wall_speed.value(),
-        approach: None,
     });
     Ok(sim)
 }

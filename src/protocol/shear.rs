@@ -166,7 +166,6 @@ pub fn install_shear_box<D: Dim>(sim: &mut Simulation<D>, setup: &ShearSetup) ->
         area: top_area(b, D::D),
         gain: setup.servo_gain,
         v_max: setup.max_wall_speed,
-        approach: None,
     });
     // New walls, new contact law (tangential springs from zero: friction starts now).
     sim.evaluate_forces();

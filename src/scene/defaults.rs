@@ -90,8 +90,6 @@ impl Scene {
                 density_scale: 16.0,
                 friction_case: 0,
                 friction_after_servo: false,
-                approach_speed: approach_off(),
-                approach_stress_fraction: approach_stress_fraction(),
             },
             measure: MeasureSpec {
                 clearance_large_diameters: if three { 2.0 } else { 4.0 },

@@ -325,33 +325,8 @@ pub struct CompressSpec {
     /// frictionless servo to equilibrium, then friction on and the servo to equilibrium again.
     #[serde(default)]
     pub friction_after_servo: bool,
-    /// Speed limit of the servo while the lid first closes on the loose pile: until the wall stress
-    /// first reaches approach_stress_fraction of the target, then max_wall_speed. 0 = off (the
-    /// speed limit max_wall_speed throughout; also off at or below it). A pile deposited at the
-    /// fall's gravity is loose: at alpha 9.5 the lid then travels ~13 % of the pile's height at its
-    /// speed limit, most of it against a few kPa, and that travel is ~90 % of the compression's
-    /// steps. (0 in scene files written before it existed.)
-    #[serde(default = "approach_off")]
-    pub approach_speed: Quantity<Velocity>,
-    /// The approach ends once the wall stress reaches this fraction of target_stress.
-    #[serde(default = "approach_stress_fraction")]
-    pub approach_stress_fraction: f64,
 }
 
-impl CompressSpec {
-    /// The approach's speed limit, if it is on (above max_wall_speed).
-    pub fn approach(&self) -> Option<f64> {
-        let v = self.approach_speed.value();
-        (v > self.max_wall_speed.value()).then_some(v)
-    }
-}
-
-pub(super) fn approach_off() -> Quantity<Velocity> {
-    Quantity::new(0.0, "m/s")
-}
-pub(super) fn approach_stress_fraction() -> f64 {
-    0.1
-}
 
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq, DocumentedFields)]
 #[serde(deny_unknown_fields)]

@@ -156,11 +156,6 @@ impl Scene {
             ));
         }
         pos("compress.max_wall_speed", self.compress.max_wall_speed.value())?;
-        let approach = self.compress.approach_speed.value();
-        if !(approach == 0.0 || (approach.is_finite() && approach > 0.0)) {
-            return Err(bad("compress.approach_speed", self.compress.approach_speed.text(), "must be 0 (off) or a positive speed"));
-        }
-        frac("compress.approach_stress_fraction", self.compress.approach_stress_fraction, 1e-6, 1.0)?;
         frac("compress.stress_tolerance", self.compress.stress_tolerance, 1e-12, 0.5)?;
         frac("compress.unbalanced_tolerance", self.compress.unbalanced_tolerance, 1e-12, 1.0)?;
         frac("compress.density_scale", self.compress.density_scale, 1.0, 1e8)?;
@@ -250,7 +245,7 @@ impl Scene {
         }
         self.check_timestep(&plan)?;
         let v_guard = self.guard.max_speed.value();
-        for (field, q) in [("compress.max_wall_speed", &self.compress.max_wall_speed), ("compress.approach_speed", &self.compress.approach_speed), ("shear.speed", &self.shear.speed)] {
+        for (field, q) in [("compress.max_wall_speed", &self.compress.max_wall_speed), ("shear.speed", &self.shear.speed)] {
             if q.value() > v_guard {
                 return Err(bad(field, q.text(), &format!("is faster than guard.max_speed = {}, which stops any particle that fast", self.guard.max_speed.text())));
             }

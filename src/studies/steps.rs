@@ -51,35 +51,28 @@ fn first(rows: &[&Probe], ok: impl Fn(&Probe) -> bool) -> Option<u64> {
     rows.iter().find(|p| ok(p)).map(|p| p.step)
 }
 
-/// The trace with each stage's phases (a settling schedule traces fall, settle and back, a
-/// compression's approach traces its own phase, each counted from its start) as one stage,
-/// "deposit" or "compress", counted from its start.
-fn one_stage_each(trace: &[Probe]) -> Vec<Probe> {
+/// The trace with the deposit's phases (a settling schedule traces fall, settle and back as stages
+/// of their own, each counted from its start) as one stage "deposit" counted from its start.
+fn one_deposit(trace: &[Probe]) -> Vec<Probe> {
     let (mut out, mut offset, mut phase, mut phase_last) = (vec![], 0, String::new(), 0);
-    let mut stage = "";
     for p in trace {
         let mut q = p.clone();
-        let Some(whole) = ["deposit", "compress"].into_iter().find(|w| p.stage.starts_with(w)) else {
-            out.push(q);
-            continue;
-        };
-        if whole != stage {
-            (stage, offset, phase, phase_last) = (whole, 0, p.stage.clone(), 0);
+        if p.stage.starts_with("deposit") {
+            if p.stage != phase {
+                offset += phase_last;
+                phase = p.stage.clone();
+            }
+            phase_last = p.step;
+            q.step += offset;
+            q.stage = "deposit".into();
         }
-        if p.stage != phase {
-            offset += phase_last;
-            phase = p.stage.clone();
-        }
-        phase_last = p.step;
-        q.step += offset;
-        q.stage = whole.into();
         out.push(q);
     }
     out
 }
 
 fn account(case: &str, protocol: &str, s: &Scene, trace: &[Probe], m: &crate::record::Summary) -> StepAccount {
-    let trace = one_stage_each(trace);
+    let trace = one_deposit(trace);
     let dep: Vec<&Probe> = trace.iter().filter(|p| p.stage == "deposit").collect();
     let cmp: Vec<&Probe> = trace.iter().filter(|p| p.stage == "compress").collect();
     let final_top = dep.last().map_or(f64::NAN, |p| p.pile_top_m);
@@ -106,7 +99,7 @@ fn account(case: &str, protocol: &str, s: &Scene, trace: &[Probe], m: &crate::re
 }
 
 fn chart(trace: &[Probe], title: &str, stem: &Path) -> Result<()> {
-    let trace = &one_stage_each(trace);
+    let trace = &one_deposit(trace);
     let dep_end = trace.iter().filter(|p| p.stage == "deposit").map(|p| p.step).max().unwrap_or(0);
     let x = |p: &Probe| (if p.stage == "deposit" { p.step } else { dep_end + p.step }) as f64;
     let vmax = trace.iter().map(|p| p.max_speed_m_s).fold(0.0, f64::max).max(1e-300);
@@ -197,19 +190,11 @@ mod phase_tests {
     use super::*;
 
     #[test]
-    fn the_phases_of_a_stage_count_as_one_stage_from_its_start() {
+    fn the_deposit_phases_count_as_one_stage_from_its_start() {
         let probe = |stage: &str, step: u64| Probe { stage: stage.into(), step, ..Probe::default() };
-        let t = [
-            probe("deposit (fall)", 100),
-            probe("deposit (fall)", 200),
-            probe("deposit (settle at 9.0 g)", 100),
-            probe("deposit (back at the fall's gravity)", 100),
-            probe("compress (approach at 0.5 m/s)", 100),
-            probe("compress (approach at 0.5 m/s)", 200),
-            probe("compress", 100),
-        ];
-        let one: Vec<(String, u64)> = one_stage_each(&t).into_iter().map(|p| (p.stage, p.step)).collect();
-        let want = [("deposit", 100), ("deposit", 200), ("deposit", 300), ("deposit", 400), ("compress", 100), ("compress", 200), ("compress", 300)];
+        let t = [probe("deposit (fall)", 100), probe("deposit (fall)", 200), probe("deposit (settle at 9.0 g)", 100), probe("deposit (back at the fall's gravity)", 100), probe("compress", 100)];
+        let one: Vec<(String, u64)> = one_deposit(&t).into_iter().map(|p| (p.stage, p.step)).collect();
+        let want = [("deposit", 100), ("deposit", 200), ("deposit", 300), ("deposit", 400), ("compress", 100)];
         assert_eq!(one, want.map(|(s, n)| (s.to_string(), n)));
     }
 }
