@@ -208,7 +208,8 @@ fn ctrl_c_stops_the_cli_cleanly() {
     let out_s = out.to_str().unwrap();
     let err = interrupted(&["prepare", "--dim", "2", "--alpha", "2", "--p", "50", "--box-mm", "60", "--threads", "1", "--out", out_s]);
     // Which stage it lands in depends on the machine's speed; that it names the stage does not.
-    let staged = ["deposit", "compress"].iter().any(|stage| err.contains(&format!("interrupted during {stage} at step")));
+    // A stage with phases names the phase: "deposit (settle at 32.6 g)".
+    let staged = ["deposit", "compress"].iter().any(|stage| err.contains(&format!("interrupted during {stage}"))) && err.contains(" at step ");
     assert!(staged && err.contains("Ctrl-C"), "{err}");
     assert!(!out.join("summary.json").exists() && !out.join("particles.csv").exists(), "a half-written case");
 }

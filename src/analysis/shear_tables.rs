@@ -249,6 +249,7 @@ pub fn run_shear_tables(table: u32, plan: &TablePlan, shear_p: Option<&[f64]>, o
                 },
                 seed_std_points: None,
                 seeds: 1,
+                seed_values: vec![],
             });
             fig.push(Series { name: format!("alpha = {alpha}"), points: pts.iter().map(|&(p, d)| (p, d, 0.0)).collect(), line: true, hollow: false });
             if let Some(r) = t4.row.iter().find(|r| r.alpha == alpha) {
@@ -296,6 +297,7 @@ pub fn run_shear_tables(table: u32, plan: &TablePlan, shear_p: Option<&[f64]>, o
                     diff_points: r.diff_deg,
                     seed_std_points: None,
                     seeds: 1,
+                    seed_values: vec![],
                 })
                 .collect(),
             md4,

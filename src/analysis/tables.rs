@@ -126,6 +126,9 @@ pub struct TableRow {
     /// Standard deviation over seeds of the per-seed value.
     pub seed_std_points: Option<f64>,
     pub seeds: usize,
+    /// The per-seed values themselves (not in the table's CSV).
+    #[serde(skip)]
+    pub seed_values: Vec<f64>,
 }
 
 pub struct TableResult {
@@ -163,6 +166,7 @@ fn row(quantity: &str, alpha: f64, paper: Option<f64>, ours: Option<f64>, seeds:
         },
         seed_std_points: if seeds.len() > 1 { Some(sd) } else { None },
         seeds: seeds.len(),
+        seed_values: seeds.to_vec(),
     }
 }
 

@@ -15,7 +15,7 @@ use bench::BenchArgs;
 use case::{check_out, CaseArgs};
 use cases::{DemoArgs, ExportArgs, MeasureArgs, PrepareArgs, SceneArgs, ShearArgs};
 use crosscheck::CrosscheckArgs;
-use studies::{DeviationsArgs, EquivalenceArgs, MethodsArgs, StabilityArgs, StepsArgs, TradeoffArgs};
+use studies::{ConvergenceArgs, DeviationsArgs, EquivalenceArgs, MethodsArgs, StabilityArgs, StepsArgs, TradeoffArgs};
 use tables::{RenderArgs, ReproduceArgs, SweepArgs, TablesArgs};
 
 use crate::error::{BimixError, Result};
@@ -81,6 +81,11 @@ enum Cmd {
     /// contact and where) on the same seeds, against Tables 6-7 (OUT/deviations.md, .csv, chart).
     /// Resumable; readings run before are reported when complete.
     Deviations(DeviationsArgs),
+    /// The box-convergence study: the thresholds of Tables 6 and 7 against the box width (B/DL),
+    /// several seeds a box, from the report's reduced boxes to Table 1's (2D) / 12 Dmax (3D), each
+    /// box judged against its alpha's largest by an equivalence test (+-1 point of P;
+    /// OUT/convergence.md, .csv, a chart per alpha). Resumable: each box is a sweep folder.
+    Convergence(ConvergenceArgs),
     /// Where the steps go: the demo's two cases under each protocol with every stage traced;
     /// the step each stage criterion first held against the stage's end (OUT/steps.md, .csv,
     /// traces and charts).
@@ -120,7 +125,7 @@ impl Cmd {
             Cmd::Demo(DemoArgs { out }) | Cmd::Prepare(PrepareArgs { out, .. }) | Cmd::Sweep(SweepArgs { out, .. }) | Cmd::Export(ExportArgs { out, .. }) => Some(("--out", out)),
             Cmd::Reproduce(ReproduceArgs { out, .. }) => Some(("--out", out)),
             Cmd::Tradeoff(TradeoffArgs { out, .. }) | Cmd::Methods(MethodsArgs { out, .. }) | Cmd::Equivalence(EquivalenceArgs { out, .. }) => Some(("--out", out)),
-            Cmd::Steps(StepsArgs { out, .. }) | Cmd::Stability(StabilityArgs { out }) | Cmd::Deviations(DeviationsArgs { out, .. }) => Some(("--out", out)),
+            Cmd::Steps(StepsArgs { out, .. }) | Cmd::Stability(StabilityArgs { out }) | Cmd::Deviations(DeviationsArgs { out, .. }) | Cmd::Convergence(ConvergenceArgs { out, .. }) => Some(("--out", out)),
             Cmd::Shear(ShearArgs { out: Some(out), .. }) | Cmd::Tables(TablesArgs { out: Some(out), .. }) | Cmd::Crosscheck(CrosscheckArgs { out: Some(out), .. }) => Some(("--out", out)),
             Cmd::Bench(BenchArgs { dir, vs, scaling, .. }) if !vs.is_empty() || *scaling => Some(("--dir", dir)),
             _ => None,
@@ -241,6 +246,7 @@ fn run(cli: Cli) -> Result<()> {
         Cmd::Methods(a) => a.run(),
         Cmd::Equivalence(a) => a.run(),
         Cmd::Deviations(a) => a.run(),
+        Cmd::Convergence(a) => a.run(),
         Cmd::Steps(a) => a.run(),
         Cmd::Stability(a) => a.run(),
         Cmd::Bench(a) => a.run(),

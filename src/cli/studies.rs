@@ -1,4 +1,4 @@
-//! The method studies: `tradeoff`, `methods`, `equivalence`, `deviations`, `steps`, `stability`.
+//! The method studies: `tradeoff`, `methods`, `equivalence`, `deviations`, `convergence`, `steps`, `stability`.
 
 use super::case::CaseArgs;
 use super::progress::with_progress;
@@ -146,6 +146,65 @@ impl DeviationsArgs {
         print!("{}", outcome.markdown);
         Ok(())
     }
+}
+
+#[derive(clap::Args)]
+pub(super) struct ConvergenceArgs {
+    /// Seeds per box (at least 2).
+    #[arg(long, default_value_t = 3)]
+    pub(super) seeds: u64,
+    /// Only these tables (6: 2D, 7: 3D) of the default boxes.
+    #[arg(long, value_delimiter = ',')]
+    pub(super) tables: Vec<u32>,
+    /// Only these alphas of the default boxes.
+    #[arg(long, value_delimiter = ',')]
+    pub(super) alphas: Vec<f64>,
+    /// Boxes instead of the defaults, each `table:alpha:box_mm:clearance_DL` (e.g. `6:5:80:4`).
+    #[arg(long, value_delimiter = ',')]
+    pub(super) points: Vec<String>,
+    #[arg(long, default_value_t = 2)]
+    pub(super) jobs: usize,
+    #[arg(long, default_value = "out/convergence")]
+    pub(super) out: PathBuf,
+}
+
+impl ConvergenceArgs {
+    pub(super) fn run(self) -> Result<()> {
+        use crate::studies::convergence::{default_points, run, BoxPoint};
+        let ConvergenceArgs { seeds, tables, alphas, points, jobs, out } = self;
+        let mut list = if points.is_empty() {
+            default_points()
+        } else {
+            points.iter().map(|t| parse_point(t)).collect::<Result<Vec<BoxPoint>>>()?
+        };
+        list.retain(|p| (tables.is_empty() || tables.contains(&p.table)) && (alphas.is_empty() || alphas.contains(&p.alpha)));
+        let outcome = run(&list, seeds, jobs, &out)?;
+        print!("{}", outcome.markdown);
+        eprintln!("-> {}", out.join("convergence.md").display());
+        Ok(())
+    }
+}
+
+/// `table:alpha:box_mm:clearance_DL`, each field checked by name.
+fn parse_point(text: &str) -> Result<crate::studies::convergence::BoxPoint> {
+    let f: Vec<&str> = text.split(':').collect();
+    let bad = |why: &str| BimixError::invalid("--points", text, why);
+    if f.len() != 4 {
+        return Err(bad("is table:alpha:box_mm:clearance_DL, e.g. 6:5:80:4"));
+    }
+    let num = |k: usize, name: &str| f[k].trim().parse::<f64>().map_err(|_| bad(&format!("its {name} `{}` is not a number", f[k])));
+    let (table, alpha, box_mm, clearance_dl) = (num(0, "table")?, num(1, "alpha")?, num(2, "box_mm")?, num(3, "clearance")?);
+    if table != 6.0 && table != 7.0 {
+        return Err(bad("names Table 6 (2D) or 7 (3D)"));
+    }
+    let table = table as u32;
+    if !crate::analysis::tables::alphas(table).contains(&alpha) {
+        return Err(bad(&format!("Table {table} covers alpha {:?}", crate::analysis::tables::alphas(table))));
+    }
+    if !(box_mm.is_finite() && box_mm > 0.0) || !(clearance_dl.is_finite() && clearance_dl >= 0.0) {
+        return Err(bad("needs a positive box and a clearance >= 0"));
+    }
+    Ok(crate::studies::convergence::BoxPoint { table, alpha, box_mm, clearance_dl })
 }
 
 #[derive(clap::Args)]

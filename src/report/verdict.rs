@@ -180,6 +180,7 @@ mod tests {
             diff_points: Some(ours - paper),
             seed_std_points: sd,
             seeds,
+            seed_values: vec![],
         }
     }
 

@@ -2,6 +2,7 @@
 //! each modelling choice costs and buys (`tradeoff`), and whether a cheaper protocol reaches the
 //! same prepared state (`equivalence`).
 
+pub mod convergence;
 pub mod deviations;
 pub mod equivalence;
 pub mod stability;

@@ -86,8 +86,12 @@ fn grid(base: &Scene) -> Vec<Variant> {
             s.compress.max_wall_speed = Quantity::new(w, "m/s")
         }));
     }
-    for d in [4.0, 16.0] {
-        v.push(variant("density scale", format!("compress density x{d}"), move |s| s.compress.density_scale = d));
+    // The default scales by 16: the family runs without it (x1, the paper's PFC default) and at x4.
+    for d in [1.0, 4.0] {
+        v.push(variant("density scale", format!("compress density x{d}"), move |s| {
+            more_steps(s, (s.compress.density_scale / d).sqrt());
+            s.compress.density_scale = d
+        }));
     }
     for f in [0.1, 0.3, 0.8] {
         v.push(variant("timestep", format!("dt {f}"), move |s| {
