@@ -5,6 +5,7 @@
 //! The work is the table runs' (Tables 6 and 7 sweeps, Tables 4-5 shear tests on a subset), so
 //! a report resumes where it stopped: finished cases are reused and only the pages are rewritten.
 
+mod answer;
 pub mod figures;
 pub mod html;
 mod page;

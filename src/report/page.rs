@@ -129,6 +129,15 @@ pub(super) fn markdown(
         cases.len(),
         case_seconds
     );
+    let box_note = match plan.scale {
+        crate::analysis::tables::Scale::Reduced if plan.box_2d_mm.is_none() => {
+            "These numbers come from the reduced boxes (2D alpha 5 and 9.5 at 10 and 7 DL, the circle 2 and 1.5 DL from the walls), which the \
+             convergence study below finds biased upwards at the wide size ratios; `bimix reproduce --scale paper` runs Table 1's boxes."
+        }
+        crate::analysis::tables::Scale::Paper if plan.box_2d_mm.is_none() => "These numbers come from Table 1's boxes (2D) and 12 Dmax (3D).",
+        _ => "These numbers come from the plan's own boxes.",
+    };
+    super::answer::section(&mut md, judgements, out, box_note)?;
     let _ = writeln!(md, "## Verdicts: Tables 5, 6 and 7, number by number\n");
     let _ = writeln!(
         md,

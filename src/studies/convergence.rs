@@ -89,7 +89,7 @@ pub fn default_points() -> Vec<BoxPoint> {
 }
 
 /// One threshold at one box, and how it compares with the same threshold at the alpha's largest box.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub struct Row {
     pub table: u32,
     pub alpha: f64,
