@@ -228,4 +228,19 @@ fn a_set_field_is_applied_before_the_scene_is_validated() {
     let patch = bimix::scene::patch::parse_list("measure.clearance_large_diameters=1.5").unwrap();
     assert!(bimix::crosscheck::scene(2, 9.5, Some(64.0), None, 1).is_err());
     assert_eq!(bimix::crosscheck::scene_with(2, 9.5, Some(64.0), None, 1, &patch).unwrap().measure.clearance_large_diameters, 1.5);
+    // And from a scene file: `scene --set` writes it, `crosscheck --scene` runs it (bimix alone
+    // here: the peers' flows are tests/crosscheck.rs'); a file of another dim or alpha is refused.
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("a95.toml");
+    std::fs::write(&file, &o.stdout).unwrap();
+    let f = file.to_str().unwrap();
+    let out_dir = dir.path().join("xc");
+    let o = bimix(&["crosscheck", "--scene", f, "--dim", "2", "--alpha", "9.5", "--p", "50", "--seeds", "2", "--codes", "bimix", "--out", out_dir.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let runs = std::fs::read_to_string(out_dir.join("crosscheck_runs.csv")).unwrap();
+    assert_eq!(runs.lines().count(), 3, "{runs}");
+    let kept = std::fs::read_to_string(out_dir.join("cases").join("p050.0_s1").join("bimix").join("scene.toml")).unwrap();
+    assert!(kept.lines().any(|l| l == "clearance_large_diameters = 1.5") && kept.contains("width = \"64 mm\""), "{kept}");
+    fails_with(&["crosscheck", "--scene", f, "--dim", "2", "--alpha", "5", "--codes", "bimix"], &["--scene", "mixture.alpha = 9.5", "--alpha 5"]);
+    fails_with(&["crosscheck", "--scene", f, "--dim", "3", "--alpha", "9.5", "--codes", "bimix"], &["--scene", "dim = 2"]);
 }

@@ -28,6 +28,10 @@ pub(super) struct CrosscheckArgs {
     /// under that protocol. The peers get the change through the export.
     #[arg(long = "set", value_name = "FIELD=VALUE")]
     pub(super) set: Vec<String>,
+    /// Start every code from this scene file instead of the defaults (its dim and alpha must be
+    /// --dim and --alpha); --box-mm, --kn, --seed and --set then change it.
+    #[arg(long)]
+    pub(super) scene: Option<PathBuf>,
     #[arg(long, default_value_t = 2)]
     pub(super) jobs: usize,
     #[arg(long)]

@@ -110,9 +110,13 @@ impl Cmd {
                 let first = CaseArgs { p: vec![p_list[0]], ..case.clone() };
                 crate::sweep::SweepSpec::new(first.scene(scene.as_ref())?, p_list, *seeds)?
             }
-            Cmd::Crosscheck(CrosscheckArgs { dim, alpha, p_list, box_mm, kn, seed, seeds, set, rejudge: None, .. }) => {
+            Cmd::Crosscheck(CrosscheckArgs { dim, alpha, p_list, box_mm, kn, seed, seeds, set, scene, rejudge: None, .. }) => {
                 let patch = set.iter().map(|a| crate::scene::patch::Assignment::parse(a)).collect::<Result<Vec<_>>>()?;
-                let scene = crate::crosscheck::scene_with(*dim, *alpha, *box_mm, *kn, *seed, &patch)?;
+                let base = match scene {
+                    Some(f) => Some(crate::io::read_text(f).and_then(|t| crate::scene::Scene::from_toml(&t)).map_err(|e| BimixError::invalid("--scene", f.display(), &e.to_string()))?),
+                    None => None,
+                };
+                let scene = crate::crosscheck::scene_from(base, *dim, *alpha, *box_mm, *kn, *seed, &patch)?;
                 crate::sweep::SweepSpec::new(scene, p_list.clone(), *seeds)?
             }
             _ => return Ok(None),

@@ -168,8 +168,24 @@ pub fn scene(dim: u32, alpha: f64, box_mm: Option<f64>, kn: Option<f64>, seed: u
 
 /// [`scene`] with `patch` (`--set`) applied before it is validated.
 pub fn scene_with(dim: u32, alpha: f64, box_mm: Option<f64>, kn: Option<f64>, seed: u64, patch: &[crate::scene::patch::Assignment]) -> Result<Scene> {
-    let mut s = Scene::default_for(dim, alpha, 0.0);
-    let kn = kn.or(if dim == 3 { Some(4e4) } else { None });
+    scene_from(None, dim, alpha, box_mm, kn, seed, patch)
+}
+
+/// [`scene_with`] from a scene file's scene instead of the defaults (`crosscheck --scene`): its
+/// dim and alpha must be the ones the command names.
+pub fn scene_from(base: Option<Scene>, dim: u32, alpha: f64, box_mm: Option<f64>, kn: Option<f64>, seed: u64, patch: &[crate::scene::patch::Assignment]) -> Result<Scene> {
+    if let Some(b) = &base {
+        if b.dim != dim {
+            return Err(crate::error::BimixError::invalid("--scene", format!("dim = {}", b.dim), &format!("differs from --dim {dim}")));
+        }
+        if b.mixture.alpha != alpha {
+            return Err(crate::error::BimixError::invalid("--scene", format!("mixture.alpha = {}", b.mixture.alpha), &format!("differs from --alpha {alpha}")));
+        }
+    }
+    // The peers take one stiffness per contact type: a 3D default scene gets 4e4 N/m (4 Ec R at
+    // R = 0.5 mm); a scene file keeps its own (the export refuses a contact-modulus rule by name).
+    let kn = kn.or(if dim == 3 && base.is_none() { Some(4e4) } else { None });
+    let mut s = base.unwrap_or_else(|| Scene::default_for(dim, alpha, 0.0));
     s.override_with(&crate::scene::Overrides { box_mm, kn, seed: Some(seed), ..Default::default() });
     if patch.is_empty() {
         s.validate()?;

@@ -167,7 +167,7 @@ fn chart(numbers: &[&Judgement], stem: &Path) -> Result<()> {
     }
     let m = super::verdict::MARGIN_POINTS;
     Chart {
-        title: "bimix - paper, each number of Tables 5-7 (bars: 90 % interval of one run)".into(),
+        title: "bimix - paper, each number of Tables 5-7 (bars: 90 % interval of one run; Table 5: the onset range)".into(),
         x_label: "number (key at the right)".into(),
         y_label: "bimix - paper (points of P)".into(),
         series: vec![
