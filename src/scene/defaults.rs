@@ -62,7 +62,7 @@ impl Scene {
             },
             // The compression stage re-equilibrates to 1e-3 anyway: a deposit is done once the pile has
             // formed (ratio 0.1, 1 % of the grains between contacts); the equivalence study shows the
-            // prepared state does not move (README, "Where the steps go").
+            // prepared state does not move (reference/methods/README.md, "Where the steps go").
             deposit: DepositSpec {
                 unbalanced_tolerance: 0.1,
                 max_floating_fraction: if three { 0.01 } else { 0.3 },
@@ -79,7 +79,7 @@ impl Scene {
                 servo_gain: 0.5,
                 // 0.2 m/s halves the compression's steps but overshoots force chains: at alpha 9.5,
                 // P 70 % (reduced box) 2 of 16 seeds then passed the 35 % overlap guard, which none
-                // did at 0.05 (README, "Where the steps go").
+                // did at 0.05 (reference/methods/README.md, "Where the steps go").
                 max_wall_speed: Quantity::new(0.05, "m/s"),
                 stress_tolerance: 0.01,
                 unbalanced_tolerance: 1e-3,

@@ -34,7 +34,7 @@ impl Scene {
     /// The scene as TOML, each section and field preceded by its documentation.
     pub fn to_toml(&self) -> String {
         let raw = toml::to_string_pretty(self).expect("a scene always serialises");
-        let mut out = String::from("# bimix scene: every parameter of a run. Quantities carry units (\"1.5e7 N/m\");\n# a bare number is SI. See README, \"Scene files\".\n");
+        let mut out = String::from("# bimix scene: every parameter of a run. Quantities carry units (\"1.5e7 N/m\");\n# a bare number is SI. See README.md, \"Scene files\".\n");
         let mut section = String::new();
         for line in raw.lines() {
             let t = line.trim();

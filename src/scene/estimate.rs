@@ -7,7 +7,7 @@ use crate::mixture::MixturePlan;
 /// The typical (near-largest) impact speed of a deposition at 1 g under local damping 0.7, as
 /// measured in the legacy protocol's deposits: their largest overlap at any step, through
 /// v = overlap sqrt(k / m_heaviest), is 0.1-0.26 m/s in 2D at alpha 2, 5, 9.5 and in 3D at alpha 1.4
-/// (README, "Where the steps go"). It scales with sqrt of the damped gravity.
+/// (reference/methods/README.md, "Where the steps go"). It scales with sqrt of the damped gravity.
 const IMPACT_SPEED_AT_1G: f64 = 0.2;
 
 
