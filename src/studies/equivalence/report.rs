@@ -116,18 +116,19 @@ pub(super) fn charts(out: &Path, rows: &[EquivRow]) -> Result<()> {
                 hollow: false,
             })
             .collect();
-        let labels = rows
-            .iter()
-            .filter(|r| r.quantity == q && r.pairs > 1 && r.candidate == cands[0])
-            .map(|r| (x(&r.case, &r.candidate) + 0.04, r.diff, format!("{} ({}, {} seeds)", r.case, r.verdict.name(), r.pairs)))
-            .collect();
+        // The cases by number in the key (a label beside the points covered the other candidates'
+        // bars); each candidate's verdict is in equivalence.md.
+        key.push(String::new());
+        for (ci, case) in cases.iter().enumerate() {
+            let seeds = rows.iter().filter(|r| &r.case == case && r.quantity == q).map(|r| r.pairs).max().unwrap_or(0);
+            key.push(format!("case {}  {case} ({seeds} seeds)", ci + 1));
+        }
         Chart {
             title: format!("{q}: candidate - baseline, mean and 90 % CI over paired seeds"),
             x_label: "case".into(),
             y_label: format!("difference in {q}"),
             series,
             hlines: vec![(margin, format!("margin +{margin}")), (-margin, format!("margin -{margin}")), (0.0, String::new())],
-            labels,
             key,
             x_range: Some((0.6, cases.len() as f64 + 0.9)),
             x_ticks: Some(cases.len()),
