@@ -48,6 +48,10 @@ pub struct Summary {
     pub steps: u64,
     pub steps_deposit: u64,
     pub steps_compress: u64,
+    /// The compression's density scaling passed the overlap guard and the stage ran again
+    /// without it (`protocol::compress`; false in older files).
+    #[serde(default)]
+    pub compress_density_fallback: bool,
     /// Top of the generated cloud, and the steps it takes to fall to the bottom at the damped
     /// deposition gravity: the floor under `steps_deposit` (0 in older files).
     #[serde(default)]

@@ -81,3 +81,28 @@ fn the_settle_schedule_runs_its_three_phases_and_ends_at_the_same_criteria_in_fe
     }
     assert!(b.summary.steps_deposit < a.summary.steps_deposit, "{} against {}", b.summary.steps_deposit, a.summary.steps_deposit);
 }
+
+/// The compression's density scaling gives way when it passes the overlap guard: the stage runs
+/// again from its start at density 1, so the packing is, bit for bit, the one density 1 gives,
+/// and the steps count both attempts. (2D alpha 9.5, P 70 %, its reduced box, seed 3: with the
+/// guard at 26 % the x16 servo passes it while forming the chains and density 1 does not.)
+#[test]
+fn a_density_scaled_compression_that_passes_the_guard_runs_again_at_density_one() {
+    let mut s = Scene::default_for(2, 9.5, 70.0);
+    s.box_.width = Quantity::new(64.0, "mm");
+    s.measure.clearance_large_diameters = 1.5;
+    s.seed = 3;
+    s.guard.max_overlap_fraction = 0.26;
+    assert_eq!(s.compress.density_scale, 16.0, "the default");
+    let mut one = s.clone();
+    one.compress.density_scale = 1.0;
+    let (a, b) = (prepare(&s, 2, &Silent).unwrap(), prepare(&one, 2, &Silent).unwrap());
+    assert!(a.summary.compress_density_fallback && !b.summary.compress_density_fallback);
+    assert_eq!(a.assembly.pos, b.assembly.pos, "the fallback is the density-1 compression");
+    assert_eq!(a.assembly.contacts, b.assembly.contacts);
+    assert_eq!(a.summary.steps_deposit, b.summary.steps_deposit);
+    assert!(a.summary.steps_compress > b.summary.steps_compress, "{} against {}", a.summary.steps_compress, b.summary.steps_compress);
+    // At the default guard (35 %) the same case keeps its scaling.
+    s.guard.max_overlap_fraction = 0.35;
+    assert!(!prepare(&s, 2, &Silent).unwrap().summary.compress_density_fallback);
+}

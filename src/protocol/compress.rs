@@ -7,7 +7,7 @@ use super::{run_until, Monitor};
 use crate::dim::{Dim, Linear};
 use crate::engine::{Servo, Simulation};
 use crate::model::FrictionTable;
-use crate::error::Result;
+use crate::error::{BimixError, Result};
 use crate::scene::Scene;
 
 /// Area the top wall loads: B in 2D (per unit thickness, 1 m), B^2 in 3D.
@@ -15,7 +15,14 @@ pub fn top_area(width: f64, dim: usize) -> f64 {
     width.powi(dim as i32 - 1)
 }
 
-pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor) -> Result<u64> {
+/// What the compression did: its steps, and whether its density scaling gave way to density 1.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Compressed {
+    pub steps: u64,
+    pub density_fallback: bool,
+}
+
+pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor) -> Result<Compressed> {
     let width = s.box_.width.value();
     let v = D::D - 1;
     // Bring the lid down to just above the pile before the servo takes over (no contact is made).
@@ -31,9 +38,33 @@ pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monito
         gain: s.compress.servo_gain,
         v_max: s.compress.max_wall_speed.value(),
     });
+    if s.compress.density_scale != 1.0 {
+        // Density scaling carries more momentum into a force chain as it forms: where the soft
+        // paper stiffness already leaves static overlaps near the guard's limit (2D alpha 9.5 at
+        // P 90 %, Table 1's box: 27-29 % at density 1 and 4), the scaled servo can overshoot past
+        // it. Then the stage runs again from its start without the scaling (the protocol it
+        // replaced), counting the steps of both attempts, and says so.
+        let start = sim.clone();
+        match servo_stage(sim, s, s.compress.density_scale, monitor) {
+            Err(BimixError::Unstable { what, .. }) if what.contains("overlap") => {
+                let spent = sim.step - start.step;
+                *sim = start;
+                sim.step += spent;
+                monitor.stage(&format!("compress again without density scaling (x{} passed the overlap guard: {what})", s.compress.density_scale));
+                return servo_stage(sim, s, 1.0, monitor).map(|n| Compressed { steps: spent + n, density_fallback: true });
+            }
+            other => return other.map(|steps| Compressed { steps, density_fallback: false }),
+        }
+    }
+    servo_stage(sim, s, 1.0, monitor).map(|steps| Compressed { steps, density_fallback: false })
+}
+
+/// The servo stage with the inertial masses x `density_scale` (1: none).
+fn servo_stage<D: Dim>(sim: &mut Simulation<D>, s: &Scene, density_scale: f64, monitor: &dyn Monitor) -> Result<u64> {
+    let area = top_area(s.box_.width.value(), D::D);
     // Density scaling: heavier inertia, longer stable timestep; both undone after the stage.
-    let scaled = s.compress.density_scale != 1.0;
-    let (dt, saved) = (sim.dt, scaled.then(|| sim.particles.scale_inertia(s.compress.density_scale)));
+    let scaled = density_scale != 1.0;
+    let (dt, saved) = (sim.dt, scaled.then(|| sim.particles.scale_inertia(density_scale)));
     if scaled {
         sim.set_timestep_fraction(s.integration.dt_fraction)?;
     }

@@ -37,7 +37,8 @@ fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Resul
     // Counted from the current positions (the Verlet lists hold every touching pair), without
     // touching the state: the run continues bit for bit as without this measurement.
     let at_deposit = coordination(&sim.particles.kind, &sim.contacts(), rattler_min_contacts(s, D::D));
-    let steps_compress = compress(&mut sim, s, monitor)?;
+    let compressed = compress(&mut sim, s, monitor)?;
+    let steps_compress = compressed.steps;
     // The force slots hold the last pass, made before the last position update: recompute them
     // at the final positions so reported forces, normals and wall stress belong to one state.
     // Only when frictionless: with friction (compress.friction_case) a second pass at the same
@@ -51,6 +52,7 @@ fn prepare_in<D: Dim>(s: &Scene, threads: usize, monitor: &dyn Monitor) -> Resul
     summary.steps_free_fall = s.free_fall_steps(cloud_height, sim.dt);
     summary.deposit_max_overlap_fraction = deposit_overlap;
     summary.deposit_gravity_factor = s.deposit_gravity();
+    summary.compress_density_fallback = compressed.density_fallback;
     summary.zl_deposit = Some(at_deposit.zl);
     summary.z_deposit = Some(at_deposit.z);
     Ok(Prepared { scene: s.clone(), summary, assembly })
@@ -147,6 +149,7 @@ pub fn measure<D: Dim>(
         steps,
         steps_deposit,
         steps_compress,
+        compress_density_fallback: false,
         cloud_height_mm: 0.0,
         steps_free_fall: 0,
         deposit_max_overlap_fraction: 0.0,
