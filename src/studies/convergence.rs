@@ -135,9 +135,36 @@ pub fn run(points: &[BoxPoint], seeds: u64, jobs: usize, out: &Path) -> Result<O
     let specs: Vec<SweepSpec> = points.iter().map(|p| p.sweep(seeds, &grid)).collect::<Result<_>>()?;
     let dirs: Vec<PathBuf> = points.iter().map(|p| p.folder(out)).collect();
     let sweeps: Vec<(&SweepSpec, &Path)> = specs.iter().zip(&dirs).map(|(s, d)| (s, d.as_path())).collect();
-    let summaries = run_sweeps(&sweeps, jobs, 1, "convergence", &crate::protocol::Silent)?;
+    let (summaries, unfinished) = match run_sweeps(&sweeps, jobs, 1, "convergence", &crate::protocol::Silent) {
+        Ok(s) => (s, vec![]),
+        Err(e @ BimixError::Interrupted { .. }) => return Err(e),
+        // A case the guard stopped (the paper's soft stiffness at alpha 9.5, P 90 %): the boxes
+        // are judged from the cases that finished, and the page names the ones that did not.
+        Err(e) => {
+            let mut all = vec![];
+            let mut missing = vec![format!("the first stop: {e}")];
+            for (p, (spec, dir)) in points.iter().zip(specs.iter().zip(&dirs)) {
+                let mut got = vec![];
+                for c in spec.cases() {
+                    match spec.finished(dir, &c)? {
+                        Some(s) => got.push(s),
+                        None => missing.push(format!("Table {} alpha {} B {} mm: P {} % seed {} did not finish", p.table, p.alpha, p.box_mm, c.p_percent, c.seed)),
+                    }
+                }
+                all.push(got);
+            }
+            eprintln!("convergence: {} case(s) did not finish; the boxes are judged from the cases that did ({e})", missing.len() - 1);
+            (all, missing)
+        }
+    };
     let rows = judge(points, &summaries)?;
-    let markdown = render(&rows, seeds);
+    let mut markdown = render(&rows, seeds);
+    if !unfinished.is_empty() {
+        markdown += "\nCases that did not finish (each seed's threshold is read from the P values it has):\n\n";
+        for u in &unfinished {
+            markdown += &format!("- {u}\n");
+        }
+    }
     let mut w = csv::Writer::from_writer(Vec::new());
     for r in &rows {
         w.serialize(r).map_err(|e| BimixError::Input { what: "convergence.csv".into(), detail: e.to_string() })?;
@@ -211,6 +238,9 @@ pub fn smallest_converged(rows: &[Row]) -> Vec<(u32, f64, String, Option<f64>)> 
             continue;
         }
         let of: Vec<&Row> = rows.iter().filter(|r| r.table == t && r.alpha == a && r.quantity == q).collect();
+        if of.len() < 2 {
+            continue;
+        }
         let agree = of.iter().filter(|r| r.verdict == Verdict::Agree.name()).map(|r| r.box_mm).fold(f64::INFINITY, f64::min);
         out.push((t, a, q, agree.is_finite().then_some(agree)));
     }
@@ -256,7 +286,7 @@ fn render(rows: &[Row], seeds: u64) -> String {
             r.case_seconds
         );
     }
-    let _ = writeln!(md, "\nThe smallest box that agrees with the largest (within +-{MARGIN_POINTS} point):\n");
+    let _ = writeln!(md, "\nThe smallest box that agrees with the largest (within +-{MARGIN_POINTS} point; alphas with one box left out):\n");
     for (t, a, q, b) in smallest_converged(rows) {
         let _ = writeln!(md, "- Table {t}, alpha {a}, {q}: {}", b.map(|b| format!("B = {b} mm")).unwrap_or_else(|| "none of the smaller boxes (not shown converged)".into()));
     }
@@ -288,7 +318,8 @@ fn charts(rows: &[Row], out: &Path) -> Result<()> {
             series.push(Series { name: format!("bimix {q}"), points: pts, line: true, hollow: false });
             if let Some(p) = of.iter().find(|r| &r.quantity == q).and_then(|r| r.paper_percent) {
                 if !hlines.iter().any(|(y, _): &(f64, String)| *y == p) {
-                    let name = format!("paper {} = {p}", q.split(':').next().unwrap_or(q));
+                    let short = q.split(':').next().unwrap_or(q);
+                    let name = if q.contains("min porosity") { format!("paper {short} (Eq. 4) = {p}") } else { format!("paper {short} = {p}") };
                     // Each line labelled where it is, at the left: the lines share one colour.
                     labels.push((x0 - 0.5 * pad, p + 0.6, name.clone()));
                     hlines.push((p, name));
