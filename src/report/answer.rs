@@ -62,8 +62,10 @@ fn box_shifts(reference: &Path) -> Vec<String> {
             continue;
         }
         let (Some(d), Some(lo), Some(hi)) = (small.vs_largest_points, small.vs_largest_lo, small.vs_largest_hi) else { continue };
-        let label = q.split(':').next().unwrap_or(&q).to_string();
-        out.push((t, a.clone(), q.clone(), format!("Table {t} alpha {a} {label}: {:+.1} [{lo:+.1}, {hi:+.1}] points from B = {} to {} mm ({})", -d, small.box_mm, large.box_mm, small.verdict)));
+        let short = q.split(':').next().unwrap_or(&q);
+        let label = if q.contains("min porosity") { format!("{short} (min porosity)") } else { short.to_string() };
+        // The change from the small box to the large one: large - small = -(small - large).
+        out.push((t, a.clone(), q.clone(), format!("Table {t} alpha {a} {label}: {:+.1} [{:+.1}, {:+.1}] points from B = {} to {} mm ({})", -d, -hi, -lo, small.box_mm, large.box_mm, small.verdict)));
     }
     out.into_iter().map(|l| l.3).collect()
 }
