@@ -1,5 +1,7 @@
 //! The command-line contract: outputs, and clear errors for bad input.
 
+mod common;
+use common::walk;
 use std::path::Path;
 use std::process::Command;
 
@@ -142,18 +144,6 @@ fn crosscheck_set_changes_the_scene_of_every_code_and_refuses_unknown_fields() {
     );
 }
 
-fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
-    let mut out = vec![];
-    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            out.extend(walk(&p));
-        } else {
-            out.push(p);
-        }
-    }
-    out
-}
 
 #[test]
 fn progress_reaches_a_log_where_stderr_is_not_a_terminal() {

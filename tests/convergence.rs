@@ -1,6 +1,8 @@
 //! The box-convergence study end to end on tiny boxes: its rows, and its resume (a finished case is
 //! reused, not recomputed; a removed one is recomputed to the same numbers).
 
+mod common;
+use common::walk;
 use bimix::studies::convergence::{run, BoxPoint};
 
 fn points() -> Vec<BoxPoint> {
@@ -16,18 +18,6 @@ fn summaries(dir: &std::path::Path) -> Vec<(std::path::PathBuf, std::time::Syste
     v
 }
 
-fn walk(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
-    let mut out = vec![];
-    for e in std::fs::read_dir(dir).unwrap().flatten() {
-        let p = e.path();
-        if p.is_dir() {
-            out.extend(walk(&p));
-        } else {
-            out.push(p);
-        }
-    }
-    out
-}
 
 #[test]
 fn the_study_resumes_from_its_finished_cases() {

@@ -78,10 +78,10 @@ fn headline(judgements: &[Judgement]) -> String {
         "no number has a verdict (one seed per point gives no interval)".to_string()
     } else if 2 * (reproduced + consistent) > n {
         "bimix reproduces most of Tables 5-7".to_string()
-    } else if 2 * differs > n {
-        "bimix does not reproduce most of Tables 5-7".to_string()
+    } else if 2 * differs >= n {
+        format!("bimix does not reproduce Tables 5-7: {differs} of its {n} numbers differ, {} are reproduced or consistent", reproduced + consistent)
     } else {
-        format!("most of Tables 5-7 are not decided either way ({} of {n} numbers have a verdict of reproduced, consistent or differs)", reproduced + consistent + differs)
+        format!("bimix reproduces {} of the {n} numbers of Tables 5-7; {differs} differ and {inconclusive} are not decided by its seeds", reproduced + consistent)
     }
 }
 
@@ -169,8 +169,8 @@ fn chart(numbers: &[&Judgement], stem: &Path) -> Result<()> {
     }
     let m = super::verdict::MARGIN_POINTS;
     Chart {
-        title: "bimix - paper, each number of Tables 5-7 (bars: 90 % interval of one run; Table 5: the onset range)".into(),
-        x_label: "number (key at the right)".into(),
+        title: "bimix - paper, number by number (bars: 90 % interval of one run)".into(),
+        x_label: "number (key at the right; Table 5 bars: the onset range)".into(),
         y_label: "bimix - paper (points of P)".into(),
         series: vec![
             Series { name: "default reading".into(), points: default, line: false, hollow: false },
@@ -214,10 +214,10 @@ mod tests {
 
     #[test]
     fn the_headline_says_what_most_numbers_say_and_no_more() {
-        assert_eq!(headline(&judged(&["differs by +5", "differs by +3", "differs by +1", "inconclusive"])), "bimix does not reproduce most of Tables 5-7");
+        assert_eq!(headline(&judged(&["differs by +5", "differs by +3", "reproduced", "inconclusive"])), "bimix does not reproduce Tables 5-7: 2 of its 4 numbers differ, 1 are reproduced or consistent");
         assert_eq!(headline(&judged(&["reproduced", "consistent (x)", "reproduced", "differs by +9"])), "bimix reproduces most of Tables 5-7");
-        // Half and half is not "most": it says how many are decided.
-        assert!(headline(&judged(&["differs by +5", "reproduced", "inconclusive", "inconclusive"])).starts_with("most of Tables 5-7 are not decided"));
+        // Neither a majority reproduced nor half differing: it says how many of each.
+        assert_eq!(headline(&judged(&["differs by +5", "reproduced", "inconclusive", "inconclusive"])), "bimix reproduces 1 of the 4 numbers of Tables 5-7; 1 differ and 2 are not decided by its seeds");
         assert!(headline(&judged(&["one seed: no interval", "not measured"])).starts_with("no number has a verdict"));
     }
 }

@@ -1,4 +1,4 @@
-//! Small hand-built scenes for the analytical tests.
+//! Small hand-built scenes for the analytical tests, and helpers the integration tests share.
 #![allow(dead_code)]
 
 use bimix::dim::Dim;
@@ -21,4 +21,18 @@ pub fn sim<D: Dim>(balls: &[(f64, D::Vec)], walls: Vec<Wall<D>>, model: ContactM
         p.push(Kind::Small, r, x, RHO, MassConvention::natural::<D>());
     }
     Simulation::new(p, walls, model, 0.1 * balls[0].0)
+}
+
+/// Every file under `dir`, recursively (a missing folder: none).
+pub fn walk(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut out = vec![];
+    for e in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let p = e.path();
+        if p.is_dir() {
+            out.extend(walk(&p));
+        } else {
+            out.push(p);
+        }
+    }
+    out
 }
