@@ -3,7 +3,7 @@
 
 use crate::engine::forces::OverlapPeak;
 use crate::engine::integrate::MotionStats;
-use crate::error::{BimixError, Result};
+use crate::error::{BimixError, Instability, Result};
 
 #[derive(Clone, Copy, Debug)]
 pub struct Guard {
@@ -28,6 +28,7 @@ impl Guard {
             return Err(BimixError::Unstable {
                 step: 0,
                 particle: None,
+                cause: Instability::Timestep,
                 what: format!(
                     "timestep {dt:.3e} s is {:.2} x the critical estimate sqrt(m_min/k_max) = {dt_crit:.3e} s \
                      (limit {} x)",
@@ -45,6 +46,7 @@ impl Guard {
             return Err(BimixError::Unstable {
                 step,
                 particle: Some(i),
+                cause: Instability::NonFinite,
                 what: "position or velocity became non-finite (NaN/inf)".into(),
                 advice: "The integration diverged: lower integration.dt_fraction".into(),
             });
@@ -53,6 +55,7 @@ impl Guard {
             return Err(BimixError::Unstable {
                 step,
                 particle: Some(overlap.i),
+                cause: Instability::Overlap,
                 what: format!(
                     "overlap of particles {} and {} is {:.1}% of the smaller radius (limit {:.1}%)",
                     overlap.i,
@@ -70,6 +73,7 @@ impl Guard {
             return Err(BimixError::Unstable {
                 step,
                 particle: Some(wall_overlap.i),
+                cause: Instability::WallOverlap,
                 what: format!(
                     "particle {} overlaps wall {} by {:.1}% of its radius (limit {:.1}%)",
                     wall_overlap.i,
@@ -86,6 +90,7 @@ impl Guard {
             return Err(BimixError::Unstable {
                 step,
                 particle: Some(motion.fastest),
+                cause: Instability::Speed,
                 what: format!(
                     "speed {:.3e} m/s exceeds guard.max_speed = {} m/s (kinetic energy blow-up)",
                     motion.max_speed, self.max_speed

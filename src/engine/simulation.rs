@@ -174,6 +174,7 @@ impl<D: Dim> Simulation<D> {
                 return Err(BimixError::Unstable {
                     step: self.step,
                     particle: None,
+                    cause: crate::error::Instability::Servo,
                     what: format!(
                         "the servo oscillates: wall {} reversed at over a tenth of its top speed in {n} of the last {} \
                          steps (servo gain {})",

@@ -46,7 +46,7 @@ pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monito
         // replaced), counting the steps of both attempts, and says so.
         let start = sim.clone();
         match servo_stage(sim, s, s.compress.density_scale, monitor) {
-            Err(BimixError::Unstable { what, .. }) if what.contains("overlap") => {
+            Err(BimixError::Unstable { cause: crate::error::Instability::Overlap, what, .. }) => {
                 let spent = sim.step - start.step;
                 *sim = start;
                 sim.step += spent;

@@ -180,8 +180,8 @@ pub fn run_until<D: Dim>(
     let mut last = String::new();
     // An instability says in which stage, and where in it, it happened.
     let in_stage = |e: BimixError, sim: &Simulation<D>| match e {
-        BimixError::Unstable { step, particle, what, advice } => {
-            BimixError::Unstable { step, particle, what: format!("in the {name} stage (its step {}): {what}", sim.step - start), advice }
+        BimixError::Unstable { step, particle, cause, what, advice } => {
+            BimixError::Unstable { step, particle, cause, what: format!("in the {name} stage (its step {}): {what}", sim.step - start), advice }
         }
         e => e,
     };

@@ -245,6 +245,7 @@ pub fn run_shear<D: Dim>(sim: &mut Simulation<D>, setup: &ShearSetup, monitor: &
                 return Err(BimixError::Unstable {
                     step: sim.step,
                     particle: None,
+                    cause: crate::error::Instability::Servo,
                     what: format!("the top wall lost contact with the sample (vertical stress {:.1} Pa)", last.sigma_pa),
                     advice: "Lower shear.speed or raise compress.max_wall_speed so the servo can follow".into(),
                 });
