@@ -50,13 +50,7 @@ fn box_shifts(reference: &Path) -> Vec<String> {
     let Ok(mut r) = csv::Reader::from_path(reference.join("convergence").join("convergence.csv")) else { return vec![] };
     let rows: Vec<crate::studies::convergence::Row> = r.deserialize().flatten().collect();
     let mut out = vec![];
-    let mut keys: Vec<(u32, String, String)> = rows.iter().map(|x| (x.table, format!("{}", x.alpha), x.quantity.clone())).collect();
-    keys.dedup();
-    for (t, a, q) in keys {
-        if out.iter().any(|l: &(u32, String, String, String)| l.0 == t && l.1 == a && l.2 == q) {
-            continue;
-        }
-        let of: Vec<&crate::studies::convergence::Row> = rows.iter().filter(|x| x.table == t && format!("{}", x.alpha) == a && x.quantity == q).collect();
+    for (t, a, q, of) in crate::studies::convergence::by_threshold(&rows) {
         let (Some(small), Some(large)) = (of.iter().min_by(|x, y| x.box_mm.total_cmp(&y.box_mm)), of.iter().max_by(|x, y| x.box_mm.total_cmp(&y.box_mm))) else { continue };
         if small.box_mm == large.box_mm {
             continue;
@@ -65,9 +59,9 @@ fn box_shifts(reference: &Path) -> Vec<String> {
         let short = q.split(':').next().unwrap_or(&q);
         let label = if q.contains("min porosity") { format!("{short} (min porosity)") } else { short.to_string() };
         // The change from the small box to the large one: large - small = -(small - large).
-        out.push((t, a.clone(), q.clone(), format!("Table {t} alpha {a} {label}: {:+.1} [{:+.1}, {:+.1}] points from B = {} to {} mm ({})", -d, -hi, -lo, small.box_mm, large.box_mm, small.verdict)));
+        out.push(format!("Table {t} alpha {a} {label}: {:+.1} [{:+.1}, {:+.1}] points from B = {} to {} mm ({})", -d, -hi, -lo, small.box_mm, large.box_mm, small.verdict));
     }
-    out.into_iter().map(|l| l.3).collect()
+    out
 }
 
 /// The report's first words: what most of the judged numbers say.

@@ -230,14 +230,8 @@ pub fn judge(points: &[BoxPoint], summaries: &[Vec<Summary>]) -> Result<Vec<Row>
 /// The smallest box of each (table, alpha, threshold) whose verdict against the largest is
 /// `agree`, if any.
 pub fn smallest_converged(rows: &[Row]) -> Vec<(u32, f64, String, Option<f64>)> {
-    let mut keys: Vec<(u32, f64, String)> = rows.iter().map(|r| (r.table, r.alpha, r.quantity.clone())).collect();
-    keys.dedup();
-    let mut out: Vec<(u32, f64, String, Option<f64>)> = vec![];
-    for (t, a, q) in keys {
-        if out.iter().any(|o| o.0 == t && o.1 == a && o.2 == q) {
-            continue;
-        }
-        let of: Vec<&Row> = rows.iter().filter(|r| r.table == t && r.alpha == a && r.quantity == q).collect();
+    let mut out = vec![];
+    for (t, a, q, of) in by_threshold(rows) {
         if of.len() < 2 {
             continue;
         }
@@ -245,6 +239,18 @@ pub fn smallest_converged(rows: &[Row]) -> Vec<(u32, f64, String, Option<f64>)> 
         out.push((t, a, q, agree.is_finite().then_some(agree)));
     }
     out
+}
+
+/// The rows grouped by (table, alpha, threshold), the groups in the order they first appear.
+pub fn by_threshold(rows: &[Row]) -> Vec<(u32, f64, String, Vec<&Row>)> {
+    let mut groups: Vec<(u32, f64, String, Vec<&Row>)> = vec![];
+    for r in rows {
+        match groups.iter_mut().find(|g| g.0 == r.table && g.1 == r.alpha && g.2 == r.quantity) {
+            Some(g) => g.3.push(r),
+            None => groups.push((r.table, r.alpha, r.quantity.clone(), vec![r])),
+        }
+    }
+    groups
 }
 
 fn render(rows: &[Row], seeds: u64) -> String {
