@@ -7,7 +7,8 @@ use serde::{Deserialize, Serialize};
 
 /// A code whose results bimix reads. Declared in alphabetical order so that sorted lists (the
 /// cross-check's tables, the race's rows) come out as they did when codes were strings.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "harness", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Code {
     #[default]
@@ -17,7 +18,8 @@ pub enum Code {
 }
 
 /// A peer code: one bimix exports scenes to and runs as an external process.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[cfg_attr(feature = "harness", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Peer {
     Liggghts,
@@ -25,6 +27,9 @@ pub enum Peer {
 }
 
 impl Code {
+    /// Every code, in declaration order.
+    pub const ALL: [Code; 3] = [Code::Bimix, Code::Liggghts, Code::Yade];
+
     /// The name the CLI, the output folders and the result rows use.
     pub fn name(self) -> &'static str {
         match self {
@@ -56,7 +61,7 @@ impl Code {
 
     /// A code from its name, as Python passes it; an unknown name is an error naming `field`.
     pub fn parse(name: &str, field: &str) -> Result<Code> {
-        <Code as clap::ValueEnum>::from_str(name, false).map_err(|_| BimixError::invalid(field, name, "known codes: bimix, yade, liggghts"))
+        Code::ALL.into_iter().find(|c| c.name() == name).ok_or_else(|| BimixError::invalid(field, name, "known codes: bimix, yade, liggghts"))
     }
 }
 
@@ -91,10 +96,12 @@ mod tests {
 
     #[test]
     fn names_round_trip_through_serde_clap_and_parse() {
-        for c in [Code::Bimix, Code::Liggghts, Code::Yade] {
+        for c in Code::ALL {
             assert_eq!(serde_json::to_string(&c).unwrap(), format!("\"{}\"", c.name()));
             assert_eq!(serde_json::from_str::<Code>(&format!("\"{c}\"")).unwrap(), c);
             assert_eq!(Code::parse(c.name(), "codes").unwrap(), c);
+            #[cfg(feature = "harness")]
+            assert_eq!(<Code as clap::ValueEnum>::from_str(c.name(), false).unwrap(), c);
             assert_eq!(c.peer().map(Peer::code).unwrap_or(Code::Bimix), c);
         }
         let e = Code::parse("lammps", "codes").unwrap_err().to_string();

@@ -14,15 +14,23 @@
 //! - [`analysis`]: thresholds, fits, the paper's tables side by side; [`paper`]: its equations;
 //! - [`plot`]: PNG/SVG charts; [`stats`]: seed spreads, Student quantiles, equivalence tests;
 //! - [`gate`]: the regression gate (`bimix gate`): recorded distributions, the rule, JUnit.
+//!
+//! The modules above the protocol (sweeps, analysis, plots, reports, studies, the cross-check,
+//! the gate, benchmarks, the command line) come with the default feature `harness`; without it
+//! the library is the engine and the protocol with what they read and write.
 
 // `!(x > 0.0)` is how the validation catches NaN along with the out-of-range values: on purpose.
 #![allow(clippy::neg_cmp_op_on_partial_ord)]
 
+#[cfg(feature = "harness")]
 pub mod analysis;
 pub mod atomic;
+#[cfg(feature = "harness")]
 pub mod bench;
+#[cfg(feature = "harness")]
 pub mod cli;
 pub mod code;
+#[cfg(feature = "harness")]
 pub mod crosscheck;
 pub mod dim;
 pub mod export;
@@ -33,15 +41,20 @@ pub mod measure;
 pub mod mixture;
 pub mod model;
 pub mod paper;
+#[cfg(feature = "harness")]
 pub mod plot;
 pub mod protocol;
 pub mod quantity;
 pub mod record;
+#[cfg(feature = "harness")]
 pub mod report;
 pub mod scene;
 pub mod stats;
+#[cfg(feature = "harness")]
 pub mod studies;
+#[cfg(feature = "harness")]
 pub mod gate;
+#[cfg(feature = "harness")]
 pub mod sweep;
 
 pub use error::{BimixError, Result};

@@ -97,6 +97,31 @@ pub fn table7() -> Result<Table7> {
     load("table7.toml")
 }
 
+/// The paper's value of a Table 6-7 reading at `alpha` (% of P), the one lookup every table, study
+/// and report uses: Table 6's PLm, PSm and Eq. 4 columns in 2D, Table 7's PL and PS columns in 3D,
+/// Eqs. 5-6 for the fits. None where the paper gives none (an alpha it did not run, or a reading
+/// of Tables 4-5, whose values are in their own files).
+pub fn threshold(reading: crate::quantity::Reading, alpha: f64) -> Result<Option<f64>> {
+    use crate::quantity::{Reading, Side};
+    Ok(match reading {
+        Reading::ZlCrossing { side, dim: 2 } => {
+            let t = table6()?;
+            lookup(&t.alpha, if side == Side::Large { &t.plm_zl2 } else { &t.psm_zl1 }, alpha)
+        }
+        Reading::ZlCrossing { side, .. } => {
+            let t = table7()?;
+            lookup(&t.alpha, if side == Side::Large { &t.p_zl3 } else { &t.p_zl15 }, alpha)
+        }
+        Reading::MinPorosity => {
+            let t = table6()?;
+            lookup(&t.alpha, &t.plm_eq4, alpha)
+        }
+        Reading::Fit(Side::Large) => Some(100.0 * eq5_pl(alpha)),
+        Reading::Fit(Side::Small) => Some(100.0 * eq6_ps(alpha)),
+        Reading::RangeMidpoint(_) | Reading::Range(_) | Reading::PhiMax { .. } => None,
+    })
+}
+
 /// The paper's value in a table column for `alpha`, if tabulated.
 pub fn lookup(alphas: &[f64], values: &[f64], alpha: f64) -> Option<f64> {
     alphas.iter().position(|&a| (a - alpha).abs() < 1e-9).map(|k| values[k])

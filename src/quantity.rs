@@ -264,9 +264,96 @@ impl TryFrom<&str> for Reading {
     }
 }
 
+/// One of the paper's tables that bimix regenerates: 4 and 5 (2D direct shear: peak angles and
+/// their threshold ranges), 6 (2D thresholds) and 7 (3D thresholds). Written to files, printed and
+/// given on the command line as its number.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize, Deserialize)]
+#[serde(into = "u32", try_from = "u32")]
+pub enum Table {
+    Four,
+    Five,
+    Six,
+    Seven,
+}
+
+impl Table {
+    pub const ALL: [Table; 4] = [Table::Four, Table::Five, Table::Six, Table::Seven];
+
+    pub fn number(self) -> u32 {
+        match self {
+            Table::Four => 4,
+            Table::Five => 5,
+            Table::Six => 6,
+            Table::Seven => 7,
+        }
+    }
+
+    /// The dimension of its cases: Table 7 is the 3D one.
+    pub fn dim(self) -> u32 {
+        if self == Table::Seven {
+            3
+        } else {
+            2
+        }
+    }
+
+    /// The thresholds table of a dimension (6 for 2D, 7 for 3D).
+    pub fn thresholds_of(dim: u32) -> Table {
+        if dim == 3 {
+            Table::Seven
+        } else {
+            Table::Six
+        }
+    }
+
+    /// Tables 4 and 5 come from direct shear tests (of Table 6's 2D assemblies).
+    pub fn is_shear(self) -> bool {
+        matches!(self, Table::Four | Table::Five)
+    }
+}
+
+impl std::fmt::Display for Table {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}", self.number())
+    }
+}
+
+impl From<Table> for u32 {
+    fn from(t: Table) -> u32 {
+        t.number()
+    }
+}
+
+impl TryFrom<u32> for Table {
+    type Error = String;
+    fn try_from(n: u32) -> Result<Self, String> {
+        Table::ALL.into_iter().find(|t| t.number() == n).ok_or_else(|| format!("{n} is not a table bimix regenerates: 4, 5, 6 or 7"))
+    }
+}
+
+impl std::str::FromStr for Table {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        s.trim().parse::<u32>().map_err(|_| format!("`{s}` is not a table number: 4, 5, 6 or 7")).and_then(Table::try_from)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn tables_go_by_their_numbers() {
+        for t in Table::ALL {
+            assert_eq!(Table::try_from(t.number()).unwrap(), t);
+            assert_eq!(t.to_string().parse::<Table>().unwrap(), t);
+            assert_eq!(serde_json::to_string(&t).unwrap(), t.number().to_string());
+        }
+        assert_eq!((Table::Six.dim(), Table::Seven.dim(), Table::Four.dim()), (2, 3, 2));
+        assert_eq!((Table::thresholds_of(2), Table::thresholds_of(3)), (Table::Six, Table::Seven));
+        assert!("8".parse::<Table>().unwrap_err().contains("4, 5, 6 or 7"));
+        assert!(serde_json::from_str::<Table>("3").is_err());
+    }
 
     #[test]
     fn readings_keep_the_tables_labels_and_round_trip() {

@@ -6,7 +6,7 @@ use common::walk;
 use bimix::studies::convergence::{run, BoxPoint};
 
 fn points() -> Vec<BoxPoint> {
-    [12.0, 16.0].iter().map(|&box_mm| BoxPoint { table: 6, alpha: 1.0, box_mm, clearance_dl: 1.0 }).collect()
+    [12.0, 16.0].iter().map(|&box_mm| BoxPoint { table: bimix::quantity::Table::Six, alpha: 1.0, box_mm, clearance_dl: 1.0 }).collect()
 }
 
 fn summaries(dir: &std::path::Path) -> Vec<(std::path::PathBuf, std::time::SystemTime)> {

@@ -120,7 +120,7 @@ fn tiny_scene(dim: u32) -> bimix::scene::Scene {
     } else {
         // A read-back probe, not a measurement: a clearance that leaves a one-DL circle in 5 mm.
         let mut s = bimix::scene::Scene::default_for(3, 1.0, 0.0);
-        s.override_with(&bimix::scene::Overrides { box_mm: Some(5.0), kn: Some(4e4), seed: Some(1), ..Default::default() });
+        s.override_with(&bimix::scene::CaseOptions { box_mm: Some(5.0), kn: Some(4e4), seed: Some(1), ..Default::default() });
         s.measure.clearance_large_diameters = 1.5;
         s.validate().unwrap();
         s

@@ -20,7 +20,7 @@ fn bases() -> &'static [Scene] {
             .iter()
             .map(|&(dim, alpha, p, b)| {
                 let mut s = Scene::default_for(dim, alpha, p);
-                s.override_with(&bimix::scene::Overrides { box_mm: Some(b), ..Default::default() });
+                s.override_with(&bimix::scene::CaseOptions { box_mm: Some(b), ..Default::default() });
                 s.measure.clearance_large_diameters = 1.0;
                 s.validate().expect("base scene");
                 s

@@ -51,7 +51,7 @@ fn flags_that_crashed_or_ran_are_refused_by_name() {
 fn scene_with(edit: &str, value: &str) -> String {
     let base = Scene::default_for(2, 2.0, 50.0);
     let mut s = base.clone();
-    s.override_with(&bimix::scene::Overrides { box_mm: Some(24.0), ..Default::default() });
+    s.override_with(&bimix::scene::CaseOptions { box_mm: Some(24.0), ..Default::default() });
     let text = s.to_toml();
     let key = edit.rsplit('.').next().unwrap();
     let mut done = false;
@@ -130,7 +130,7 @@ fn prepared() -> &'static Path {
     DIR.get_or_init(|| {
         let d = tempfile::tempdir().unwrap();
         let mut s = Scene::default_for(2, 1.0, 0.0);
-        s.override_with(&bimix::scene::Overrides { box_mm: Some(12.0), ..Default::default() });
+        s.override_with(&bimix::scene::CaseOptions { box_mm: Some(12.0), ..Default::default() });
         s.measure.clearance_large_diameters = 2.0;
         let p = bimix::protocol::prepare::prepare(&s, 1, &bimix::protocol::Silent).unwrap();
         bimix::io::write_prepared(&d.path().join("case"), &p).unwrap();

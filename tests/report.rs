@@ -47,6 +47,9 @@ fn tiny_report_holds_every_table_and_figure_with_the_papers_values() {
     for section in ["## Verdicts", "## The same numbers under two other readings", "## Table 1", "## Table 3", "## Fig. 2", "## Figs. 6, 8, 9", "## Table 6", "## Fig. 10", "## Fig. 11", "## Fig. 13", "## Fig. 14 and Table 7", "## Tables 4 and 5"] {
         assert!(md.contains(section), "REPORT.md lacks {section}");
     }
+    // Tables 4 and 5 come into the page as the shear run's data, both of them.
+    let shear = &md[md.find("## Tables 4 and 5").unwrap()..];
+    assert!(shear.contains("| alpha | case |") && shear.contains("dPS = phi2 - phi1"), "the Tables 4-5 section lacks its tables");
     // The paper's numbers stand beside bimix's: Table 6 (alpha 1: PLm 41, PSm 21), Table 7
     // (alpha 1.4: P at ZL = 3 is 45, Eq. 5 49.2), Table 1 (alpha 2, P 0: 11,180 disks), Table 3.
     for cell in ["| 6 | PLm: P at ZL = 2 | 1 | 41.0 |", "| 6 | PSm: P at ZL = 1 | 1 | 21.0 |", "| 7 | PL: P at ZL = 3 | 1.4 | 45.0 |", "| 7 | PL: Eq. 5 | 1.4 | 49.2 |", "| 2 | 100 | 12 | 0 | 11180 |", "1.5e7 kN/m"] {

@@ -71,3 +71,29 @@ fn plan_lists_cases_and_case_runs_one() {
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("--case"));
 }
+
+/// A case that stops does not take the table with it: Table 6 on a tiny plan with one case
+/// locked by another host (refused by name) is still written from the other cases, and its page
+/// names the case that did not finish and why; the strict `run_sweeps` still reports the stop.
+#[test]
+fn a_table_is_read_from_the_cases_that_finished_and_names_the_one_that_stopped() {
+    use bimix::analysis::tables::{run_table, Scale, TablePlan};
+    use bimix::quantity::{Reading, Side, Table};
+    let dir = tempfile::tempdir().unwrap();
+    let plan = TablePlan { scale: Scale::Reduced, seeds: 2, alphas: vec![1.0], p_percent: vec![0.0, 30.0, 60.0, 100.0], box_mm: Some(12.0), clearance_large_diameters: Some(1.0) };
+    let spec = plan.sweep_spec(Table::Six, 1.0).unwrap();
+    let sweep = TablePlan::sweep_dir(dir.path(), 2, 1.0);
+    let locked = spec.cases().into_iter().find(|c| c.p_percent == 60.0 && c.seed == 2).unwrap();
+    let case_dir = spec.case_dir(&sweep, &locked);
+    std::fs::create_dir_all(&case_dir).unwrap();
+    std::fs::write(case_dir.join(".bimix.lock"), "another-host 12345").unwrap();
+    let t = run_table(Table::Six, &plan, dir.path(), 2).unwrap();
+    assert!(t.markdown.contains("Cases that did not finish") && t.markdown.contains("P 60 % seed 2") && t.markdown.contains("another-host"), "{}", t.markdown);
+    // The seven other cases finished and the crossings are read from them.
+    let finished = spec.cases().iter().filter(|c| spec.finished(&sweep, c).unwrap().is_some()).count();
+    assert_eq!(finished, 7);
+    let pl = t.rows.iter().find(|r| r.quantity == Reading::ZlCrossing { side: Side::Large, dim: 2 }).unwrap();
+    assert!(pl.ours_percent.is_some_and(|p| p > 0.0 && p < 100.0), "{pl:?}");
+    let strict = bimix::sweep::run_sweeps(&[(&spec, sweep.as_path())], 2, 1, "t", &bimix::protocol::Silent).unwrap_err().to_string();
+    assert!(strict.contains("another-host"), "{strict}");
+}

@@ -70,13 +70,7 @@ impl Case {
 /// 6's PLm (ZL = 2), 3D from Table 7's PL (ZL = 3).
 pub fn paper_z_alpha1(dim: u32) -> Result<f64> {
     let (level, _) = zl_levels(dim);
-    let pl = if dim == 2 {
-        let t = paper::table6()?;
-        paper::lookup(&t.alpha, &t.plm_zl2, 1.0)
-    } else {
-        let t = paper::table7()?;
-        paper::lookup(&t.alpha, &t.p_zl3, 1.0)
-    };
+    let pl = paper::threshold(crate::quantity::Reading::ZlCrossing { side: crate::quantity::Side::Large, dim }, 1.0)?;
     pl.map(|p| level / (p / 100.0)).ok_or_else(|| BimixError::invalid("table", dim, "the paper's table has no alpha 1 row"))
 }
 

@@ -12,7 +12,7 @@ use crate::io::{read_shear_summary, write_atomic, write_shear};
 use crate::plot::{Chart, Series};
 use crate::protocol::shear::{shear_prepared_on_current_pool, ShearSummary};
 use crate::protocol::{longest_first, run_jobs_in_order, Silent};
-use crate::quantity::{Reading, Side};
+use crate::quantity::{Reading, Side, Table};
 use crate::sweep::Case;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -106,10 +106,16 @@ pub struct Table4Row {
     pub wall_seconds: f64,
 }
 
+/// Tables 4 and 5 from one set of shear tests (they are written together).
+pub struct ShearTables {
+    pub table4: TableResult,
+    pub table5: TableResult,
+}
+
 /// Run (or reuse) the preparations of Table 6's plan and the four shear tests of each seed-1 case
 /// whose P is in `shear_p` (all of the plan's when None), then write table4.{md,csv},
-/// table5.{md,csv} and the Fig. 4-5 charts. `table` (4 or 5) picks the Markdown returned.
-pub fn run_shear_tables(table: u32, plan: &TablePlan, shear_p: Option<&[f64]>, out: &Path, jobs: usize) -> Result<TableResult> {
+/// table5.{md,csv} and the Fig. 4-5 charts; both tables come back as data (rows and Markdown).
+pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, out: &Path, jobs: usize) -> Result<ShearTables> {
     let t0 = Instant::now();
     let scale = plan.scale;
     let list = plan.alphas.clone();
@@ -119,7 +125,8 @@ pub fn run_shear_tables(table: u32, plan: &TablePlan, shear_p: Option<&[f64]>, o
     let mut failures: Vec<String> = vec![];
     // Every alpha's preparations in one queue, then every shear test in one queue, the most
     // expensive first (both cores busy to the end).
-    let (specs, dirs, _) = plan.prepare_all(6, out, jobs, "prepare")?;
+    let prepared = plan.prepare_all(Table::Six, out, jobs, "prepare")?;
+    let (specs, dirs) = (&prepared.specs, &prepared.dirs);
     // One assembly per case, as the paper: seed 1.
     let mut tasks: Vec<(usize, Case, u32)> = vec![];
     for (a, spec) in specs.iter().enumerate() {
@@ -288,9 +295,7 @@ pub fn run_shear_tables(table: u32, plan: &TablePlan, shear_p: Option<&[f64]>, o
     write_atomic(&out.join("table5.csv"), &w.into_inner().expect("in memory"))?;
     write_atomic(&out.join("table4.md"), md4.as_bytes())?;
     write_atomic(&out.join("table5.md"), md5.as_bytes())?;
-    let (rows, markdown) = if table == 4 {
-        (
-            all.iter()
+    let rows4 = all.iter()
                 .map(|r| TableRow {
                     quantity: Reading::PhiMax { case: r.case, p_percent: r.p_percent },
                     alpha: r.alpha,
@@ -301,13 +306,11 @@ pub fn run_shear_tables(table: u32, plan: &TablePlan, shear_p: Option<&[f64]>, o
                     seeds: 1,
                     seed_values: vec![],
                 })
-                .collect(),
-            md4,
-        )
-    } else {
-        (rows5, md5)
-    };
-    Ok(TableResult { rows, markdown, wall_seconds })
+                .collect();
+    Ok(ShearTables {
+        table4: TableResult { rows: rows4, markdown: md4, wall_seconds },
+        table5: TableResult { rows: rows5, markdown: md5, wall_seconds },
+    })
 }
 
 #[cfg(test)]

@@ -2,14 +2,14 @@
 
 use super::thresholds::{argmin, crossing, fit_power_law};
 use crate::stats::mean_std;
-use crate::quantity::{Reading, Side};
+use crate::quantity::{Reading, Side, Table};
 use crate::error::{BimixError, Result};
 use crate::io::write_atomic;
 use crate::paper;
 use crate::record::Summary;
 use crate::scene::{units::Quantity, Scene};
 use crate::sweep::curves::{charts, mean_curve, zl_levels, CurvePoint};
-use crate::sweep::{run_sweeps, SweepSpec};
+use crate::sweep::{run_sweeps_keeping, SweepSpec};
 use crate::protocol::Silent;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -26,8 +26,8 @@ pub enum Scale {
 }
 
 /// The alphas each table covers.
-pub fn alphas(table: u32) -> &'static [f64] {
-    if table == 6 {
+pub fn alphas(table: Table) -> &'static [f64] {
+    if table.dim() == 2 {
         &[1.0, 2.0, 5.0, 9.5]
     } else {
         &[1.0, 1.4, 2.0]
@@ -41,19 +41,28 @@ pub fn alphas(table: u32) -> &'static [f64] {
 /// B = 50 mm (B/Dmax 8.9) with 2 DL, alpha 9.5 at B = 64 mm (B/Dmax 6.0, above Jamiolkowski's
 /// minimum of 5) with 1.5 DL. The paper scale uses Table 1 and 4 DL. 3D: B = 8 Dmax (reduced) or
 /// 12 Dmax (paper; it gives no 3D box), clearance 2 DL (the paper reports no 3D porosity).
-pub fn geometry(table: u32, alpha: f64, scale: Scale) -> (f64, f64) {
+pub fn geometry(table: Table, alpha: f64, scale: Scale) -> (f64, f64) {
     let dmax = 1.125 * alpha;
-    match (table, scale) {
-        (6, Scale::Reduced) => match alpha {
+    match (table.dim(), scale) {
+        (2, Scale::Reduced) => match alpha {
             a if a <= 1.0 => (25.0, 4.0),
             a if a <= 2.0 => (40.0, 4.0),
             a if a <= 5.0 => (50.0, 2.0),
             _ => (64.0, 1.5),
         },
-        (6, Scale::Paper) => (crate::mixture::table1::box_mm(alpha).unwrap_or((44.0 * dmax).ceil()), 4.0),
+        (2, Scale::Paper) => (crate::mixture::table1::box_mm(alpha).unwrap_or((44.0 * dmax).ceil()), 4.0),
         (_, Scale::Reduced) => ((8.0 * dmax).ceil(), 2.0),
         (_, Scale::Paper) => ((12.0 * dmax).ceil(), 2.0),
     }
+}
+
+/// A table's sweeps after [`TablePlan::prepare_all`]: the specs, their folders, each sweep's
+/// finished summaries and a line per case that stopped.
+pub struct PreparedSweeps {
+    pub specs: Vec<SweepSpec>,
+    pub dirs: Vec<PathBuf>,
+    pub summaries: Vec<Vec<Summary>>,
+    pub stopped: Vec<String>,
 }
 
 /// What a table run covers: the scale's boxes, the seeds, the alphas and the P grid; a plan may
@@ -72,7 +81,7 @@ pub struct TablePlan {
 
 impl TablePlan {
     /// The table's alphas (or `only` of them) on the paper's P grid at a scale.
-    pub fn new(table: u32, scale: Scale, seeds: u64, only: Option<&[f64]>) -> Result<TablePlan> {
+    pub fn new(table: Table, scale: Scale, seeds: u64, only: Option<&[f64]>) -> Result<TablePlan> {
         let list: Vec<f64> = alphas(table).iter().cloned().filter(|a| only.is_none_or(|o| o.contains(a))).collect();
         if list.is_empty() {
             return Err(BimixError::invalid("--alphas", format!("{only:?}"), &format!("Table {table} covers alpha {:?}", alphas(table))));
@@ -81,29 +90,33 @@ impl TablePlan {
     }
 
     /// Box side (mm) and clearance (DL) of an alpha's sweep.
-    pub fn geometry(&self, table: u32, alpha: f64) -> (f64, f64) {
+    pub fn geometry(&self, table: Table, alpha: f64) -> (f64, f64) {
         let (b, c) = geometry(table, alpha, self.scale);
         (self.box_mm.unwrap_or(b), self.clearance_large_diameters.unwrap_or(c))
     }
 
-    pub fn sweep_spec(&self, table: u32, alpha: f64) -> Result<SweepSpec> {
-        let dim = if table == 6 { 2 } else { 3 };
-        let mut s = Scene::default_for(dim, alpha, 0.0);
+    pub fn sweep_spec(&self, table: Table, alpha: f64) -> Result<SweepSpec> {
+        let mut s = Scene::default_for(table.dim(), alpha, 0.0);
         let (b, clearance) = self.geometry(table, alpha);
         s.box_.width = Quantity::new(b, "mm");
         s.measure.clearance_large_diameters = clearance;
         SweepSpec::new(s, self.p_percent.clone(), self.seeds)
     }
 
-    /// Every alpha's sweep of `table` (6: 2D, 7: 3D) prepared as one queue, the slowest cases
-    /// first ([`run_sweeps`]): the specs, their folders under `out` and each sweep's summaries.
-    pub fn prepare_all(&self, table: u32, out: &Path, jobs: usize, label: &str) -> Result<(Vec<SweepSpec>, Vec<PathBuf>, Vec<Vec<Summary>>)> {
-        let dim = if table == 6 { 2 } else { 3 };
+    /// Every alpha's sweep of `table` (6 and the shear tables: 2D, 7: 3D) prepared as one queue,
+    /// the slowest cases first ([`run_sweeps_keeping`]): a case that stops does not stop the
+    /// others, and the table is read from what finished, naming what did not.
+    pub fn prepare_all(&self, table: Table, out: &Path, jobs: usize, label: &str) -> Result<PreparedSweeps> {
+        let dim = table.dim();
         let specs: Vec<SweepSpec> = self.alphas.iter().map(|&a| self.sweep_spec(table, a)).collect::<Result<_>>()?;
         let dirs: Vec<PathBuf> = self.alphas.iter().map(|&a| TablePlan::sweep_dir(out, dim, a)).collect();
         let sweeps: Vec<(&SweepSpec, &Path)> = specs.iter().zip(&dirs).map(|(s, d)| (s, d.as_path())).collect();
-        let summaries = run_sweeps(&sweeps, jobs, 1, label, &Silent)?;
-        Ok((specs, dirs, summaries))
+        let outcome = run_sweeps_keeping(&sweeps, jobs, 1, label, &Silent)?;
+        let stopped: Vec<String> = outcome.stopped.iter().map(|s| s.line(&sweeps)).collect();
+        for line in &stopped {
+            eprintln!("{label}: a case did not finish, the table is read without it: {line}");
+        }
+        Ok(PreparedSweeps { specs, dirs, summaries: outcome.summaries, stopped })
     }
 
     /// Where an alpha's sweep lives under a table's output folder.
@@ -183,8 +196,8 @@ pub struct AlphaRows {
 /// Table 6's (2D) or 7's (3D) rows for one alpha from its cases' summaries: the mean curve's
 /// crossings of the ZL levels and its porosity minimum, with the per-seed spread. Any reading of
 /// ZL (a recount, `analysis::calibration`) goes through the same rows.
-pub fn alpha_rows(table: u32, alpha: f64, summaries: &[Summary]) -> Result<AlphaRows> {
-    let dim = if table == 6 { 2 } else { 3 };
+pub fn alpha_rows(table: Table, alpha: f64, summaries: &[Summary]) -> Result<AlphaRows> {
+    let dim = table.dim();
     let (lv_l, lv_s) = zl_levels(dim);
     let mean = mean_curve(summaries);
     let p: Vec<f64> = mean.iter().map(|c| c.p_percent).collect();
@@ -196,36 +209,30 @@ pub fn alpha_rows(table: u32, alpha: f64, summaries: &[Summary]) -> Result<Alpha
     let ps_seeds = per_seed(summaries, |p, y| crossing(p, y, lv_s), |r| r.zl);
     let pmin_seeds = per_seed(summaries, |p, y| argmin(p, y).map(|x| x.1), |r| r.porosity);
     let pmin = argmin(&p, &por).map(|x| x.1);
-    let mut rows = vec![];
-    if table == 6 {
-        let t = paper::table6()?;
-        rows.push(row(Reading::ZlCrossing { side: Side::Large, dim }, alpha, paper::lookup(&t.alpha, &t.plm_zl2, alpha), pl, &pl_seeds));
-        rows.push(row(
-            Reading::MinPorosity,
-            alpha,
-            paper::lookup(&t.alpha, &t.plm_eq4, alpha),
-            if alpha > 1.0 { pmin } else { None },
-            if alpha > 1.0 { &pmin_seeds } else { &[] },
-        ));
-        rows.push(row(Reading::ZlCrossing { side: Side::Small, dim }, alpha, paper::lookup(&t.alpha, &t.psm_zl1, alpha), ps, &ps_seeds));
+    let large = Reading::ZlCrossing { side: Side::Large, dim };
+    let small = Reading::ZlCrossing { side: Side::Small, dim };
+    let readings: Vec<(Reading, Option<f64>, &[f64])> = if dim == 2 {
+        // One size at alpha 1: porosity has no minimum in P to read (the paper's Eq. 4 gives 0).
+        let (min, min_seeds): (Option<f64>, &[f64]) = if alpha > 1.0 { (pmin, &pmin_seeds) } else { (None, &[]) };
+        vec![(large, pl, &pl_seeds), (Reading::MinPorosity, min, min_seeds), (small, ps, &ps_seeds)]
     } else {
-        let t = paper::table7()?;
-        rows.push(row(Reading::ZlCrossing { side: Side::Large, dim }, alpha, paper::lookup(&t.alpha, &t.p_zl3, alpha), pl, &pl_seeds));
-        rows.push(row(Reading::Fit(Side::Large), alpha, Some(100.0 * paper::eq5_pl(alpha)), pl, &pl_seeds));
-        rows.push(row(Reading::ZlCrossing { side: Side::Small, dim }, alpha, paper::lookup(&t.alpha, &t.p_zl15, alpha), ps, &ps_seeds));
-        rows.push(row(Reading::Fit(Side::Small), alpha, Some(100.0 * paper::eq6_ps(alpha)), ps, &ps_seeds));
+        vec![(large, pl, &pl_seeds), (Reading::Fit(Side::Large), pl, &pl_seeds), (small, ps, &ps_seeds), (Reading::Fit(Side::Small), ps, &ps_seeds)]
+    };
+    let mut rows = vec![];
+    for (reading, ours, seeds) in readings {
+        rows.push(row(reading, alpha, paper::threshold(reading, alpha)?, ours, seeds));
     }
     Ok(AlphaRows { rows, pl, ps, mean })
 }
 
 /// Run (or reuse) the sweeps of Table 6 or 7 and write `table{N}.md`, `table{N}.csv` and charts.
-pub fn run_table(table: u32, plan: &TablePlan, out: &Path, jobs: usize) -> Result<TableResult> {
-    if table != 6 && table != 7 {
+pub fn run_table(table: Table, plan: &TablePlan, out: &Path, jobs: usize) -> Result<TableResult> {
+    if table.is_shear() {
         return Err(BimixError::invalid("--table", table, "run_table regenerates Tables 6 and 7 (Tables 4 and 5: analysis::shear_tables)"));
     }
     let (scale, seeds) = (plan.scale, plan.seeds);
     let t0 = Instant::now();
-    let dim = if table == 6 { 2 } else { 3 };
+    let dim = table.dim();
     let (lv_l, lv_s) = zl_levels(dim);
     let mut rows = Vec::new();
     let mut curves: Vec<(f64, Vec<CurvePoint>)> = Vec::new();
@@ -234,8 +241,8 @@ pub fn run_table(table: u32, plan: &TablePlan, out: &Path, jobs: usize) -> Resul
     let list = plan.alphas.clone();
     // Every alpha's cases in one queue, the slowest first: alpha 9.5's long deposits start at
     // once instead of each sweep's last case holding a core alone.
-    let (_, _, all) = plan.prepare_all(table, out, jobs, &format!("Table {table}"))?;
-    for (&alpha, summaries) in list.iter().zip(all) {
+    let prepared = plan.prepare_all(table, out, jobs, &format!("Table {table}"))?;
+    for (&alpha, summaries) in list.iter().zip(prepared.summaries) {
         let a = alpha_rows(table, alpha, &summaries)?;
         if let Some(v) = a.pl {
             ours_pl.push((alpha, v));
@@ -292,6 +299,12 @@ pub fn run_table(table: u32, plan: &TablePlan, out: &Path, jobs: usize) -> Resul
         let _ = writeln!(md, "- PS (ZL = {lv_s}): a = {a}, b = {b:.3}, c = {c:.3}, rms {:.1} points (paper Eq. 6: b = 0.195, c = 1.242)", 100.0 * rms);
     } else {
         let _ = writeln!(md, "- PS: not enough thresholds below 40 % to fit");
+    }
+    if !prepared.stopped.is_empty() {
+        let _ = writeln!(md, "\nCases that did not finish (the mean curve and each seed's threshold are read from the P values that did):\n");
+        for line in &prepared.stopped {
+            let _ = writeln!(md, "- {line}");
+        }
     }
     let _ = writeln!(md, "\nWall time: {wall_seconds:.0} s (sweeps reused from earlier runs count as zero).");
     let mut w = csv::Writer::from_writer(Vec::new());

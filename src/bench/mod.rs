@@ -89,17 +89,17 @@ where
     pool.install(|| crate::engine::awake::on_own_pool(|| -> Result<_> {
         s.run(10)?; // warm caches and lists
         let start = s.particles.pos.clone();
-        let rebuilds_before = s.neighbours.rebuilds;
+        let rebuilds_before = s.neighbours().rebuilds();
         let t = Instant::now();
         s.run(steps)?;
         let secs = t.elapsed().as_secs_f64();
         let max_displacement_m = start.iter().zip(&s.particles.pos).map(|(a, b)| (*b - *a).norm()).fold(0.0, f64::max);
         let n = s.particles.len();
-        let rebuilds = s.neighbours.rebuilds - rebuilds_before;
+        let rebuilds = s.neighbours().rebuilds() - rebuilds_before;
         // The neighbour search alone: 20 forced rebuilds of the final state.
         let tr = Instant::now();
         for _ in 0..20 {
-            s.neighbours.rebuild(&s.particles.pos, &s.particles.radius, &s.walls, false);
+            s.rebuild_neighbours();
         }
         let rebuild_ms = tr.elapsed().as_secs_f64() * 1e3 / 20.0;
         let flat = s.particles.pos.iter().flat_map(|x| (0..D::D).map(move |k| x.comp(k))).collect();
@@ -112,7 +112,7 @@ where
                 particle_steps_per_second: n as f64 * steps as f64 / secs,
                 rebuilds,
                 rebuild_ms,
-                candidate_pairs: s.neighbours.pairs.len(),
+                candidate_pairs: s.neighbours().pairs().len(),
                 max_displacement_m,
                 bytes_per_particle: s.heap_bytes() as f64 / n as f64,
             },

@@ -42,7 +42,7 @@ impl RaceScene {
     pub fn scene(&self) -> Result<Scene> {
         let mut s = bench_scene(self.dim, self.alpha, self.n)?;
         if self.dim == 3 {
-            s.override_with(&crate::scene::Overrides { kn: Some(4e4), ..Default::default() });
+            s.override_with(&crate::scene::CaseOptions { kn: Some(4e4), ..Default::default() });
         }
         Ok(s)
     }

@@ -177,7 +177,7 @@ fn bench_sim<D: crate::dim::Dim>(sim: &crate::engine::Simulation<D>, steps: u64,
     let two = |x: f64| format!("{x:.2}");
     let one = |x: f64| format!("{x:.1}");
     let rounds_note = if rounds > 1 { format!(", median [range] of {rounds} rounds") } else { String::new() };
-    println!("particles {}  steps {}  grid levels {}  candidate pairs {}{rounds_note}", r0.particles, steps, sim.neighbours.n_levels(), r0.candidate_pairs);
+    println!("particles {}  steps {}  grid levels {}  candidate pairs {}{rounds_note}", r0.particles, steps, sim.neighbours().n_levels(), r0.candidate_pairs);
     let width = threads.iter().map(|&t| threads_label(t).len()).max().unwrap_or(0);
     println!("{:width$}: {} particle-steps/s ({} rebuilds; one rebuild {:.2} ms)", threads_label(first), spread(&per_round(&|k| rate(k, 0)), sci, sci), r0.rebuilds, r0.rebuild_ms);
     for (c, &t) in threads.iter().enumerate().skip(1) {

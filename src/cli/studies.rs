@@ -155,7 +155,7 @@ pub(super) struct ConvergenceArgs {
     pub(super) seeds: u64,
     /// Only these tables (6: 2D, 7: 3D) of the default boxes.
     #[arg(long, value_delimiter = ',')]
-    pub(super) tables: Vec<u32>,
+    pub(super) tables: Vec<crate::quantity::Table>,
     /// Only these alphas of the default boxes.
     #[arg(long, value_delimiter = ',')]
     pub(super) alphas: Vec<f64>,
@@ -193,11 +193,11 @@ fn parse_point(text: &str) -> Result<crate::studies::convergence::BoxPoint> {
         return Err(bad("is table:alpha:box_mm:clearance_DL, e.g. 6:5:80:4"));
     }
     let num = |k: usize, name: &str| f[k].trim().parse::<f64>().map_err(|_| bad(&format!("its {name} `{}` is not a number", f[k])));
-    let (table, alpha, box_mm, clearance_dl) = (num(0, "table")?, num(1, "alpha")?, num(2, "box_mm")?, num(3, "clearance")?);
-    if table != 6.0 && table != 7.0 {
-        return Err(bad("names Table 6 (2D) or 7 (3D)"));
-    }
-    let table = table as u32;
+    let (alpha, box_mm, clearance_dl) = (num(1, "alpha")?, num(2, "box_mm")?, num(3, "clearance")?);
+    let table = match f[0].trim().parse::<crate::quantity::Table>() {
+        Ok(t) if !t.is_shear() => t,
+        _ => return Err(bad("names Table 6 (2D) or 7 (3D)")),
+    };
     if !crate::analysis::tables::alphas(table).contains(&alpha) {
         return Err(bad(&format!("Table {table} covers alpha {:?}", crate::analysis::tables::alphas(table))));
     }

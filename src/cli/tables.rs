@@ -129,8 +129,9 @@ impl SweepArgs {
 
 #[derive(clap::Args)]
 pub(super) struct TablesArgs {
+    /// 4 or 5 (2D direct shear), 6 (2D thresholds) or 7 (3D thresholds).
     #[arg(long)]
-    pub(super) table: u32,
+    pub(super) table: crate::quantity::Table,
     #[arg(long, value_enum, default_value = "reduced")]
     pub(super) scale: crate::analysis::tables::Scale,
     #[arg(long, default_value_t = 1)]
@@ -148,14 +149,15 @@ impl TablesArgs {
     pub(super) fn run(self) -> Result<()> {
         let TablesArgs { table, scale, seeds, alphas, jobs, out } = self;
         let scale_name = format!("{scale:?}").to_lowercase();
-        let r = if table == 4 || table == 5 {
+        let r = if table.is_shear() {
             if seeds != 1 {
                 return Err(BimixError::invalid("--seeds", seeds, "Tables 4 and 5 run one assembly per case (the paper's design)"));
             }
             // Tables 4-6 share the 2D assemblies: Table 6's folder by default.
             let out = out.unwrap_or_else(|| PathBuf::from(format!("out/table6_{scale_name}")));
-            let plan = crate::analysis::tables::TablePlan::new(6, scale, 1, alphas.as_deref())?;
-            let r = crate::analysis::shear_tables::run_shear_tables(table, &plan, None, &out, jobs)?;
+            let plan = crate::analysis::tables::TablePlan::new(crate::quantity::Table::Six, scale, 1, alphas.as_deref())?;
+            let both = crate::analysis::shear_tables::run_shear_tables(&plan, None, &out, jobs)?;
+            let r = if table == crate::quantity::Table::Four { both.table4 } else { both.table5 };
             println!("-> {}", out.join(format!("table{table}.md")).display());
             r
         } else {

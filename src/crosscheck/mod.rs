@@ -11,9 +11,11 @@
 
 pub mod peers;
 mod report;
+mod row;
 mod verdict;
 
 pub use report::{charts, report};
+pub use row::Row;
 pub use verdict::{verdicts, verdicts_csv, Verdict};
 
 use crate::error::{BimixError, Result};
@@ -26,50 +28,7 @@ use crate::record::Summary;
 use crate::protocol::{run_jobs, Monitor, Silent};
 use crate::scene::Scene;
 use crate::sweep::SweepSpec;
-use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
-
-/// One row of crosscheck_runs.csv: one case in one code.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct Row {
-    pub case: usize,
-    pub p_percent: f64,
-    pub seed: u64,
-    pub code: crate::code::Code,
-    pub porosity: f64,
-    pub porosity_bulk: f64,
-    pub zl: f64,
-    pub zs: f64,
-    pub z: f64,
-    pub stress_top_pa: f64,
-    pub steps: u64,
-    pub wall_seconds: f64,
-    pub particle_steps_per_second: f64,
-    pub version: String,
-}
-
-crate::packing_fields!(Row);
-
-impl Row {
-    pub fn of(case: usize, s: &Summary) -> Row {
-        Row {
-            case,
-            p_percent: s.p_percent,
-            seed: s.seed,
-            code: s.code,
-            porosity: s.porosity,
-            porosity_bulk: s.porosity_bulk,
-            zl: s.zl,
-            zs: s.zs,
-            z: s.z,
-            stress_top_pa: s.stress_top_pa,
-            steps: s.steps,
-            wall_seconds: s.wall_seconds,
-            particle_steps_per_second: s.particle_steps_per_second,
-            version: s.version.clone(),
-        }
-    }
-}
 
 /// Run one case in one code (reusing a finished result), returning bimix's measurement of it.
 pub fn run_case(spec: &SweepSpec, out: &Path, case: &crate::sweep::Case, code: Code) -> Result<Summary> {
@@ -188,7 +147,7 @@ pub fn scene_from(base: Option<Scene>, dim: u32, alpha: f64, box_mm: Option<f64>
     // R = 0.5 mm); a scene file keeps its own (the export refuses a contact-modulus rule by name).
     let kn = kn.or(if dim == 3 && base.is_none() { Some(4e4) } else { None });
     let mut s = base.unwrap_or_else(|| Scene::default_for(dim, alpha, 0.0));
-    s.override_with(&crate::scene::Overrides { box_mm, kn, seed: Some(seed), ..Default::default() });
+    s.override_with(&crate::scene::CaseOptions { box_mm, kn, seed: Some(seed), ..Default::default() });
     if patch.is_empty() {
         s.validate()?;
         Ok(s)

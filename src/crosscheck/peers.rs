@@ -220,16 +220,16 @@ mod tests {
     #[test]
     fn reads_the_loop_time_of_the_timed_run() {
         let log = "Loop time of 0.0123 on 1 procs for 10 steps with 100 atoms\n\nLoop time of 4.56 on 2 procs for 2000 steps with 10000 atoms\n";
-        assert_eq!(super::loop_time(log, 2000), Some(4.56));
-        assert_eq!(super::loop_time(log, 10), Some(0.0123));
-        assert_eq!(super::loop_time(log, 5), None);
+        assert_eq!(crate::crosscheck::peers::loop_time(log, 2000), Some(4.56));
+        assert_eq!(crate::crosscheck::peers::loop_time(log, 10), Some(0.0123));
+        assert_eq!(crate::crosscheck::peers::loop_time(log, 5), None);
     }
 
     #[test]
     fn the_compiled_in_drivers_are_written_whole_for_an_installed_bimix() {
-        let root = super::embedded_root().unwrap();
+        let root = crate::crosscheck::peers::embedded_root().unwrap();
         let source = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
-        for (f, _) in super::DRIVERS {
+        for (f, _) in crate::crosscheck::peers::DRIVERS {
             assert_eq!(std::fs::read(root.join(f)).unwrap(), std::fs::read(source.join(f)).unwrap(), "{f}");
         }
         // Every driver file of the source tree is compiled in.
@@ -237,7 +237,7 @@ mod tests {
             for e in std::fs::read_dir(source.join(d)).unwrap() {
                 let name = format!("{d}/{}", e.unwrap().file_name().to_string_lossy());
                 if name.ends_with(".py") || name.ends_with(".in") {
-                    assert!(super::DRIVERS.iter().any(|(f, _)| *f == name), "{name} is not compiled in");
+                    assert!(crate::crosscheck::peers::DRIVERS.iter().any(|(f, _)| *f == name), "{name} is not compiled in");
                 }
             }
         }

@@ -1,6 +1,7 @@
 //! crosscheck.md and the overlay charts: the runs per code and the verdicts, for people to read.
 
-use super::{Row, Verdict};
+use super::row::Row;
+use super::verdict::Verdict;
 use crate::quantity::Quantity;
 use crate::code::Code;
 use crate::error::Result;

@@ -1,7 +1,7 @@
 //! The equivalence verdicts: per P and quantity, each peer's seed-mean against bimix's, the 90 %
 //! interval of the difference against the margin.
 
-use super::Row;
+use super::row::Row;
 use crate::code::Code;
 use crate::error::{BimixError, Result};
 use crate::quantity::{Packing, Quantity};

@@ -3,10 +3,12 @@
 //! integrator gathers them per particle in a fixed order.
 
 use crate::dim::{Dim, Linear};
+use crate::engine::frictionless::frictionless_chunk;
+use crate::engine::frictionless::OverlapPeak;
 use crate::engine::neighbour::NeighbourList;
 use crate::engine::state::Particles;
 use crate::engine::walls::Wall;
-use crate::model::{ContactLaw, ContactModel, ContactType, PairInput, StiffnessRule, WALL_RADIUS};
+use crate::model::{ContactLaw, ContactModel, ContactType, PairInput, PairNormal, StiffnessRule, WALL_RADIUS};
 use rayon::prelude::*;
 
 /// Force slots, one per candidate: the force on i, and (only for laws with torques) the torques
@@ -51,25 +53,6 @@ impl<D: Dim> Slots<D> {
     }
 }
 
-/// The largest overlap seen, relative to the smaller radius, with where it happened.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct OverlapPeak {
-    pub ratio: f64,
-    pub i: usize,
-    pub j: usize,
-}
-
-impl OverlapPeak {
-    /// Deterministic max: larger ratio wins, ties go to the smaller pair.
-    fn max(a: Self, b: Self) -> Self {
-        if b.ratio > a.ratio || (b.ratio == a.ratio && (b.i, b.j) < (a.i, a.j)) {
-            b
-        } else {
-            a
-        }
-    }
-}
-
 const CHUNK: usize = 1024;
 /// Wall candidates are a few per boundary particle: up to 4 chunks are one task, so that a box's
 /// walls do not pay for a fork-join of their own each step.
@@ -77,17 +60,19 @@ const WALL_CHUNKS_PER_TASK: usize = 4;
 
 /// The pair candidates of a neighbour list and their tangential springs (borrowed apart from the
 /// wall candidates, so that the two passes can run side by side).
+/// Made only by [`NeighbourList::candidates`] (fields private to the engine): `pair_forces`
+/// indexes particles by these pairs unchecked, trusting that the rebuild made them.
 pub struct PairCandidates<'a, D: Dim> {
-    pub pairs: &'a [(u32, u32)],
-    pub shear: &'a mut Vec<D::Vec>,
+    pub(super) pairs: &'a [(u32, u32)],
+    pub(super) shear: &'a mut Vec<D::Vec>,
     /// Particle count the pair indices were built for.
-    pub n_particles: usize,
+    pub(super) n_particles: usize,
 }
 
 /// The wall candidates (particle, wall) and their tangential springs.
 pub struct WallCandidates<'a, D: Dim> {
-    pub pairs: &'a [(u32, u32)],
-    pub shear: &'a mut Vec<D::Vec>,
+    pub(super) pairs: &'a [(u32, u32)],
+    pub(super) shear: &'a mut Vec<D::Vec>,
 }
 
 impl<D: Dim> NeighbourList<D> {
@@ -110,8 +95,9 @@ pub fn pair_forces<D: Dim, L: ContactLaw<D>>(
     mut out: SlotsMut<'_, D>,
 ) -> OverlapPeak {
     let np = nl.pairs.len();
-    // Both paths index particles by these pairs (the frictionless one unchecked): one check here.
-    assert_eq!(nl.n_particles, p.len(), "neighbour lists built for another particle count");
+    // Both paths index particles by these pairs (the frictionless one unchecked, positions and
+    // radii): the pairs are below n_particles (the rebuild's invariant), so one check here.
+    assert!(nl.n_particles == p.len() && p.radius.len() == p.len(), "neighbour lists built for another particle count");
     assert!(out.f.len() == np && out.t.len() == if L::TANGENTIAL { np } else { 0 }, "pair slots of another length");
     let need_v = law.needs_velocity(model.viscous_ratio);
     if let (Some(rule), false) = (law.linear_normal_only(), need_v) {
@@ -194,7 +180,7 @@ fn over_slots<D: Dim, L: ContactLaw<D>>(
     }
 }
 
-crate::engine::hot_loop! {
+crate::engine::hot::hot_loop! {
     /// One chunk of slots from `first` on, for a law with torques and tangential springs.
     fn slots_chunk_with_torques<V, S, F>(compute: &F, first: usize, fs: &mut [V], ts: &mut [(S, S)], shears: &mut [V]) -> OverlapPeak
     where
@@ -208,7 +194,7 @@ crate::engine::hot_loop! {
     }
 }
 
-crate::engine::hot_loop! {
+crate::engine::hot::hot_loop! {
     /// One chunk of force-only slots from `first` on (scratch shear and torque cells).
     fn slots_chunk<V: Linear, S: Linear, F>(compute: &F, first: usize, fs: &mut [V]) -> OverlapPeak
     where
@@ -230,10 +216,11 @@ crate::engine::hot_loop! {
 /// the same bits (tests/invariance.rs compares them).
 /// Only `pair_forces` calls it, after asserting the lists were built for `p`.
 fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, pairs: &[(u32, u32)], rule: &StiffnessRule, out: &mut [D::Vec]) -> OverlapPeak {
+    let normal = rule.pair_normal();
     let (pos, radius) = (&p.pos[..], &p.radius[..]);
     out.par_chunks_mut(CHUNK)
         .zip(pairs.par_chunks(CHUNK))
-        .map(|(fs, ps)| frictionless_pairs::<D>(pos, radius, rule, ps, fs))
+        .map(|(fs, ps)| frictionless_pairs::<D>(pos, radius, normal, ps, fs))
         .reduce(OverlapPeak::default, OverlapPeak::max)
 }
 
@@ -241,138 +228,20 @@ fn frictionless_pair_forces<D: Dim>(p: &Particles<D>, pairs: &[(u32, u32)], rule
 /// kernels where the CPU has AVX2 (the same bits as the generic chunk: engine::pair_avx2's test),
 /// the generic chunk elsewhere. The pairs' indices must be below `pos.len()` and `radius.len()`
 /// (lists built for these particles: asserted by `pair_forces`).
-fn frictionless_pairs<D: Dim>(pos: &[D::Vec], radius: &[f64], rule: &StiffnessRule, ps: &[(u32, u32)], fs: &mut [D::Vec]) -> OverlapPeak {
-    let (per_particle, ec4) = match *rule {
-        StiffnessRule::Particle { kn, .. } => (Some(0.5 * kn), 0.0),
-        StiffnessRule::ContactModulus { ec, .. } => (None, 4.0 * ec),
-    };
+fn frictionless_pairs<D: Dim>(pos: &[D::Vec], radius: &[f64], normal: PairNormal, ps: &[(u32, u32)], fs: &mut [D::Vec]) -> OverlapPeak {
     #[cfg(target_arch = "x86_64")]
     if crate::engine::pair_avx2::available() {
         use crate::engine::pair_avx2::{frictionless_chunk_disks, frictionless_chunk_spheres};
         // SAFETY: AVX2 is there (checked above); the pair indices are below the particle count
         // (this function's contract).
         if let (Some(pos), Some(fs)) = (D::as_spheres(pos), D::as_spheres_mut(fs)) {
-            return unsafe { frictionless_chunk_spheres(pos, radius, per_particle, ec4, ps, fs) };
+            return unsafe { frictionless_chunk_spheres(pos, radius, normal, ps, fs) };
         }
         if let (Some(pos), Some(fs)) = (D::as_disks(pos), D::as_disks_mut(fs)) {
-            return unsafe { frictionless_chunk_disks(pos, radius, per_particle, ec4, ps, fs) };
+            return unsafe { frictionless_chunk_disks(pos, radius, normal, ps, fs) };
         }
     }
-    frictionless_chunk::<D>(pos, radius, per_particle, ec4, ps, fs)
-}
-
-/// One pair of the frictionless loop, scalar (a chunk's last pairs, fewer than a block): the force
-/// on i, the peak updated. The blocks do these operations lane by lane.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-pub(crate) fn frictionless_pair<D: Dim>(xi: D::Vec, xj: D::Vec, ri: f64, rj: f64, i: usize, j: usize, per_particle: Option<f64>, ec4: f64, peak: &mut OverlapPeak) -> D::Vec {
-    let dx = xj - xi;
-    let d2 = dx.norm_sq();
-    let reach = ri + rj;
-    if d2 >= reach * reach {
-        return D::Vec::ZERO;
-    }
-    let d = d2.sqrt();
-    let n = dx * (1.0 / d);
-    let overlap = reach - d;
-    // Radii are positive and finite: a compare is min's result without its NaN rules.
-    let r_min = if ri < rj { ri } else { rj };
-    if overlap > peak.ratio * r_min {
-        *peak = OverlapPeak { ratio: overlap / r_min, i, j };
-    }
-    let kn = match per_particle {
-        Some(k) => k,
-        None => ec4 * r_min,
-    };
-    // NormalOnly: fn = max(kn overlap, 0); the force on i is 0 - n fn.
-    let fn_mag = kn * overlap;
-    D::Vec::ZERO - n * if fn_mag > 0.0 { fn_mag } else { 0.0 }
-}
-
-/// Pairs per block of the frictionless pair loop: one AVX2 register's worth of f64 lanes.
-const LANES: usize = 4;
-
-crate::engine::hot_loop! {
-    /// One chunk of [`frictionless_pair_forces`]: the hot loop of a preparation. The pairs go
-    /// through in blocks of [`LANES`], each block's arithmetic without branches, lane by lane on
-    /// small arrays, so that the compiler does the 4 square roots and divisions of a block in one
-    /// vector instruction each; a lane apart gets the zero force by a select. Per lane these are
-    /// the scalar loop's operations in its order: the same bits.
-    pub(crate) fn frictionless_chunk<D: Dim>(pos: &[D::Vec], radius: &[f64], per_particle: Option<f64>, ec4: f64, ps: &[(u32, u32)], fs: &mut [D::Vec]) -> OverlapPeak {
-        let mut peak = OverlapPeak::default();
-        let (kn_fixed, kn_from_radius) = match per_particle {
-            Some(k) => (k, 0.0),
-            None => (0.0, ec4),
-        };
-        let blocks = ps.len() / LANES * LANES;
-        for (fb, pb) in fs[..blocks].chunks_exact_mut(LANES).zip(ps[..blocks].chunks_exact(LANES)) {
-            // The vectors stay as they are (one register per lane); the scalars go four wide.
-            let mut dx = [D::Vec::ZERO; LANES];
-            let (mut ri, mut rj, mut d2) = ([0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES]);
-            for l in 0..LANES {
-                let (i, j) = (pb[l].0 as usize, pb[l].1 as usize);
-                // SAFETY: pair indices are below n_particles (rebuild), which is p.len() (asserted by pair_forces).
-                let (xi, xj) = unsafe { (*pos.get_unchecked(i), *pos.get_unchecked(j)) };
-                (ri[l], rj[l]) = unsafe { (*radius.get_unchecked(i), *radius.get_unchecked(j)) };
-                dx[l] = xj - xi;
-                d2[l] = dx[l].norm_sq();
-            }
-            // `touching` is a lane mask (all ones or zero) so that the selects below are bitwise
-            // ands, not branches (the compiler turned bool selects into a jump per lane).
-            let (mut touching, mut overlap, mut r_min, mut fn_pos, mut inv_d) =
-                ([0u64; LANES], [0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES], [0.0f64; LANES]);
-            for l in 0..LANES {
-                let reach = ri[l] + rj[l];
-                touching[l] = lane_mask(!(d2[l] >= reach * reach));
-                let d = d2[l].sqrt();
-                inv_d[l] = 1.0 / d;
-                overlap[l] = reach - d;
-                // Radii are positive and finite: a compare is min's result without its NaN rules.
-                r_min[l] = if ri[l] < rj[l] { ri[l] } else { rj[l] };
-                let kn = if per_particle.is_some() { kn_fixed } else { kn_from_radius * r_min[l] };
-                // NormalOnly: fn = max(kn overlap, 0).
-                let fn_mag = kn * overlap[l];
-                fn_pos[l] = select(lane_mask(fn_mag > 0.0), fn_mag);
-            }
-            // The peak, as the scalar loop keeps it: its test only gets harder as the peak grows,
-            // so a block none of whose lanes passes it at the block's start leaves it alone.
-            let mut any = false;
-            for l in 0..LANES {
-                any |= (touching[l] != 0) & (overlap[l] > peak.ratio * r_min[l]);
-            }
-            if any {
-                for l in 0..LANES {
-                    if touching[l] != 0 && overlap[l] > peak.ratio * r_min[l] {
-                        peak = OverlapPeak { ratio: overlap[l] / r_min[l], i: pb[l].0 as usize, j: pb[l].1 as usize };
-                    }
-                }
-            }
-            for l in 0..LANES {
-                // The force on i is 0 - n fn, n = dx (1 / d); a lane apart gets the zero vector.
-                let f = D::Vec::ZERO - dx[l] * inv_d[l] * fn_pos[l];
-                fb[l] = f.map2(f, |fc, _| select(touching[l], fc));
-            }
-        }
-        for (f, &(i, j)) in fs[blocks..].iter_mut().zip(&ps[blocks..]) {
-            let (i, j) = (i as usize, j as usize);
-            // SAFETY: as above.
-            let (xi, xj, ri, rj) = unsafe { (*pos.get_unchecked(i), *pos.get_unchecked(j), *radius.get_unchecked(i), *radius.get_unchecked(j)) };
-            *f = frictionless_pair::<D>(xi, xj, ri, rj, i, j, per_particle, ec4, &mut peak);
-        }
-        peak
-    }
-}
-
-/// All ones for true, zero for false.
-#[inline(always)]
-fn lane_mask(b: bool) -> u64 {
-    (b as u64).wrapping_neg()
-}
-
-/// `x` where the mask is all ones, +0.0 where it is zero (a bitwise and: no branch).
-#[inline(always)]
-fn select(mask: u64, x: f64) -> f64 {
-    f64::from_bits(x.to_bits() & mask)
+    frictionless_chunk::<D>(pos, radius, normal, ps, fs)
 }
 
 /// The frictionless linear stages' wall loop, as [`frictionless_pair_forces`] is the pairs': the
@@ -387,7 +256,7 @@ fn frictionless_wall_forces<D: Dim>(p: &Particles<D>, wp: &[(u32, u32)], walls: 
         .reduce(OverlapPeak::default, OverlapPeak::max)
 }
 
-crate::engine::hot_loop! {
+crate::engine::hot::hot_loop! {
     /// One chunk of [`frictionless_wall_forces`].
     fn frictionless_wall_chunk<D: Dim>(pos: &[D::Vec], radius: &[f64], walls: &[Wall<D>], rule: &StiffnessRule, ps: &[(u32, u32)], fs: &mut [D::Vec]) -> OverlapPeak {
         let mut peak = OverlapPeak::default();

@@ -1,7 +1,7 @@
 //! The stability guard: stops a run that has left the method's domain of validity, saying what,
 //! where and what to change, rather than letting it write garbage.
 
-use crate::engine::forces::OverlapPeak;
+use crate::engine::frictionless::OverlapPeak;
 use crate::engine::integrate::MotionStats;
 use crate::error::{BimixError, Instability, Result};
 

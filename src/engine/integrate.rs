@@ -146,7 +146,7 @@ fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: 
 /// Particles per chunk of the law-of-motion pass.
 const CH: usize = 512;
 
-crate::engine::hot_loop! {
+crate::engine::hot::hot_loop! {
     /// Chunk `c` of the law-of-motion pass (particles c x CH ..): gather, damp, advance.
     fn advance_chunk<D: Dim, const ROT: bool, const UB: bool>(
         inputs: &MotionInputs<'_, D>,

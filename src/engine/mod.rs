@@ -5,23 +5,15 @@
 //! `multiversion` crate picks one at run time from the CPU's features, so one binary runs on
 //! any x86-64 and uses the wider level where it exists. Both give the same bits: Rust never fuses a
 //! multiply and an add unless asked (`mul_add`), so the clones differ in encoding, not in
-//! arithmetic (tests/invariance.rs compares with a build that had no clones). The macro `hot_loop!` marks them.
+//! arithmetic (tests/invariance.rs compares with a build that had no clones). The macro `hot::hot_loop!` marks them.
 //! The frictionless pair pass, the hottest loop of a preparation, has its AVX2 form written by hand
 //! for disks and spheres (`pair_avx2`, the same bits as the generic chunk, which its test checks).
 
-/// Compile a hot loop (a function) twice, for baseline x86-64 and for its AVX2 level; the
-/// `multiversion` crate picks one at run time. One place for the target list.
-macro_rules! hot_loop {
-    ($item:item) => {
-        #[multiversion::multiversion(targets("x86_64+avx+avx2+fma+bmi1+bmi2+lzcnt+popcnt"))]
-        $item
-    };
-}
-pub(crate) use hot_loop;
-
 pub mod awake;
 pub mod forces;
+pub mod frictionless;
 pub mod guard;
+mod hot;
 pub mod integrate;
 pub mod neighbour;
 #[cfg(target_arch = "x86_64")]

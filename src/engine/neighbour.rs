@@ -53,30 +53,34 @@ impl Level {
     }
 }
 
+/// The Verlet lists. Its fields are the engine's alone: the force and motion passes index
+/// particles and slots through them without bounds checks, which is sound because only
+/// [`NeighbourList::rebuild`] writes them (pair indices below `n_particles`, gather ranges inside
+/// `gather`, gather entries below the slot count). Readers get slices.
 #[derive(Clone, Debug)]
 pub struct NeighbourList<D: Dim> {
     /// Candidate pairs (i < j) within r_i + r_j + skin at the last rebuild, sorted.
-    pub pairs: Vec<(u32, u32)>,
+    pub(super) pairs: Vec<(u32, u32)>,
     /// Tangential spring per pair (force on i); empty when the law keeps no history.
-    pub shear: Vec<D::Vec>,
+    pub(super) shear: Vec<D::Vec>,
     /// Pairs with i as first member: pairs[pair_start[i]..pair_start[i + 1]] (sorted by j).
-    pub pair_start: Vec<u32>,
+    pub(super) pair_start: Vec<u32>,
     /// Every force slot acting on particle i, in gather order: gather[gather_start[i]..gather_start[i + 1]].
     /// An entry is a slot index (pair k, or `pairs.len()` + wall candidate k) with [`SECOND`] set
     /// when i is the pair's second member (the slot holds the force on the first: i takes minus it).
-    pub gather_start: Vec<u32>,
-    pub gather: Vec<u32>,
+    pub(super) gather_start: Vec<u32>,
+    pub(super) gather: Vec<u32>,
     /// Particle count at the last rebuild: the pair indices are valid for exactly this many.
-    pub n_particles: usize,
+    pub(super) n_particles: usize,
     /// Particle-wall candidates (particle, wall), sorted by particle then wall.
-    pub wall_pairs: Vec<(u32, u32)>,
-    pub wall_shear: Vec<D::Vec>,
-    pub wall_start: Vec<u32>,
+    pub(super) wall_pairs: Vec<(u32, u32)>,
+    pub(super) wall_shear: Vec<D::Vec>,
+    pub(super) wall_start: Vec<u32>,
     /// Positions at the last rebuild (Verlet displacement test).
-    pub ref_pos: Vec<D::Vec>,
-    pub ref_wall: Vec<D::Vec>,
-    pub skin: f64,
-    pub rebuilds: u64,
+    pub(super) ref_pos: Vec<D::Vec>,
+    pub(super) ref_wall: Vec<D::Vec>,
+    pub(super) skin: f64,
+    pub(super) rebuilds: u64,
     level_of: Vec<u8>,
     /// The particles of each level, in index order (radii, hence levels, never change).
     members: Vec<Vec<u32>>,
@@ -140,6 +144,30 @@ impl<D: Dim> NeighbourList<D> {
         }
     }
 
+    /// Candidate pairs (i < j) at the last rebuild, sorted.
+    pub fn pairs(&self) -> &[(u32, u32)] {
+        &self.pairs
+    }
+    /// Particle-wall candidates (particle, wall) at the last rebuild.
+    pub fn wall_pairs(&self) -> &[(u32, u32)] {
+        &self.wall_pairs
+    }
+    /// Tangential spring per pair (force on i); empty when the law keeps no history.
+    pub fn shear(&self) -> &[D::Vec] {
+        &self.shear
+    }
+    /// Particle count at the last rebuild.
+    pub fn n_particles(&self) -> usize {
+        self.n_particles
+    }
+    /// Verlet skin (m): the lists hold the pairs within r_i + r_j + skin.
+    pub fn skin(&self) -> f64 {
+        self.skin
+    }
+    /// How many times the lists were rebuilt.
+    pub fn rebuilds(&self) -> u64 {
+        self.rebuilds
+    }
     pub fn n_levels(&self) -> usize {
         self.levels.len()
     }
@@ -176,6 +204,7 @@ impl<D: Dim> NeighbourList<D> {
     /// Rebuild the lists; with `keep_history`, tangential springs of surviving pairs are kept.
     pub fn rebuild(&mut self, pos: &[D::Vec], radius: &[f64], walls: &[Wall<D>], keep_history: bool) {
         let n = pos.len();
+        assert_eq!(radius.len(), n, "a radius for every position");
         let packed = self.bin(pos, radius);
         let skin = self.skin;
         let grid = Grid { levels: &self.levels, level_of: &self.level_of, packed: &packed, slot: &self.slot };
@@ -356,7 +385,7 @@ struct Grid<'a, D: Dim> {
     slot: &'a [u32],
 }
 
-crate::engine::hot_loop! {
+crate::engine::hot::hot_loop! {
     /// The pairs found by the particles of `range` (each pair once, as (min, max)).
     /// A hot loop for its AVX2 clone too: there the cell coordinates' `floor` is one instruction
     /// instead of a call into libm.

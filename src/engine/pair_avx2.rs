@@ -1,6 +1,6 @@
 //! The frictionless pair loop for disks and spheres in AVX2 intrinsics: four pairs per block,
 //! every value of the block in one register per quantity. The compiler's own vectorisation of the generic
-//! block ([`super::forces`]) moves each lane's scalars through the stack (a store, then a 256-bit
+//! block ([`super::frictionless`]) moves each lane's scalars through the stack (a store, then a 256-bit
 //! load that cannot be forwarded); here the separations are loaded as rows and transposed in
 //! registers, and the forces transposed back and stored as rows.
 //!
@@ -8,7 +8,8 @@
 //! rounds the same in a vector lane (no multiply is fused with an add): the same bits, which the
 //! test below checks against the generic chunk on random pairs.
 
-use super::forces::{frictionless_pair, OverlapPeak};
+use super::frictionless::{frictionless_pair, OverlapPeak};
+use crate::model::PairNormal;
 use crate::dim::{Dim, D2, D3};
 use glam::{DVec2, DVec3};
 use std::arch::x86_64::*;
@@ -26,14 +27,14 @@ pub fn available() -> bool {
 /// and `radius.len()` (the neighbour list's rebuild guarantees it for the particles it was built
 /// for; `pair_forces` asserts that).
 #[target_feature(enable = "avx,avx2")]
-pub unsafe fn frictionless_chunk_spheres(pos: &[DVec3], radius: &[f64], per_particle: Option<f64>, ec4: f64, ps: &[(u32, u32)], fs: &mut [DVec3]) -> OverlapPeak {
+pub unsafe fn frictionless_chunk_spheres(pos: &[DVec3], radius: &[f64], normal: PairNormal, ps: &[(u32, u32)], fs: &mut [DVec3]) -> OverlapPeak {
     debug_assert_eq!(ps.len(), fs.len());
     let mut peak = OverlapPeak::default();
     let p = pos.as_ptr() as *const f64;
     let r = radius.as_ptr();
     let first_three = _mm256_setr_epi64x(-1, -1, -1, 0);
     let zero = _mm256_setzero_pd();
-    let k = Stiffness::new(per_particle, ec4);
+    let k = Stiffness::new(normal);
     let blocks = ps.len() / 4 * 4;
     let out = fs.as_mut_ptr() as *mut f64;
     for b in (0..blocks).step_by(4) {
@@ -63,7 +64,7 @@ pub unsafe fn frictionless_chunk_spheres(pos: &[DVec3], radius: &[f64], per_part
         _mm256_storeu_pd(o.add(6), _mm256_permute2f128_pd::<0x31>(u0, u2));
         _mm256_maskstore_pd(o.add(9), first_three, _mm256_permute2f128_pd::<0x31>(u1, u3));
     }
-    tail::<D3>(pos, radius, per_particle, ec4, &ps[blocks..], &mut fs[blocks..], peak)
+    tail::<D3>(pos, radius, normal, &ps[blocks..], &mut fs[blocks..], peak)
 }
 
 /// [`frictionless_chunk_spheres`] for disks: rows (dx, dy) of two lanes per register.
@@ -71,12 +72,12 @@ pub unsafe fn frictionless_chunk_spheres(pos: &[DVec3], radius: &[f64], per_part
 /// # Safety
 /// As for [`frictionless_chunk_spheres`].
 #[target_feature(enable = "avx,avx2")]
-pub unsafe fn frictionless_chunk_disks(pos: &[DVec2], radius: &[f64], per_particle: Option<f64>, ec4: f64, ps: &[(u32, u32)], fs: &mut [DVec2]) -> OverlapPeak {
+pub unsafe fn frictionless_chunk_disks(pos: &[DVec2], radius: &[f64], normal: PairNormal, ps: &[(u32, u32)], fs: &mut [DVec2]) -> OverlapPeak {
     debug_assert_eq!(ps.len(), fs.len());
     let mut peak = OverlapPeak::default();
     let p = pos.as_ptr() as *const f64;
     let r = radius.as_ptr();
-    let k = Stiffness::new(per_particle, ec4);
+    let k = Stiffness::new(normal);
     let blocks = ps.len() / 4 * 4;
     let out = fs.as_mut_ptr() as *mut f64;
     for b in (0..blocks).step_by(4) {
@@ -96,16 +97,16 @@ pub unsafe fn frictionless_chunk_disks(pos: &[DVec2], radius: &[f64], per_partic
         _mm256_storeu_pd(o, _mm256_permute2f128_pd::<0x20>(u0, u1));
         _mm256_storeu_pd(o.add(4), _mm256_permute2f128_pd::<0x31>(u0, u1));
     }
-    tail::<D2>(pos, radius, per_particle, ec4, &ps[blocks..], &mut fs[blocks..], peak)
+    tail::<D2>(pos, radius, normal, &ps[blocks..], &mut fs[blocks..], peak)
 }
 
 /// A chunk's last pairs (fewer than a block), one by one, the peak carried on. Safety: as for
 /// the kernels (indices below the slices' lengths).
 #[inline(always)]
-unsafe fn tail<D: Dim>(pos: &[D::Vec], radius: &[f64], per_particle: Option<f64>, ec4: f64, ps: &[(u32, u32)], fs: &mut [D::Vec], mut peak: OverlapPeak) -> OverlapPeak {
+unsafe fn tail<D: Dim>(pos: &[D::Vec], radius: &[f64], normal: PairNormal, ps: &[(u32, u32)], fs: &mut [D::Vec], mut peak: OverlapPeak) -> OverlapPeak {
     for (f, &(i, j)) in fs.iter_mut().zip(ps) {
         let (i, j) = (i as usize, j as usize);
-        *f = frictionless_pair::<D>(*pos.get_unchecked(i), *pos.get_unchecked(j), *radius.get_unchecked(i), *radius.get_unchecked(j), i, j, per_particle, ec4, &mut peak);
+        *f = frictionless_pair::<D>(*pos.get_unchecked(i), *pos.get_unchecked(j), *radius.get_unchecked(i), *radius.get_unchecked(j), i, j, normal, &mut peak);
     }
     peak
 }
@@ -119,10 +120,10 @@ struct Stiffness {
 
 impl Stiffness {
     #[inline(always)]
-    unsafe fn new(per_particle: Option<f64>, ec4: f64) -> Self {
-        match per_particle {
-            Some(k) => Stiffness { fixed: true, kn_fixed: _mm256_set1_pd(k), kn_per_radius: _mm256_setzero_pd() },
-            None => Stiffness { fixed: false, kn_fixed: _mm256_setzero_pd(), kn_per_radius: _mm256_set1_pd(ec4) },
+    unsafe fn new(normal: PairNormal) -> Self {
+        match normal {
+            PairNormal::Constant(k) => Stiffness { fixed: true, kn_fixed: _mm256_set1_pd(k), kn_per_radius: _mm256_setzero_pd() },
+            PairNormal::PerRadius(c) => Stiffness { fixed: false, kn_fixed: _mm256_setzero_pd(), kn_per_radius: _mm256_set1_pd(c) },
         }
     }
 }
@@ -182,40 +183,24 @@ unsafe fn block_scalars(dd: __m256d, pb: &[(u32, u32)], r: *const f64, k: &Stiff
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dim::Linear;
-    use crate::engine::forces::frictionless_chunk;
-    use crate::mixture::Stream;
+    use crate::engine::frictionless::frictionless_chunk;
+    use crate::engine::frictionless::testing::{bits, random_pairs};
 
-    type Kernel<D> = unsafe fn(&[<D as Dim>::Vec], &[f64], Option<f64>, f64, &[(u32, u32)], &mut [<D as Dim>::Vec]) -> OverlapPeak;
+    type Kernel<D> = unsafe fn(&[<D as Dim>::Vec], &[f64], PairNormal, &[(u32, u32)], &mut [<D as Dim>::Vec]) -> OverlapPeak;
 
     /// The kernel and the generic chunk on random pairs, dense enough that most candidates
     /// touch, two of them at the same point (d = 0: a NaN normal in both alike): the same bits
     /// for the forces, the peak and its pair, for both stiffness rules and for chunk lengths
     /// with and without a remainder.
     fn compare<D: Dim>(kernel: Kernel<D>, n: usize, side: f64) {
-        let mut rng = Stream::new(7, D::D as u64);
-        let radius: Vec<f64> = (0..n).map(|_| rng.range(0.5, 1.4)).collect();
-        let mut pos: Vec<D::Vec> = (0..n).map(|_| D::from_slice(&[rng.range(0.0, side), rng.range(0.0, side), rng.range(0.0, side)])).collect();
-        pos[5] = pos[4];
-        let mut pairs = vec![];
-        for i in 0..n {
-            for j in i + 1..n {
-                if (pos[j] - pos[i]).norm() < radius[i] + radius[j] + 0.3 {
-                    pairs.push((i as u32, j as u32));
-                }
-            }
-        }
-        let touching = pairs.iter().filter(|&&(i, j)| (pos[j as usize] - pos[i as usize]).norm() < radius[i as usize] + radius[j as usize]).count();
-        assert!(touching > pairs.len() / 3 && touching < pairs.len(), "{touching} of {} touch", pairs.len());
-        assert!(pairs.contains(&(4, 5)));
-        let bits = |v: &[D::Vec]| v.iter().flat_map(|f| (0..D::Vec::N).map(|c| f.comp(c).to_bits())).collect::<Vec<_>>();
-        for rule in [(Some(1.0e6), 0.0), (None, 4.0e8)] {
+        let (radius, pos, pairs) = random_pairs::<D>(7, n, side);
+        for rule in [PairNormal::Constant(1.0e6), PairNormal::PerRadius(4.0e8)] {
             for len in [pairs.len(), pairs.len() - 1, pairs.len() - 2, pairs.len() - 3, 4, 3] {
                 let ps = &pairs[pairs.len() - len..];
                 let (mut a, mut b) = (vec![D::from_slice(&[7.0; 3]); len], vec![D::from_slice(&[-7.0; 3]); len]);
-                let pa = unsafe { kernel(&pos, &radius, rule.0, rule.1, ps, &mut a) };
-                let pb = frictionless_chunk::<D>(&pos, &radius, rule.0, rule.1, ps, &mut b);
-                assert_eq!(bits(&a), bits(&b), "{} forces, rule {rule:?}, {len} pairs", D::NAME);
+                let pa = unsafe { kernel(&pos, &radius, rule, ps, &mut a) };
+                let pb = frictionless_chunk::<D>(&pos, &radius, rule, ps, &mut b);
+                assert_eq!(bits::<D>(&a), bits::<D>(&b), "{} forces, rule {rule:?}, {len} pairs", D::NAME);
                 assert_eq!((pa.ratio.to_bits(), pa.i, pa.j), (pb.ratio.to_bits(), pb.i, pb.j), "{} peak, rule {rule:?}, {len} pairs", D::NAME);
                 assert!(len <= 4 || pa.ratio > 0.0, "no overlap among {len} pairs");
             }

@@ -11,7 +11,8 @@
 //! no spins) when the stage's friction table is zero ([`crate::with_law!`]).
 
 use crate::dim::{Dim, Linear};
-use crate::engine::forces::{pair_forces, wall_forces, OverlapPeak, Slots};
+use crate::engine::forces::{pair_forces, wall_forces, Slots};
+use crate::engine::frictionless::OverlapPeak;
 use crate::engine::guard::Guard;
 use crate::engine::integrate::{advance, ordered_sum, MotionStats, Step};
 use crate::engine::neighbour::{NeighbourList, SECOND};
@@ -24,6 +25,8 @@ use crate::model::{ContactLaw, ContactModel, ContactType, WALL_RADIUS};
 
 #[derive(Clone)]
 pub struct Simulation<D: Dim> {
+    /// The user's to read and edit (a test moves or fixes particles): no pass trusts its lengths;
+    /// the force and motion passes check them against the lists before their unchecked loops.
     pub particles: Particles<D>,
     pub walls: Vec<Wall<D>>,
     pub model: ContactModel,
@@ -35,7 +38,9 @@ pub struct Simulation<D: Dim> {
     pub servo: Option<Servo>,
     servo_watch: ServoWatch,
     pub guard: Guard,
-    pub neighbours: NeighbourList<D>,
+    /// Private: the force and motion passes trust its indices ([`NeighbourList`]); read it
+    /// through [`Simulation::neighbours`].
+    neighbours: NeighbourList<D>,
     slots: Slots<D>,
     unbalanced: Vec<f64>,
     last_motion: MotionStats,
@@ -86,7 +91,19 @@ impl<D: Dim> Simulation<D> {
     /// kept. A speed knob only: the lists hold every touching pair at any skin.
     pub fn set_skin(&mut self, skin: f64) {
         self.neighbours.skin = skin;
-        self.neighbours.rebuild(&self.particles.pos, &self.particles.radius, &self.walls, self.tangential());
+        self.rebuild_neighbours();
+    }
+
+    /// The Verlet lists as last rebuilt.
+    pub fn neighbours(&self) -> &NeighbourList<D> {
+        &self.neighbours
+    }
+
+    /// Rebuild the Verlet lists now for the current positions (contact history kept when the
+    /// law has it), as a step does when the skin is used up.
+    pub fn rebuild_neighbours(&mut self) {
+        let tangential = self.tangential();
+        self.neighbours.rebuild(&self.particles.pos, &self.particles.radius, &self.walls, tangential);
         self.last_motion.max_disp = 0.0;
     }
 
@@ -218,17 +235,16 @@ impl<D: Dim> Simulation<D> {
     /// Find contacts and compute their forces for the current positions without moving anything
     /// (to measure a state read from a file, e.g. a peer code's result).
     pub fn evaluate_forces(&mut self) {
+        self.rebuild_neighbours();
         let tangential = self.tangential();
-        self.neighbours.rebuild(&self.particles.pos, &self.particles.radius, &self.walls, tangential);
-        self.last_motion.max_disp = 0.0;
         crate::with_law!(self.model.law, tangential, |law| {
             self.contact_forces(law);
         })
     }
 
-    /// `steps` steps, the pool's threads kept awake throughout ([`crate::engine::KeepAwake`]).
+    /// `steps` steps, the pool's threads kept awake throughout ([`crate::engine::awake::KeepAwake`]).
     pub fn run(&mut self, steps: u64) -> Result<()> {
-        let awake = crate::engine::KeepAwake::start();
+        let awake = crate::engine::awake::KeepAwake::start();
         for _ in 0..steps {
             awake.touch();
             self.step(false)?;

@@ -2,7 +2,7 @@
 //! types 1 small, 2 large, 3 walls) and `vars.in` (the numbers of export.json as LIGGGHTS
 //! variables, included by liggghts_inputs/prepare.in).
 
-use super::ExportSpec;
+use super::spec::ExportSpec;
 use crate::error::Result;
 use crate::io::write_atomic;
 use crate::model::Kind;

@@ -7,173 +7,21 @@
 //! `run.json`; `bimix measure` turns them into `summary.json` with bimix's own measurement code.
 
 pub mod liggghts;
+mod spec;
 
-use crate::code::{Code, Peer};
+pub use spec::{ExportSpec, WallSpec};
+
+use crate::code::Peer;
 use crate::dim::Dim;
 use crate::engine::Simulation;
-use crate::error::{BimixError, Result};
+use crate::error::Result;
 use crate::io::results::particle_rows;
 use crate::io::write_atomic;
-use crate::model::{Law, StiffnessRule};
 use crate::protocol::build::build;
 use crate::record::Assembly;
-use crate::scene::{MassConvention, Scene};
-use serde::{Deserialize, Serialize};
+use crate::scene::Scene;
 use std::path::Path;
 
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct WallSpec {
-    pub name: String,
-    pub axis: usize,
-    pub sign: f64,
-    pub position: f64,
-}
-
-/// Everything a peer driver needs, in SI.
-#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
-pub struct ExportSpec {
-    pub format: String,
-    pub code: Code,
-    pub dim: u32,
-    pub n_particles: usize,
-    pub seed: u64,
-    pub alpha: f64,
-    pub p_percent: f64,
-    /// "disk" (m = rho pi r^2, I = m r^2 / 2) or "sphere" (m = 4/3 rho pi r^3, I = 2/5 m r^2).
-    pub mass: MassConvention,
-    pub density: f64,
-    /// Magnitude; gravity points along -y (2D) or -z (3D).
-    pub gravity: f64,
-    pub dt: f64,
-    pub local_damping: f64,
-    pub viscous_ratio: f64,
-    /// Contact (series) normal and shear stiffness between two particles, and particle-wall.
-    pub pair_kn: f64,
-    pub pair_ks: f64,
-    pub wall_kn: f64,
-    pub wall_ks: f64,
-    pub friction_ll: f64,
-    pub friction_ls: f64,
-    pub friction_ss: f64,
-    pub friction_wall: f64,
-    pub box_width: f64,
-    pub walls: Vec<WallSpec>,
-    pub top_wall: usize,
-    pub target_stress: f64,
-    /// Area the top wall loads (B per unit thickness in 2D, B^2 in 3D).
-    pub top_area: f64,
-    pub servo_gain: f64,
-    pub max_wall_speed: f64,
-    /// Gap left between the pile and the lid when compression starts.
-    pub lid_gap: f64,
-    pub check_interval: u64,
-    pub deposit_unbalanced_tolerance: f64,
-    pub deposit_max_floating_fraction: f64,
-    pub deposit_max_steps: u64,
-    /// Gravity during deposition / `gravity` (scene deposit.gravity_factor; 1 in older exports).
-    #[serde(default = "crate::scene::one")]
-    pub deposit_gravity_factor: f64,
-    /// Gravity while the landed pile settles / `gravity` (scene deposit.settle_gravity_factor as
-    /// resolved for this cloud; 0 = off, as in older exports).
-    #[serde(default)]
-    pub deposit_settle_gravity_factor: f64,
-    /// The fall ends (the settling starts) when the kinetic energy is below this fraction of its peak.
-    #[serde(default)]
-    pub deposit_landed_energy_fraction: f64,
-    pub compress_stress_tolerance: f64,
-    pub compress_unbalanced_tolerance: f64,
-    pub compress_max_steps: u64,
-    /// Inertial masses (and inertias) x this during the compression, weights unchanged (scene
-    /// compress.density_scale, PFC's density scaling: the drivers scale the masses and divide the
-    /// stage's gravity by it); 1 = off, as in older exports.
-    #[serde(default = "crate::scene::one")]
-    pub compress_density_scale: f64,
-    /// The compression's timestep: dt x sqrt(compress_density_scale) (0 in older exports: dt).
-    #[serde(default)]
-    pub compress_dt: f64,
-    pub skin: f64,
-    /// A prepared (compressed) assembly: the drivers skip deposition and start the servo with the
-    /// lid where `prepare` left it (a released compressed packing would spring apart first).
-    #[serde(default)]
-    pub prepared: bool,
-}
-
-impl ExportSpec {
-    pub fn of<D: Dim>(s: &Scene, sim: &Simulation<D>, code: Peer) -> Result<Self> {
-        let (pair_kn, pair_ks, wall_kn, wall_ks) = match sim.model.law {
-            Law::Linear(rule @ StiffnessRule::Particle { .. }) => {
-                let (kn, ks) = rule.pair(1.0, 1.0);
-                let (wn, ws) = rule.wall(1.0);
-                (kn, ks, wn, ws)
-            }
-            Law::HertzMindlin(_) => {
-                return Err(BimixError::invalid(
-                    "material.law",
-                    "hertz_mindlin",
-                    "the peer drivers run the paper's linear law (yade_scripts/, liggghts_inputs/); export a \"linear\" scene",
-                ))
-            }
-            Law::Linear(StiffnessRule::ContactModulus { .. }) => {
-                return Err(BimixError::invalid(
-                    "material.stiffness_rule",
-                    "contact_modulus",
-                    "the peers take one stiffness per contact type (LIGGGHTS hooke/stiffness); export with a \
-                     particle stiffness instead (--kn K, e.g. 4e4 N/m matches 4 Ec R at R = 0.5 mm)",
-                ))
-            }
-        };
-        Ok(ExportSpec {
-            format: "bimix-export-1".into(),
-            code: code.code(),
-            dim: s.dim,
-            n_particles: sim.particles.len(),
-            seed: s.seed,
-            alpha: s.mixture.alpha,
-            p_percent: s.mixture.p_percent,
-            mass: s.material.mass,
-            density: s.material.density.value(),
-            gravity: s.integration.gravity.value(),
-            dt: sim.dt,
-            local_damping: s.damping.local,
-            viscous_ratio: s.damping.viscous_ratio,
-            pair_kn,
-            pair_ks,
-            wall_kn,
-            wall_ks,
-            friction_ll: s.friction.ll,
-            friction_ls: s.friction.ls,
-            friction_ss: s.friction.ss,
-            friction_wall: s.friction.wall,
-            box_width: s.box_.width.value(),
-            walls: sim
-                .walls
-                .iter()
-                .map(|w| WallSpec { name: w.name.clone(), axis: w.axis, sign: w.sign, position: w.position() })
-                .collect(),
-            top_wall: crate::protocol::build::TOP,
-            target_stress: s.compress.target_stress.value(),
-            top_area: crate::protocol::compress::top_area(s.box_.width.value(), D::D),
-            servo_gain: s.compress.servo_gain,
-            max_wall_speed: s.compress.max_wall_speed.value(),
-            lid_gap: 0.05 * s.mixture.d_small.value(),
-            check_interval: s.integration.check_interval,
-            deposit_unbalanced_tolerance: s.deposit.unbalanced_tolerance,
-            deposit_max_floating_fraction: s.deposit.max_floating_fraction,
-            deposit_max_steps: s.deposit.max_steps,
-            deposit_gravity_factor: s.deposit_gravity(),
-            deposit_settle_gravity_factor: s.settle_gravity(sim.particles.mobile_mass()).unwrap_or(0.0),
-            deposit_landed_energy_fraction: crate::protocol::deposit::LANDED_ENERGY_FRACTION,
-            compress_stress_tolerance: s.compress.stress_tolerance,
-            compress_unbalanced_tolerance: s.compress.unbalanced_tolerance,
-            compress_max_steps: s.compress.max_steps,
-            compress_density_scale: s.compress.density_scale,
-            // The critical timestep scales as sqrt(mass) (every mass scaled alike).
-            compress_dt: sim.dt * s.compress.density_scale.sqrt(),
-            skin: sim.neighbours.skin,
-            prepared: false,
-        })
-    }
-}
 
 /// Write the generated (not yet deposited) scene for `code` into `out`.
 pub fn export_scene(s: &Scene, code: Peer, out: &Path) -> Result<ExportSpec> {

@@ -69,7 +69,7 @@ impl GateSet {
     pub fn scene(&self, extra: &[String]) -> Result<Scene> {
         let patch = self.set.iter().chain(extra).map(|a| crate::scene::patch::Assignment::parse(a)).collect::<Result<Vec<_>>>()?;
         let mut s = Scene::default_for(self.dim, self.alpha, self.p_percent.first().copied().unwrap_or(0.0));
-        s.override_with(&crate::scene::Overrides { box_mm: Some(self.box_mm), kn: self.kn, seed: Some(1), ..Default::default() });
+        s.override_with(&crate::scene::CaseOptions { box_mm: Some(self.box_mm), kn: self.kn, seed: Some(1), ..Default::default() });
         if patch.is_empty() {
             s.validate()?;
             Ok(s)
@@ -378,9 +378,5 @@ seeds = 2
     fn the_embedded_baseline_is_whole_and_sized() {
         let b = Baseline::embedded().unwrap();
         assert!(b.sets.iter().any(|s| s.quick && s.code == Code::Bimix) && b.sets.iter().any(|s| s.code == Code::Liggghts) && b.sets.iter().any(|s| s.code == Code::Yade));
-        // Its values judged against themselves: every check within and bit-identical (the rule's identity).
-        let sets = b.sets.clone();
-        let c = crate::gate::judge(&b, &sets, &b.runs, &[]);
-        assert!(c.iter().all(|c| c.status == crate::gate::Status::Within && c.identical));
     }
 }

@@ -269,4 +269,13 @@ mod tests {
         assert!(c.iter().all(|c| c.status == Status::Broken && c.detail.contains("seed 3: unstable run at step 9") && c.detail.starts_with("1 of 16")), "{c:?}");
         assert_eq!(exit_code(&c), 1);
     }
+
+    #[test]
+    fn the_embedded_baseline_judged_against_itself_is_within_and_bit_identical() {
+        // The rule's identity: its own values pass, every check bit-identical.
+        let b = Baseline::embedded().unwrap();
+        let sets = b.sets.clone();
+        let c = judge(&b, &sets, &b.runs, &[]);
+        assert!(!c.is_empty() && c.iter().all(|c| c.status == Status::Within && c.identical));
+    }
 }

@@ -135,7 +135,7 @@ pub fn run_sets(sets: &[GateSet], extra: &[String], out: &Path, jobs: usize, res
             match r {
                 Err(e @ BimixError::Interrupted { .. }) => return Err(e),
                 Err(e) => broken.push(Broken { set: s.name.clone(), p_percent: c.p_percent, seed: c.seed, message: format!("shear case {sc}: {e}") }),
-                Ok(sum) => runs.push(Run { set: s.name.clone(), code: s.code, p_percent: c.p_percent, seed: c.seed, quantity: super::Quantity::PhiMax(*sc), value: sum.phi_max_deg, version: build() }),
+                Ok(sum) => runs.push(Run { set: s.name.clone(), code: s.code, p_percent: c.p_percent, seed: c.seed, quantity: crate::quantity::Quantity::PhiMax(*sc), value: sum.phi_max_deg, version: build() }),
             }
         }
     }

@@ -169,13 +169,15 @@ pub fn read_contacts(path: &Path) -> Result<Vec<ContactRecord>> {
 }
 
 pub fn read_summary(path: &Path) -> Result<Summary> {
-    let text = super::read_text(path)?;
+    let text = crate::atomic::read_text(path)?;
     serde_json::from_str(&text).map_err(|e| input_err(path, e))
 }
 
 /// Write a shear test into `dir`: shear.csv (the series), the charts, summary.json last.
 pub fn write_shear(dir: &Path, o: &crate::record::ShearOutcome) -> Result<()> {
     write_csv(&dir.join("shear.csv"), &o.rows)?;
+    // Charts come with the harness (plotters); a library build writes the CSV and summary only.
+    #[cfg(feature = "harness")]
     shear_charts(dir, o)?;
     let json = serde_json::to_string_pretty(&o.summary).expect("summary serialises");
     write_atomic(&dir.join("summary.json"), json.as_bytes())
@@ -183,11 +185,12 @@ pub fn write_shear(dir: &Path, o: &crate::record::ShearOutcome) -> Result<()> {
 
 /// Read a shear summary.json.
 pub fn read_shear_summary(path: &Path) -> Result<crate::record::ShearSummary> {
-    let text = super::read_text(path)?;
+    let text = crate::atomic::read_text(path)?;
     serde_json::from_str(&text).map_err(|e| input_err(path, e))
 }
 
 /// tau/sigma and dilatancy against shear displacement (PNG and SVG).
+#[cfg(feature = "harness")]
 fn shear_charts(dir: &Path, o: &crate::record::ShearOutcome) -> Result<()> {
     use crate::plot::{Chart, Series};
     let m = &o.summary;

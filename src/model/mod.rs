@@ -6,5 +6,5 @@
 pub mod law;
 pub mod material;
 
-pub use law::{ContactLaw, HertzMindlin, HertzNormal, Law, LinearCoulomb, NormalOnly, PairInput, PairOutput, StiffnessRule, WALL_RADIUS};
+pub use law::{ContactLaw, HertzMindlin, HertzNormal, Law, LinearCoulomb, NormalOnly, PairInput, PairNormal, PairOutput, StiffnessRule, WALL_RADIUS};
 pub use material::{ContactModel, ContactType, FrictionTable, Kind, MassConvention};

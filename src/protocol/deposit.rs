@@ -27,7 +27,7 @@ pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor
     let fall = s.deposit_gravity();
     sim.gravity = g * fall;
     sim.overlap_high_water = 0.0;
-    let skin = sim.neighbours.skin;
+    let skin = sim.neighbours().skin();
     if s.deposit.skin_fraction > 0.0 {
         sim.set_skin(s.deposit.skin_fraction * s.mixture.d_small.value());
     }
@@ -35,7 +35,7 @@ pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor
         Some(settle) => scheduled(sim, s, g, settle, monitor),
         None => until_settled(sim, s, "deposit", monitor),
     };
-    if sim.neighbours.skin != skin {
+    if sim.neighbours().skin() != skin {
         sim.set_skin(skin);
     }
     sim.gravity = g;

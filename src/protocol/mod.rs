@@ -35,23 +35,32 @@ pub fn run_jobs<T: Sync, R: Send>(tasks: &[T], jobs: usize, template: &str, f: i
 
 /// [`run_jobs`], the tasks started in `order` ([`run_queue`]).
 pub fn run_jobs_in_order<T: Sync, R: Send>(tasks: &[T], order: &[usize], jobs: usize, template: &str, f: impl Fn(&T) -> R + Sync) -> Result<Vec<R>> {
-    use indicatif::{ProgressBar, ProgressStyle};
-    let bar = ProgressBar::new(tasks.len() as u64);
-    bar.set_style(ProgressStyle::with_template(template).expect("a valid progress template"));
-    // indicatif draws nothing where stderr is not a terminal (a job log, CI): a line a task.
-    let (plain, started) = (!std::io::IsTerminal::is_terminal(&std::io::stderr()), std::time::Instant::now());
+    #[cfg(feature = "harness")]
+    let bar = {
+        let bar = indicatif::ProgressBar::new(tasks.len() as u64);
+        bar.set_style(indicatif::ProgressStyle::with_template(template).expect("a valid progress template"));
+        bar
+    };
+    #[cfg(not(feature = "harness"))]
+    let _ = template;
+    // indicatif draws nothing where stderr is not a terminal (a job log, CI), and a library
+    // build has no bar: a line a task.
+    let plain = !cfg!(feature = "harness") || !std::io::IsTerminal::is_terminal(&std::io::stderr());
+    let started = std::time::Instant::now();
     // Each line's count is taken in one atomic step as its task ends (the bar's position, read
     // afterwards, gave two tasks ending together the same count).
     let finished = std::sync::atomic::AtomicUsize::new(0);
     let out = run_queue(tasks, order, jobs, |t| {
         let r = f(t);
         let position = finished.fetch_add(1, std::sync::atomic::Ordering::SeqCst) + 1;
+        #[cfg(feature = "harness")]
         bar.inc(1);
         if plain {
             eprintln!("[{:.0} s] {}/{} done", started.elapsed().as_secs_f64(), position, tasks.len());
         }
         r
     })?;
+    #[cfg(feature = "harness")]
     bar.finish_and_clear();
     Ok(out)
 }

@@ -159,7 +159,7 @@ pub fn measure<D: Dim>(
         dt_s: sim.dt,
         dt_critical_s: sim.critical_timestep(),
         unbalanced_ratio: sim.unbalanced_ratio(),
-        neighbour_rebuilds: sim.neighbours.rebuilds,
+        neighbour_rebuilds: sim.neighbours().rebuilds(),
         wall_seconds,
         particle_steps_per_second: if wall_seconds > 0.0 { (n as f64 * steps as f64) / wall_seconds } else { 0.0 },
         threads,

@@ -189,7 +189,7 @@ mod tests {
         decisions
             .iter()
             .map(|v| Judgement {
-                table: 6,
+                table: crate::quantity::Table::Six,
                 quantity: crate::quantity::Reading::ZlCrossing { side: crate::quantity::Side::Large, dim: 2 },
                 alpha: 2.0,
                 paper_percent: Some(55.0),

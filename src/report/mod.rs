@@ -9,113 +9,22 @@ mod answer;
 pub mod figures;
 pub mod html;
 mod page;
+mod plan;
 pub mod readings;
 pub mod render;
 pub mod verdict;
 
 use crate::analysis::shear_tables::run_shear_tables;
-use crate::analysis::tables::{paper_p_grid, run_table, Scale, TablePlan, TableRow};
+use crate::analysis::tables::{run_table, TablePlan, TableRow};
 use crate::error::{BimixError, Result};
 use crate::io::write_atomic;
+use crate::quantity::Table;
 use figures::{AlphaRun, Thresholds};
-use serde::{Deserialize, Serialize};
+pub use plan::ReportPlan;
 pub use verdict::Judgement;
 use verdict::{alpha1_cause, judge, judge_range};
 use std::path::Path;
 use std::time::Instant;
-
-/// What a report covers. `ReportPlan::for_scale` is the default; a TOML file (`--plan`) can
-/// narrow it (the tests' tiny plan: two alphas, three P, one seed, small boxes).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
-pub struct ReportPlan {
-    pub scale: Scale,
-    /// Seeds per point of Tables 6 and 7.
-    pub seeds: u64,
-    pub table6_alphas: Vec<f64>,
-    pub table7_alphas: Vec<f64>,
-    /// P grid of the sweeps (% by mass).
-    pub p_percent: Vec<f64>,
-    /// One box side (mm) for every 2D / 3D alpha instead of the scale's, and the circle clearance
-    /// (large diameters) that goes with it.
-    #[serde(default)]
-    pub box_2d_mm: Option<f64>,
-    #[serde(default)]
-    pub box_3d_mm: Option<f64>,
-    #[serde(default)]
-    pub clearance_large_diameters: Option<f64>,
-    /// Tables 4-5: the alphas and P whose seed-1 assemblies are sheared (four cases each).
-    pub shear_alphas: Vec<f64>,
-    pub shear_p: Vec<f64>,
-    /// Fig. 11: the alpha (the paper: 5) and the P levels pictured.
-    pub render_alpha: f64,
-    pub render_p: Vec<f64>,
-}
-
-impl ReportPlan {
-    /// Every alpha of Tables 6 and 7 on the paper's P grid; Tables 4-5 on a subset (alpha 2,
-    /// six P: 24 shear tests) unless the scale is the paper's (alpha 2 and 5, every P).
-    pub fn for_scale(scale: Scale, seeds: u64) -> ReportPlan {
-        let (shear_alphas, shear_p) = match scale {
-            Scale::Reduced => (vec![2.0], vec![0.0, 20.0, 40.0, 60.0, 80.0, 100.0]),
-            Scale::Paper => (vec![2.0, 5.0], paper_p_grid()),
-        };
-        ReportPlan {
-            scale,
-            seeds,
-            table6_alphas: crate::analysis::tables::alphas(6).to_vec(),
-            table7_alphas: crate::analysis::tables::alphas(7).to_vec(),
-            p_percent: paper_p_grid(),
-            box_2d_mm: None,
-            box_3d_mm: None,
-            clearance_large_diameters: None,
-            shear_alphas,
-            shear_p,
-            render_alpha: 5.0,
-            render_p: vec![0.0, 20.0, 40.0, 70.0, 80.0, 100.0],
-        }
-    }
-
-    pub fn from_toml(text: &str, path: &Path) -> Result<ReportPlan> {
-        let plan: ReportPlan = toml::from_str(text).map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() })?;
-        plan.check()?;
-        Ok(plan)
-    }
-
-    fn check(&self) -> Result<()> {
-        if !(1..=1000).contains(&self.seeds) {
-            return Err(BimixError::invalid("seeds", self.seeds, "must lie in [1, 1000]"));
-        }
-        if self.p_percent.len() < 2 || self.p_percent.iter().any(|p| !(0.0..=100.0).contains(p)) || self.p_percent.windows(2).any(|w| w[0] >= w[1]) {
-            return Err(BimixError::invalid("p_percent", format!("{:?}", self.p_percent), "needs at least two increasing values in [0, 100]"));
-        }
-        for (field, list, table) in [("table6_alphas", &self.table6_alphas, 6), ("table7_alphas", &self.table7_alphas, 7)] {
-            if let Some(a) = list.iter().find(|a| !crate::analysis::tables::alphas(table).contains(a)) {
-                return Err(BimixError::invalid(field, a, &format!("Table {table} covers alpha {:?}", crate::analysis::tables::alphas(table))));
-            }
-        }
-        if let Some(a) = self.shear_alphas.iter().find(|a| !self.table6_alphas.contains(a)) {
-            return Err(BimixError::invalid("shear_alphas", a, "shears Table 6's assemblies: list the alpha in table6_alphas too"));
-        }
-        if let Some(p) = self.shear_p.iter().chain(&self.render_p).find(|p| !self.p_percent.contains(p)) {
-            return Err(BimixError::invalid("shear_p / render_p", p, "must be one of p_percent"));
-        }
-        Ok(())
-    }
-
-    fn table_plan(&self, table: u32) -> TablePlan {
-        let (alphas, box_mm) = if table == 6 { (&self.table6_alphas, self.box_2d_mm) } else { (&self.table7_alphas, self.box_3d_mm) };
-        TablePlan {
-            scale: self.scale,
-            seeds: self.seeds,
-            alphas: alphas.clone(),
-            p_percent: self.p_percent.clone(),
-            box_mm,
-            clearance_large_diameters: box_mm.and(self.clearance_large_diameters),
-        }
-    }
-}
-
 
 /// What a finished report holds (also for the tests).
 pub struct Report {
@@ -125,8 +34,8 @@ pub struct Report {
 }
 
 /// Collect an alpha's finished sweep for the figures.
-fn alpha_run(plan: &TablePlan, table: u32, out: &Path, alpha: f64) -> Result<AlphaRun> {
-    let dim = if table == 6 { 2 } else { 3 };
+fn alpha_run(plan: &TablePlan, table: Table, out: &Path, alpha: f64) -> Result<AlphaRun> {
+    let dim = table.dim();
     let spec = plan.sweep_spec(table, alpha)?;
     let dir = TablePlan::sweep_dir(out, dim, alpha);
     let (mut summaries, mut dirs, mut seed1) = (vec![], vec![], vec![]);
@@ -153,18 +62,18 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
     std::fs::create_dir_all(out).map_err(|e| BimixError::io(out, e))?;
     write_atomic(&out.join("plan.toml"), toml::to_string_pretty(plan).expect("plan serialises").as_bytes())?;
     let figs = out.join("figures");
-    let (p6, p7) = (plan.table_plan(6), plan.table_plan(7));
+    let (p6, p7) = (plan.table_plan(Table::Six), plan.table_plan(Table::Seven));
     let (dir6, dir7) = (out.join("table6"), out.join("table7"));
-    let t6 = if p6.alphas.is_empty() { None } else { Some(run_table(6, &p6, &dir6, jobs)?) };
-    let t7 = if p7.alphas.is_empty() { None } else { Some(run_table(7, &p7, &dir7, jobs)?) };
+    let t6 = if p6.alphas.is_empty() { None } else { Some(run_table(Table::Six, &p6, &dir6, jobs)?) };
+    let t7 = if p7.alphas.is_empty() { None } else { Some(run_table(Table::Seven, &p7, &dir7, jobs)?) };
     let shear = if plan.shear_alphas.is_empty() {
         None
     } else {
         let sp = TablePlan { alphas: plan.shear_alphas.clone(), ..p6.clone() };
-        Some(run_shear_tables(5, &sp, Some(&plan.shear_p), &dir6, jobs)?)
+        Some(run_shear_tables(&sp, Some(&plan.shear_p), &dir6, jobs)?)
     };
-    let runs6: Vec<AlphaRun> = p6.alphas.iter().map(|&a| alpha_run(&p6, 6, &dir6, a)).collect::<Result<_>>()?;
-    let runs7: Vec<AlphaRun> = p7.alphas.iter().map(|&a| alpha_run(&p7, 7, &dir7, a)).collect::<Result<_>>()?;
+    let runs6: Vec<AlphaRun> = p6.alphas.iter().map(|&a| alpha_run(&p6, Table::Six, &dir6, a)).collect::<Result<_>>()?;
+    let runs7: Vec<AlphaRun> = p7.alphas.iter().map(|&a| alpha_run(&p7, Table::Seven, &dir7, a)).collect::<Result<_>>()?;
 
     // Figures.
     figures::size_distributions(&runs6, &figs.join("fig2_size_distributions"))?;
@@ -191,9 +100,9 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
 
     let mut judgements: Vec<Judgement> = vec![];
     let mut other_readings = vec![];
-    for (table, t) in [(6, &t6), (7, &t7)] {
+    for (table, t) in [(Table::Six, &t6), (Table::Seven, &t7)] {
         if let Some(t) = t {
-            let runs = if table == 6 { &runs6 } else { &runs7 };
+            let runs = if table == Table::Six { &runs6 } else { &runs7 };
             let r = readings::readings(table, runs)?;
             judgements.extend(t.rows.iter().filter(|r| r.paper_percent.is_some()).map(|row| {
                 let mut j = judge(table, row);
@@ -204,12 +113,12 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
             other_readings.push(r);
         }
     }
-    if let Some(t5) = &shear {
+    if let Some(s) = &shear {
         let paper5 = crate::analysis::shear_tables::paper_table5()?;
-        judgements.extend(t5.rows.iter().map(|r| judge_range(r, &paper5, &plan.shear_p)));
+        judgements.extend(s.table5.rows.iter().map(|r| judge_range(r, &paper5, &plan.shear_p)));
     }
     let wall_seconds = t0.elapsed().as_secs_f64();
-    let md = page::markdown(plan, out, &judgements, &other_readings, (&t6, &t7), shear.is_some(), &runs6, &runs7, fig13, &pictures, wall_seconds)?;
+    let md = page::markdown(plan, out, &judgements, &other_readings, (&t6, &t7), shear.as_ref(), &runs6, &runs7, fig13, &pictures, wall_seconds)?;
     write_atomic(&out.join("REPORT.md"), md.as_bytes())?;
     write_atomic(&out.join("report.html"), html::to_html(&md, out, "bimix: the paper regenerated")?.as_bytes())?;
     crate::io::write_csv(&out.join("verdicts.csv"), &judgements)?;

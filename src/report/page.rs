@@ -2,17 +2,14 @@
 
 use super::figures::{self, AlphaRun};
 use super::verdict::{Judgement, Verdict};
-use super::ReportPlan;
+use super::plan::ReportPlan;
+use crate::analysis::shear_tables::ShearTables;
 use crate::analysis::tables::TableResult;
 use crate::error::Result;
 use crate::paper;
 use crate::scene::Scene;
 use std::fmt::Write as _;
 use std::path::Path;
-
-fn read(path: &Path) -> String {
-    std::fs::read_to_string(path).unwrap_or_default()
-}
 
 /// A table run's Markdown without its own title (the report gives the section title).
 fn body(md: &str) -> String {
@@ -104,7 +101,7 @@ pub(super) fn markdown(
     judgements: &[Judgement],
     readings: &[super::readings::Readings],
     tables: (&Option<TableResult>, &Option<TableResult>),
-    sheared: bool,
+    shear: Option<&ShearTables>,
     runs6: &[AlphaRun],
     runs7: &[AlphaRun],
     fig13: bool,
@@ -250,14 +247,14 @@ pub(super) fn markdown(
         fig(&mut md, "fig14_zl_vs_p", "Fig. 14");
         let _ = writeln!(md, "{}\n", body(&t.markdown));
     }
-    if sheared {
+    if let Some(s) = shear {
         let _ = writeln!(
             md,
             "## Tables 4 and 5, Figs. 4 and 5: direct shear (subset: alpha {:?}, P {:?} %, seed 1)\n",
             plan.shear_alphas, plan.shear_p
         );
-        let _ = writeln!(md, "{}\n", body(&read(&out.join("table6").join("table4.md"))));
-        let _ = writeln!(md, "{}\n", body(&read(&out.join("table6").join("table5.md"))));
+        let _ = writeln!(md, "{}\n", body(&s.table4.markdown));
+        let _ = writeln!(md, "{}\n", body(&s.table5.markdown));
         let _ = writeln!(md, "![Fig. 4](table6/fig4_dps.png)\n\n![Fig. 5](table6/fig5_dpl.png)\n");
     }
     Ok(md)
@@ -267,7 +264,7 @@ pub(super) fn markdown(
 /// how many numbers each reproduces beside the default.
 fn readings_section(md: &mut String, judgements: &[Judgement], readings: &[super::readings::Readings]) {
     use super::readings::is_calibration_number;
-    let rows: Vec<&Judgement> = judgements.iter().filter(|j| j.table == 6 || j.table == 7).collect();
+    let rows: Vec<&Judgement> = judgements.iter().filter(|j| !j.table.is_shear()).collect();
     if rows.is_empty() {
         return;
     }
@@ -275,8 +272,8 @@ fn readings_section(md: &mut String, judgements: &[Judgement], readings: &[super
     let gaps: Vec<String> = readings
         .iter()
         .map(|r| match r.gap {
-            Some(g) => format!("{}D: g = {:.1} % DS (bimix's Z at alpha 1 = {:.2}, the Z the paper's PL at alpha 1 implies)", if r.table == 6 { 2 } else { 3 }, 100.0 * g, r.target_z),
-            None => format!("{}D: no gap up to {:.0} % DS reaches Z = {:.2} (or no alpha-1 run)", if r.table == 6 { 2 } else { 3 }, 100.0 * crate::analysis::calibration::MAX_GAP, r.target_z),
+            Some(g) => format!("{}D: g = {:.1} % DS (bimix's Z at alpha 1 = {:.2}, the Z the paper's PL at alpha 1 implies)", r.table.dim(), 100.0 * g, r.target_z),
+            None => format!("{}D: no gap up to {:.0} % DS reaches Z = {:.2} (or no alpha-1 run)", r.table.dim(), 100.0 * crate::analysis::calibration::MAX_GAP, r.target_z),
         })
         .collect();
     let _ = writeln!(

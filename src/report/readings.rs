@@ -8,20 +8,21 @@ use super::verdict::{judge, Decision, Judgement, Verdict};
 use crate::analysis::calibration::{calibrate_gap, paper_z_alpha1, Case};
 use crate::analysis::tables::{alpha_rows, TableRow};
 use crate::error::Result;
+use crate::quantity::Table;
 use crate::record::Summary;
 
 /// One table's readings: the calibrated gap (fraction of DS; None where no alpha-1 run or no gap
 /// reaches the paper's Z), and each reading's rows as Table 6 or 7 reads them.
 pub struct Readings {
-    pub table: u32,
+    pub table: Table,
     pub target_z: f64,
     pub gap: Option<f64>,
     pub gap_rows: Vec<TableRow>,
     pub circle_rows: Vec<TableRow>,
 }
 
-pub(super) fn readings(table: u32, runs: &[AlphaRun]) -> Result<Readings> {
-    let dim = if table == 6 { 2 } else { 3 };
+pub(super) fn readings(table: Table, runs: &[AlphaRun]) -> Result<Readings> {
+    let dim = table.dim();
     let cases: Vec<Vec<Case>> = runs.iter().map(|r| r.summaries.iter().zip(&r.dirs).map(|(s, d)| Case::load(d, s)).collect::<Result<_>>()).collect::<Result<_>>()?;
     let target_z = paper_z_alpha1(dim)?;
     let gap = runs.iter().position(|r| r.alpha == 1.0).and_then(|k| calibrate_gap(&cases[k], target_z));

@@ -3,7 +3,7 @@
 
 use super::figures::AlphaRun;
 use crate::analysis::tables::TableRow;
-use crate::quantity::{Reading, Side};
+use crate::quantity::{Reading, Side, Table};
 use crate::stats::student_t;
 use serde::Serialize;
 
@@ -57,7 +57,7 @@ impl From<Verdict> for String {
 /// One number of Tables 5-7 judged against bimix's seed spread.
 #[derive(Clone, Debug, Serialize)]
 pub struct Judgement {
-    pub table: u32,
+    pub table: Table,
     pub quantity: Reading,
     pub alpha: f64,
     pub paper_percent: Option<f64>,
@@ -154,7 +154,7 @@ fn what_decides(s: f64, n: usize) -> String {
     format!("about {needed} seeds would decide it at today's spread (s = {s:.1} points)")
 }
 
-pub(super) fn judge(table: u32, r: &TableRow) -> Judgement {
+pub(super) fn judge(table: Table, r: &TableRow) -> Judgement {
     let n = r.seeds;
     let half = match (r.ours_percent, r.seed_std_points) {
         (Some(_), Some(s)) if n >= 2 => Some(one_run_half_width(s, n)),
@@ -219,7 +219,7 @@ pub(super) fn judge_range(r: &TableRow, paper: &crate::analysis::shear_tables::P
         (Some(t), Some((lo, hi))) => Verdict::new(Decision::Differs, format!("differs: the paper's {} <= P < {}, bimix's {lo} <= P < {hi}", t.lo, t.hi), None),
     };
     Judgement {
-        table: 5,
+        table: Table::Five,
         quantity: Reading::Range(side),
         alpha: r.alpha,
         paper_percent: r.paper_percent,
@@ -240,7 +240,6 @@ pub(super) fn judge_range(r: &TableRow, paper: &crate::analysis::shear_tables::P
 mod tests {
     use super::*;
     use crate::analysis::tables::TableRow;
-use crate::quantity::{Reading, Side};
 
     fn row(paper: f64, ours: f64, sd: Option<f64>, seeds: usize) -> TableRow {
         TableRow {
@@ -258,26 +257,26 @@ use crate::quantity::{Reading, Side};
     #[test]
     fn a_paper_value_inside_a_narrow_interval_is_reproduced_outside_differs_and_inside_a_wide_one_is_inconclusive() {
         // Narrow and inside: 8 seeds, s = 1 point: half-width t(0.95, 7) 1 sqrt(9/8) = 1.895 x 1.061 = 2.01 <= 3.
-        let j = judge(6, &row(55.0, 56.0, Some(1.0), 8));
+        let j = judge(Table::Six, &row(55.0, 56.0, Some(1.0), 8));
         assert_eq!(j.verdict.decision, Decision::Reproduced, "{}", j.verdict);
         assert!((j.interval_hi.unwrap() - 56.0 - 2.010).abs() < 0.01, "{:?}", j.interval_hi);
         // Narrow and outside: differs.
-        let j = judge(6, &row(50.0, 56.0, Some(1.0), 8));
+        let j = judge(Table::Six, &row(50.0, 56.0, Some(1.0), 8));
         assert_eq!((j.verdict.decision, j.verdict.text()), (Decision::Differs, "differs by +6.0 points".to_string()));
         // Wide and inside: 3 seeds, s = 1.5: half-width 2.920 x 1.5 x 1.155 = 5.06 > 3, and 1.645 s = 2.47 < 3,
         // so more seeds decide it: the first n with t(0.95, n - 1) 1.5 sqrt(1 + 1/n) <= 3 is 9
         // (n = 8: 1.895 x 1.5 x 1.061 = 3.02; n = 9: 1.860 x 1.5 x 1.054 = 2.94).
-        let j = judge(6, &row(55.0, 58.0, Some(1.5), 3));
+        let j = judge(Table::Six, &row(55.0, 58.0, Some(1.5), 3));
         assert_eq!(j.verdict.decision, Decision::Inconclusive, "{}", j.verdict);
         assert!(j.verdict.text().contains("about 9 seeds"), "{}", j.verdict);
         // Wide because one run's own spread exceeds the margin: no number of seeds helps, a box would.
-        let j = judge(6, &row(55.0, 60.0, Some(2.0), 3));
+        let j = judge(Table::Six, &row(55.0, 60.0, Some(2.0), 3));
         assert!(j.verdict.decision == Decision::Inconclusive && j.verdict.text().contains("larger box") && !j.verdict.text().contains("seeds would"), "{}", j.verdict);
         // Wide and outside still differs: the interval excludes the paper's value.
-        let j = judge(6, &row(40.0, 60.0, Some(2.0), 3));
+        let j = judge(Table::Six, &row(40.0, 60.0, Some(2.0), 3));
         assert_eq!(j.verdict.decision, Decision::Differs, "{}", j.verdict);
         // One seed: no interval, no verdict either way.
-        let j = judge(6, &row(55.0, 60.0, None, 1));
+        let j = judge(Table::Six, &row(55.0, 60.0, None, 1));
         assert!(j.interval_lo.is_none() && j.verdict.decision == Decision::None && j.verdict.text().contains("one seed"), "{}", j.verdict);
     }
 }

@@ -1,13 +1,15 @@
 //! One case from CLI flags or Python keywords on top of a scene file or the defaults.
 
-use super::{bad, Scene, StiffnessRuleSpec};
+use super::spec::{Scene, StiffnessRuleSpec};
+use super::validate::bad;
 use super::units::Quantity;
 use crate::error::{BimixError, Result};
 
 impl Scene {
-    /// Apply the `prepare` flags on top of this scene. `kn` replaces the stiffness rule by a
-    /// particle stiffness (ks follows it unless the scene set a different ks).
-    pub fn override_with(&mut self, o: &Overrides) {
+    /// Apply a case's options on top of this scene (`dim` is the scene's own: [`Scene::for_case`]
+    /// checks it). `kn` replaces the stiffness rule by a particle stiffness (ks follows it unless
+    /// the scene set a different ks).
+    pub fn override_with(&mut self, o: &CaseOptions) {
         if let Some(a) = o.alpha {
             self.mixture.alpha = a;
         }
@@ -31,8 +33,10 @@ impl Scene {
     }
 }
 
-/// One case as the CLI flags or the Python keywords give it: a scene from a file (`base`) with
-/// some of these replaced, or, without a file, the defaults of (dim, alpha, P).
+/// One case as the CLI flags, the Python keywords, the cross-check or the gate give it: a scene
+/// from a file (`base`) with some of these replaced, or, without a file, the defaults of (dim,
+/// alpha, P). The one set of case options: a new option is a field here, read in
+/// [`Scene::override_with`].
 #[derive(Clone, Debug, Default)]
 pub struct CaseOptions {
     pub dim: Option<u32>,
@@ -77,7 +81,7 @@ impl Scene {
                 Scene::default_for(dim, alpha, p)
             }
         };
-        s.override_with(&Overrides { alpha: c.alpha, p_percent: c.p_percent, box_mm: c.box_mm, kn: c.kn, seed: c.seed });
+        s.override_with(c);
         if !patch.is_empty() {
             s = s.patched(patch)?;
         }
@@ -102,13 +106,15 @@ impl Scene {
     }
 }
 
-/// Command-line overrides of a scene.
-#[derive(Clone, Debug, Default)]
-pub struct Overrides {
-    pub alpha: Option<f64>,
-    pub p_percent: Option<f64>,
-    pub box_mm: Option<f64>,
-    pub kn: Option<f64>,
-    pub seed: Option<u64>,
+impl Scene {
+    /// Every stiffness (particle and wall, normal and tangential, and the 3D contact modulus)
+    /// times `f`: the stiffness axis of the studies (Table 3 read as N/m is 1, as kN/m 1000).
+    pub fn scale_stiffness(&mut self, f: f64) {
+        let m = &mut self.material;
+        for q in [&mut m.kn, &mut m.ks, &mut m.wall_kn, &mut m.wall_ks] {
+            *q = Quantity::new(q.value() * f, "N/m");
+        }
+        m.contact_modulus = Quantity::new(m.contact_modulus.value() * f, "Pa");
+    }
 }
 

@@ -2,7 +2,6 @@
 //! field's own doc comment in `spec.rs`, read through `DocumentedFields`: one place, no copy to drift.
 
 use super::spec::*;
-use super::Scene;
 use documented::DocumentedFields;
 
 /// The doc comment of `key` in `section` ("" for the top level), as TOML comment lines.

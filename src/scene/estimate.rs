@@ -1,7 +1,7 @@
 //! What a scene will cost before anything is built: the deposition's gravity, its timestep,
 //! the cloud's height and fall, a relative cost for schedulers.
 
-use super::{GravityFactor, Scene};
+use super::spec::{GravityFactor, Scene};
 use crate::mixture::MixturePlan;
 
 /// The typical (near-largest) impact speed of a deposition at 1 g under local damping 0.7, as

@@ -13,14 +13,13 @@ mod spec;
 pub mod units;
 mod validate;
 
-pub use case::{CaseOptions, Overrides};
+pub use case::CaseOptions;
 pub(crate) use spec::one;
 pub use spec::*;
 
 pub use validate::MAX_PARTICLES;
 
 use crate::error::{BimixError, Result};
-use crate::mixture::table1;
 
 
 impl Scene {
@@ -41,10 +40,6 @@ impl Scene {
         scene.validate()?;
         Ok(scene)
     }
-}
-
-fn bad(field: &str, value: impl ToString, why: &str) -> BimixError {
-    BimixError::invalid(field, value, why)
 }
 
 #[cfg(test)]
@@ -106,7 +101,7 @@ mod tests {
         assert!(g(3, 2.0) > 20.0 && g(3, 2.0) < 40.0, "{}", g(3, 2.0));
         // A stiffer material allows more: kn x 100 lifts the 2D alpha 9.5 factor to 100 / 6.3^2 x 25.
         let mut s = Scene::default_for(2, 9.5, 50.0);
-        s.override_with(&Overrides { kn: Some(1.5e9), ..Default::default() });
+        s.override_with(&CaseOptions { kn: Some(1.5e9), ..Default::default() });
         assert!((s.deposit_gravity() - 62.8).abs() < 2.0, "{}", s.deposit_gravity());
         // A fixed factor is taken as given.
         s.deposit.gravity_factor = GravityFactor::Fixed(3.0);
@@ -142,7 +137,7 @@ mod tests {
     #[test]
     fn kn_flag_switches_3d_rule_to_particle_stiffness() {
         let mut s = Scene::default_for(3, 1.4, 50.0);
-        s.override_with(&Overrides { kn: Some(2e4), ..Default::default() });
+        s.override_with(&CaseOptions { kn: Some(2e4), ..Default::default() });
         assert_eq!(s.material.stiffness_rule, StiffnessRuleSpec::Particle);
         assert_eq!(s.material.kn.value(), 2e4);
         assert_eq!(s.material.ks.value(), 2e4);

@@ -2,7 +2,7 @@
 //! table, viscous damping), the 2D mass convention and the mixture's counts, as every stage and
 //! study builds them.
 
-use super::{LawName, Scene, StiffnessRuleSpec};
+use super::spec::{LawName, Scene, StiffnessRuleSpec};
 use crate::error::{BimixError, Result};
 use crate::mixture::{mean_measure_of, table1, CountRule, MixturePlan};
 use crate::model::{ContactModel, FrictionTable, HertzMindlin, Law, MassConvention, StiffnessRule};

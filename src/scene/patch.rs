@@ -2,7 +2,7 @@
 //! that a study (or a user on the command line) can name any change by the dotted field the scene
 //! file shows (`deposit.gravity_factor=16`, `compress.max_wall_speed="0.2 m/s"`).
 
-use super::Scene;
+use super::spec::Scene;
 use crate::error::{BimixError, Result};
 
 /// One assignment, as written: `path=value` (value in TOML syntax; a bare word is a string).

@@ -1,7 +1,13 @@
 //! Scene validation: every field in its range, then the bounds the fields imply together.
 
-use super::*;
-use crate::mixture::MixturePlan;
+use super::spec::*;
+use crate::error::{BimixError, Result};
+use crate::mixture::{table1, MixturePlan};
+
+/// A refusal naming the field, its value and why.
+pub(super) fn bad(field: &str, value: impl ToString, why: &str) -> BimixError {
+    BimixError::invalid(field, value, why)
+}
 
 /// The most particles a scene may ask for. The engine holds ~230 bytes per disk and ~400 per
 /// sphere (reference/methods/bench/scaling_t1: 227 and 395-415), the contact and output buffers

@@ -13,9 +13,9 @@ use crate::error::{BimixError, Result};
 use crate::io::write_atomic;
 use crate::plot::{Chart, LegendAt, Series};
 use crate::record::Summary;
-use crate::quantity::Reading;
+use crate::quantity::{Reading, Table};
 use crate::stats::{mean_std, welch, Verdict};
-use crate::sweep::{run_sweeps, SweepSpec};
+use crate::sweep::{run_sweeps_keeping, SweepSpec};
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -27,7 +27,7 @@ pub const MARGIN_POINTS: f64 = 1.0;
 /// One box of the study: a table's alpha at a box side (mm) with its circle clearance (DL).
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct BoxPoint {
-    pub table: u32,
+    pub table: Table,
     pub alpha: f64,
     pub box_mm: f64,
     pub clearance_dl: f64,
@@ -39,11 +39,7 @@ impl BoxPoint {
         self.box_mm / self.alpha
     }
     fn dim(&self) -> u32 {
-        if self.table == 6 {
-            2
-        } else {
-            3
-        }
+        self.table.dim()
     }
     fn folder(&self, out: &Path) -> PathBuf {
         out.join("sweeps").join(format!("{}d_alpha{}_b{}", self.dim(), self.alpha, self.box_mm))
@@ -69,30 +65,30 @@ impl BoxPoint {
 pub fn default_points() -> Vec<BoxPoint> {
     let p = |table, alpha, box_mm, clearance_dl| BoxPoint { table, alpha, box_mm, clearance_dl };
     vec![
-        p(6, 1.0, 25.0, 4.0),
-        p(6, 1.0, 50.0, 4.0),
-        p(6, 1.0, 100.0, 4.0),
-        p(6, 2.0, 40.0, 4.0),
-        p(6, 2.0, 100.0, 4.0),
-        p(6, 5.0, 50.0, 2.0),
-        p(6, 5.0, 80.0, 4.0),
-        p(6, 5.0, 125.0, 4.0),
-        p(6, 9.5, 64.0, 1.5),
-        p(6, 9.5, 125.0, 4.0),
-        p(6, 9.5, 250.0, 4.0),
-        p(7, 1.0, 9.0, 2.0),
-        p(7, 1.0, 14.0, 2.0),
-        p(7, 1.4, 13.0, 2.0),
-        p(7, 1.4, 19.0, 2.0),
-        p(7, 2.0, 18.0, 2.0),
-        p(7, 2.0, 27.0, 2.0),
+        p(Table::Six, 1.0, 25.0, 4.0),
+        p(Table::Six, 1.0, 50.0, 4.0),
+        p(Table::Six, 1.0, 100.0, 4.0),
+        p(Table::Six, 2.0, 40.0, 4.0),
+        p(Table::Six, 2.0, 100.0, 4.0),
+        p(Table::Six, 5.0, 50.0, 2.0),
+        p(Table::Six, 5.0, 80.0, 4.0),
+        p(Table::Six, 5.0, 125.0, 4.0),
+        p(Table::Six, 9.5, 64.0, 1.5),
+        p(Table::Six, 9.5, 125.0, 4.0),
+        p(Table::Six, 9.5, 250.0, 4.0),
+        p(Table::Seven, 1.0, 9.0, 2.0),
+        p(Table::Seven, 1.0, 14.0, 2.0),
+        p(Table::Seven, 1.4, 13.0, 2.0),
+        p(Table::Seven, 1.4, 19.0, 2.0),
+        p(Table::Seven, 2.0, 18.0, 2.0),
+        p(Table::Seven, 2.0, 27.0, 2.0),
     ]
 }
 
 /// One threshold at one box, and how it compares with the same threshold at the alpha's largest box.
 #[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub struct Row {
-    pub table: u32,
+    pub table: Table,
     pub alpha: f64,
     pub box_mm: f64,
     pub box_dl: f64,
@@ -136,28 +132,21 @@ pub fn run(points: &[BoxPoint], seeds: u64, jobs: usize, out: &Path) -> Result<O
     let specs: Vec<SweepSpec> = points.iter().map(|p| p.sweep(seeds, &grid)).collect::<Result<_>>()?;
     let dirs: Vec<PathBuf> = points.iter().map(|p| p.folder(out)).collect();
     let sweeps: Vec<(&SweepSpec, &Path)> = specs.iter().zip(&dirs).map(|(s, d)| (s, d.as_path())).collect();
-    let (summaries, unfinished) = match run_sweeps(&sweeps, jobs, 1, "convergence", &crate::protocol::Silent) {
-        Ok(s) => (s, vec![]),
-        Err(e @ BimixError::Interrupted { .. }) => return Err(e),
-        // A case the guard stopped (the paper's soft stiffness at alpha 9.5, P 90 %): the boxes
-        // are judged from the cases that finished, and the page names the ones that did not.
-        Err(e) => {
-            let mut all = vec![];
-            let mut missing = vec![format!("the first stop: {e}")];
-            for (p, (spec, dir)) in points.iter().zip(specs.iter().zip(&dirs)) {
-                let mut got = vec![];
-                for c in spec.cases() {
-                    match spec.finished(dir, &c)? {
-                        Some(s) => got.push(s),
-                        None => missing.push(format!("Table {} alpha {} B {} mm: P {} % seed {} did not finish", p.table, p.alpha, p.box_mm, c.p_percent, c.seed)),
-                    }
-                }
-                all.push(got);
-            }
-            eprintln!("convergence: {} case(s) did not finish; the boxes are judged from the cases that did ({e})", missing.len() - 1);
-            (all, missing)
-        }
-    };
+    // A case the guard stopped (the paper's soft stiffness at alpha 9.5, P 90 %): the boxes are
+    // judged from the cases that finished, and the page names the ones that did not.
+    let outcome = run_sweeps_keeping(&sweeps, jobs, 1, "convergence", &crate::protocol::Silent)?;
+    let unfinished: Vec<String> = outcome
+        .stopped
+        .iter()
+        .map(|s| {
+            let p = &points[s.sweep];
+            format!("Table {} alpha {} B {} mm: P {} % seed {} did not finish: {}", p.table, p.alpha, p.box_mm, s.case.p_percent, s.case.seed, s.error)
+        })
+        .collect();
+    if !unfinished.is_empty() {
+        eprintln!("convergence: {} case(s) did not finish; the boxes are judged from the cases that did", unfinished.len());
+    }
+    let summaries = outcome.summaries;
     let rows = judge(points, &summaries)?;
     let mut markdown = render(&rows, seeds);
     if !unfinished.is_empty() {
@@ -230,7 +219,7 @@ pub fn judge(points: &[BoxPoint], summaries: &[Vec<Summary>]) -> Result<Vec<Row>
 
 /// The smallest box of each (table, alpha, threshold) whose verdict against the largest is
 /// `agree`, if any.
-pub fn smallest_converged(rows: &[Row]) -> Vec<(u32, f64, Reading, Option<f64>)> {
+pub fn smallest_converged(rows: &[Row]) -> Vec<(Table, f64, Reading, Option<f64>)> {
     let mut out = vec![];
     for (t, a, q, of) in by_threshold(rows) {
         if of.len() < 2 {
@@ -243,8 +232,8 @@ pub fn smallest_converged(rows: &[Row]) -> Vec<(u32, f64, Reading, Option<f64>)>
 }
 
 /// The rows grouped by (table, alpha, threshold), the groups in the order they first appear.
-pub fn by_threshold(rows: &[Row]) -> Vec<(u32, f64, Reading, Vec<&Row>)> {
-    let mut groups: Vec<(u32, f64, Reading, Vec<&Row>)> = vec![];
+pub fn by_threshold(rows: &[Row]) -> Vec<(Table, f64, Reading, Vec<&Row>)> {
+    let mut groups: Vec<(Table, f64, Reading, Vec<&Row>)> = vec![];
     for r in rows {
         match groups.iter_mut().find(|g| g.0 == r.table && g.1 == r.alpha && g.2 == r.quantity) {
             Some(g) => g.3.push(r),
@@ -303,7 +292,7 @@ fn render(rows: &[Row], seeds: u64) -> String {
 /// One chart per (table, alpha): each threshold against B/DL with its seed standard deviation as
 /// bars, the paper's values as labelled horizontal lines.
 fn charts(rows: &[Row], out: &Path) -> Result<()> {
-    let mut keys: Vec<(u32, f64)> = rows.iter().map(|r| (r.table, r.alpha)).collect();
+    let mut keys: Vec<(Table, f64)> = rows.iter().map(|r| (r.table, r.alpha)).collect();
     keys.dedup();
     for (t, a) in keys {
         let of: Vec<&Row> = rows.iter().filter(|r| r.table == t && r.alpha == a).collect();
@@ -340,7 +329,7 @@ fn charts(rows: &[Row], out: &Path) -> Result<()> {
         if series.is_empty() {
             continue;
         }
-        let dim = if t == 6 { 2 } else { 3 };
+        let dim = t.dim();
         Chart {
             title: format!("Table {t} ({dim}D) alpha {a}: thresholds against the box (seed mean +- sd)"),
             x_label: "box side B / DL".into(),
@@ -372,7 +361,7 @@ mod tests {
     fn boxes_are_judged_against_the_largest_by_their_seed_thresholds() {
         let line = |seed: u64, at: f64| -> Vec<Summary> { paper_p_grid().into_iter().map(|p| summary(seed, p, 2.0 + (p - at) / 20.0, 0.2)).collect() };
         let boxes = [(64.0, 60.0), (125.0, 50.2), (250.0, 50.0)];
-        let points: Vec<BoxPoint> = boxes.iter().map(|&(b, _)| BoxPoint { table: 6, alpha: 9.5, box_mm: b, clearance_dl: 4.0 }).collect();
+        let points: Vec<BoxPoint> = boxes.iter().map(|&(b, _)| BoxPoint { table: Table::Six, alpha: 9.5, box_mm: b, clearance_dl: 4.0 }).collect();
         let summaries: Vec<Vec<Summary>> = boxes.iter().map(|&(_, at)| (1..=3).flat_map(|s| line(s, at + 0.1 * (s - 1) as f64)).collect()).collect();
         let rows = judge(&points, &summaries).unwrap();
         let zl2: Vec<&Row> = rows.iter().filter(|r| r.quantity == Reading::ZlCrossing { side: crate::quantity::Side::Large, dim: 2 }).collect();

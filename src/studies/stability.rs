@@ -194,9 +194,7 @@ pub fn servo(dir: &Path, gain: f64) -> Result<MapRow> {
 fn stiffness(base: &Scene, factor: f64, dir: &Path) -> MapRow {
     let mut r = row("stiffness", "kn / kn_paper", factor, "largest overlap / small radius");
     let mut s = base.clone();
-    for q in [&mut s.material.kn, &mut s.material.ks, &mut s.material.wall_kn, &mut s.material.wall_ks] {
-        *q = Quantity::new(q.value() * factor, "N/m");
-    }
+    s.scale_stiffness(factor);
     match crate::protocol::prepare::prepare(&s, 2, &Silent) {
         Ok(p) => {
             r.metric = p.summary.max_overlap_fraction;

@@ -63,13 +63,9 @@ pub use crate::quantity::zl_levels;
 
 /// The paper's (PL, PS) for this case, if it tabulates the alpha: Table 6 (2D) or 7 (3D).
 pub fn paper_thresholds(dim: u32, alpha: f64) -> Option<(f64, f64)> {
-    if dim == 2 {
-        let t = paper::table6().ok()?;
-        Some((paper::lookup(&t.alpha, &t.plm_zl2, alpha)?, paper::lookup(&t.alpha, &t.psm_zl1, alpha)?))
-    } else {
-        let t = paper::table7().ok()?;
-        Some((paper::lookup(&t.alpha, &t.p_zl3, alpha)?, paper::lookup(&t.alpha, &t.p_zl15, alpha)?))
-    }
+    use crate::quantity::{Reading, Side};
+    let at = |side| paper::threshold(Reading::ZlCrossing { side, dim }, alpha).ok().flatten();
+    Some((at(Side::Large)?, at(Side::Small)?))
 }
 
 pub fn write_curves(out: &Path, rows: &[Summary]) -> Result<()> {

@@ -199,6 +199,39 @@ impl SweepSpec {
 /// once and the cheap ones fill the cores at the end. Returns each sweep's summaries in its own
 /// case order and writes its curves; the results do not depend on the schedule.
 pub fn run_sweeps(sweeps: &[(&SweepSpec, &Path)], jobs: usize, threads: usize, label: &str, monitor: &dyn Monitor) -> Result<Vec<Vec<Summary>>> {
+    let outcome = run_sweeps_keeping(sweeps, jobs, threads, label, monitor)?;
+    match outcome.stopped.into_iter().next() {
+        Some(first) => Err(first.error),
+        None => Ok(outcome.summaries),
+    }
+}
+
+/// A case of a queue of sweeps that stopped (the guard, a method's failure): which, and why.
+#[derive(Debug)]
+pub struct Stopped {
+    pub sweep: usize,
+    pub case: Case,
+    pub error: BimixError,
+}
+
+impl Stopped {
+    /// "FOLDER: P 90 % seed 3: unstable run ...", for the page that names what did not finish.
+    pub fn line(&self, sweeps: &[(&SweepSpec, &Path)]) -> String {
+        format!("{}: P {} % seed {}: {}", sweeps[self.sweep].1.display(), self.case.p_percent, self.case.seed, self.error)
+    }
+}
+
+/// What a queue of sweeps left: each sweep's finished summaries and the cases that stopped.
+pub struct SweepsOutcome {
+    pub summaries: Vec<Vec<Summary>>,
+    pub stopped: Vec<Stopped>,
+}
+
+/// [`run_sweeps`] that keeps going past a case that stops: every other case runs and is kept,
+/// and the stopped ones come back named, so that a table or a study can be judged from what
+/// finished and say what did not (the paper's soft stiffness at 2D alpha 9.5, P 90 % passes the
+/// overlap guard on some seeds). An interruption (Ctrl-C) is still an error.
+pub fn run_sweeps_keeping(sweeps: &[(&SweepSpec, &Path)], jobs: usize, threads: usize, label: &str, monitor: &dyn Monitor) -> Result<SweepsOutcome> {
     // (sweep, case, already finished): each case folder is read once here, once more when it runs.
     let mut tasks: Vec<(usize, Case, bool)> = vec![];
     for (k, (spec, out)) in sweeps.iter().enumerate() {
@@ -270,11 +303,15 @@ pub fn run_sweeps(sweeps: &[(&SweepSpec, &Path)], jobs: usize, threads: usize, l
         });
     }
     let mut per_sweep: Vec<Vec<Summary>> = sweeps.iter().map(|_| vec![]).collect();
-    for ((k, _, _), r) in tasks.iter().zip(results) {
-        per_sweep[*k].push(r?);
+    let mut stopped = vec![];
+    for ((k, c, _), r) in tasks.into_iter().zip(results) {
+        match r {
+            Ok(s) => per_sweep[k].push(s),
+            Err(error) => stopped.push(Stopped { sweep: k, case: c, error }),
+        }
     }
     for ((_, out), summaries) in sweeps.iter().zip(&per_sweep) {
         curves::write_curves(out, summaries)?;
     }
-    Ok(per_sweep)
+    Ok(SweepsOutcome { summaries: per_sweep, stopped })
 }

@@ -11,7 +11,8 @@
 //!   makes the restitution independent of the impact speed (tests/contact_laws.rs);
 //! - E* = E / (2 (1 - nu^2)), G* = E / (4 (2 - nu)(1 + nu)) for two bodies of one material.
 
-use super::{coulomb_spring, ContactLaw, PairInput, PairOutput};
+use super::contact::{coulomb_spring, ContactLaw, PairInput, PairOutput};
+use super::stiffness::WALL_RADIUS;
 use crate::dim::{Dim, Linear};
 
 /// Hertz-Mindlin parameters, as the reduced moduli of a contact between two bodies of one material.
@@ -37,7 +38,7 @@ impl HertzMindlin {
 
     #[inline]
     fn reduced_radius(ri: f64, rj: f64) -> f64 {
-        if rj == super::WALL_RADIUS {
+        if rj == WALL_RADIUS {
             ri
         } else {
             ri * rj / (ri + rj)
@@ -125,7 +126,7 @@ mod tests {
         assert!((e / (0.4 * exact * d) - 1.0).abs() < 1e-12);
         assert!((h.overlap_under(R, R, exact) / d - 1.0).abs() < 1e-12);
         // A wall is a sphere of infinite radius: R* = r.
-        assert!((h.stiffness(R, super::super::WALL_RADIUS, d).0 / h.stiffness(R, R, d).0 - 2f64.sqrt()).abs() < 1e-12);
+        assert!((h.stiffness(R, WALL_RADIUS, d).0 / h.stiffness(R, R, d).0 - 2f64.sqrt()).abs() < 1e-12);
     }
 
     #[test]

@@ -1,53 +1,10 @@
 //! PFC's linear contact model: constant normal and shear springs, no tension, Coulomb slider,
 //! optional viscous dashpots (c = 2 beta sqrt(m* k)).
 
-use super::{coulomb_spring, ContactLaw, PairInput, PairOutput};
+use super::contact::{coulomb_spring, ContactLaw, PairInput, PairOutput};
+use super::stiffness::StiffnessRule;
 use crate::dim::{Dim, Linear};
 
-/// How normal and shear contact stiffnesses follow from the two bodies in contact.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum StiffnessRule {
-    /// PFC2D linear model: each particle has kn, ks; a contact combines them in series,
-    /// k = k1 k2 / (k1 + k2). Walls have their own kn, ks, combined the same way.
-    Particle { kn: f64, ks: f64, wall_kn: f64, wall_ks: f64 },
-    /// The paper's PFC3D rule: contact kn = 4 Ec R, R the smaller radius of the two (a wall
-    /// counts as infinitely large, so R is the particle's); ks = kn / ratio.
-    ContactModulus { ec: f64, kn_ks_ratio: f64 },
-}
-
-impl StiffnessRule {
-    #[inline]
-    pub fn pair(&self, ri: f64, rj: f64) -> (f64, f64) {
-        match *self {
-            StiffnessRule::Particle { kn, ks, .. } => (0.5 * kn, 0.5 * ks),
-            StiffnessRule::ContactModulus { ec, kn_ks_ratio } => {
-                let kn = 4.0 * ec * ri.min(rj);
-                (kn, kn / kn_ks_ratio)
-            }
-        }
-    }
-    #[inline]
-    pub fn wall(&self, r: f64) -> (f64, f64) {
-        match *self {
-            StiffnessRule::Particle { kn, ks, wall_kn, wall_ks } => {
-                (kn * wall_kn / (kn + wall_kn), ks * wall_ks / (ks + wall_ks))
-            }
-            StiffnessRule::ContactModulus { ec, kn_ks_ratio } => {
-                let kn = 4.0 * ec * r;
-                (kn, kn / kn_ks_ratio)
-            }
-        }
-    }
-    /// A pair's stiffness, or a wall's when `rj` is [`super::WALL_RADIUS`].
-    #[inline]
-    pub fn contact(&self, ri: f64, rj: f64) -> (f64, f64) {
-        if rj == super::WALL_RADIUS {
-            self.wall(ri)
-        } else {
-            self.pair(ri, rj)
-        }
-    }
-}
 
 /// Linear normal spring (plus optional viscous dashpot), no tension, no tangential force.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -135,7 +92,7 @@ mod tests {
         assert_eq!(r.pair(1.0, 2.0).0, 7.5e6);
         let (kw, _) = r.wall(1.0);
         assert!((kw - 1.5e7 * 1.3e9 / (1.5e7 + 1.3e9)).abs() < 1e-6);
-        assert_eq!(r.contact(1.0, super::super::WALL_RADIUS), r.wall(1.0));
+        assert_eq!(r.contact(1.0, super::super::stiffness::WALL_RADIUS), r.wall(1.0));
         let m = StiffnessRule::ContactModulus { ec: 1e7, kn_ks_ratio: 1.0 };
         assert_eq!(m.pair(0.5e-3, 0.7e-3), (4.0 * 1e7 * 0.5e-3, 4.0 * 1e7 * 0.5e-3));
     }

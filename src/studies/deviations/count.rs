@@ -7,6 +7,7 @@ use crate::error::Result;
 use crate::record::Summary;
 use crate::analysis::calibration::Case;
 use crate::paper;
+use crate::quantity::{Reading, Side};
 use crate::stats::mean_std;
 use crate::sweep::curves::zl_levels;
 use serde::Serialize;
@@ -43,12 +44,39 @@ pub(super) fn count_case(dir: &Path, sum: &Summary) -> Result<Counted> {
     Ok(Counted { p_percent: sum.p_percent, seed: sum.seed, z_zl, wall_seconds: sum.wall_seconds })
 }
 
+/// What a row of the study measures: Z at alpha 1 (against the Z the paper's PL implies) or a
+/// ZL threshold. Written to deviations.csv as "Z", "PL" or "PS".
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(into = "String")]
+pub enum Number {
+    Z,
+    Threshold(Side),
+}
+
+impl Number {
+    pub const PL: Number = Number::Threshold(Side::Large);
+    pub const PS: Number = Number::Threshold(Side::Small);
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Number::Z => "Z",
+            Number::Threshold(s) => s.name(),
+        }
+    }
+}
+
+impl From<Number> for String {
+    fn from(n: Number) -> String {
+        n.name().into()
+    }
+}
+
 /// One number of the report: a reading's value against the paper's.
 #[derive(Clone, Debug, Serialize)]
 pub struct Row {
     pub run: String,
     pub count: String,
-    pub quantity: String,
+    pub quantity: Number,
     pub dim: u32,
     pub alpha: f64,
     pub box_mm: f64,
@@ -62,22 +90,12 @@ pub struct Row {
 }
 
 /// The paper's value of a quantity: thresholds from Tables 6-7; Z at alpha 1 as their PL implies.
-pub(super) fn paper_value(quantity: &str, dim: u32, alpha: f64) -> Option<f64> {
+pub(super) fn paper_value(quantity: Number, dim: u32, alpha: f64) -> Option<f64> {
     let (lv_l, _) = zl_levels(dim);
-    if dim == 2 {
-        let t = paper::table6().ok()?;
-        match quantity {
-            "Z" => paper::lookup(&t.alpha, &t.plm_zl2, 1.0).map(|p| lv_l / (p / 100.0)),
-            "PL" => paper::lookup(&t.alpha, &t.plm_zl2, alpha),
-            _ => paper::lookup(&t.alpha, &t.psm_zl1, alpha),
-        }
-    } else {
-        let t = paper::table7().ok()?;
-        match quantity {
-            "Z" => paper::lookup(&t.alpha, &t.p_zl3, 1.0).map(|p| lv_l / (p / 100.0)),
-            "PL" => paper::lookup(&t.alpha, &t.p_zl3, alpha),
-            _ => paper::lookup(&t.alpha, &t.p_zl15, alpha),
-        }
+    let at = |side, a| paper::threshold(Reading::ZlCrossing { side, dim }, a).ok().flatten();
+    match quantity {
+        Number::Z => at(Side::Large, 1.0).map(|p| lv_l / (p / 100.0)),
+        Number::Threshold(side) => at(side, alpha),
     }
 }
 
@@ -103,12 +121,12 @@ pub(super) fn rows_for(run: &str, m: &Mixture, cases: &[Counted], k: usize) -> V
         }
         out
     };
-    let row = |quantity: &str, value: Option<f64>, per_seed: &[f64]| {
+    let row = |quantity: Number, value: Option<f64>, per_seed: &[f64]| {
         let paper = paper_value(quantity, m.dim, m.alpha);
         Row {
             run: run.into(),
             count: count.clone(),
-            quantity: quantity.into(),
+            quantity,
             dim: m.dim,
             alpha: m.alpha,
             box_mm: m.box_mm,
@@ -127,11 +145,11 @@ pub(super) fn rows_for(run: &str, m: &Mixture, cases: &[Counted], k: usize) -> V
             .iter()
             .map(|&s| mean_std(&cases.iter().filter(|c| c.seed == s).map(|c| c.z_zl[k].0).collect::<Vec<_>>()).0)
             .collect();
-        out.push(row("Z", Some(mean_std(&per_seed).0), &per_seed));
+        out.push(row(Number::Z, Some(mean_std(&per_seed).0), &per_seed));
     }
     let (lv_l, lv_s) = zl_levels(m.dim);
     let (p, _, zl) = curve(None);
-    for (q, level) in [("PL", lv_l), ("PS", lv_s)] {
+    for (q, level) in [(Number::PL, lv_l), (Number::PS, lv_s)] {
         let per_seed: Vec<f64> = seeds
             .iter()
             .filter_map(|&s| {

@@ -19,7 +19,7 @@ mod count;
 mod readings;
 mod report;
 
-pub use count::Row;
+pub use count::{Number, Row};
 pub use readings::{run_readings, Count, Mixture, RunReading, Scope};
 
 use count::{count_case, rows_for, Counted};
@@ -118,7 +118,7 @@ pub fn run(o: &Options) -> Result<Outcome> {
         }
     }
     let wall_seconds = t0.elapsed().as_secs_f64();
-    let markdown = render(&rows, &complete, &cost, o, wall_seconds);
+    let markdown = render(&rows, &complete, &cost, o.seeds, wall_seconds);
     crate::io::write_csv(&o.out.join("deviations.csv"), &rows)?;
     write_atomic(&o.out.join("deviations.md"), markdown.as_bytes())?;
     chart(&rows, &o.out)?;
@@ -147,20 +147,20 @@ mod tests {
         // mean curve 0.045 P crosses 2 at 44.4 %.
         let m = Mixture::reduced(2, 1.0);
         let rows = rows_for("default", &m, &cases(&[0.04, 0.05]), 0);
-        let get = |q: &str| rows.iter().find(|r| r.quantity == q).unwrap();
-        let pl = get("PL");
+        let get = |q: Number| rows.iter().find(|r| r.quantity == q).unwrap();
+        let pl = get(Number::PL);
         assert!((pl.value.unwrap() - 2.0 / 0.045).abs() < 1e-9);
         assert!((pl.seed_std.unwrap() - (50.0f64 - 40.0).abs() / 2f64.sqrt()).abs() < 1e-9);
         assert_eq!(pl.paper, Some(41.0));
         assert!((pl.distance.unwrap() - (2.0 / 0.045 - 41.0)).abs() < 1e-9);
-        assert!((get("PS").value.unwrap() - 1.0 / 0.045).abs() < 1e-9);
-        let z = get("Z");
+        assert!((get(Number::PS).value.unwrap() - 1.0 / 0.045).abs() < 1e-9);
+        let z = get(Number::Z);
         assert!((z.value.unwrap() - 4.05).abs() < 1e-12 && z.seeds == 2);
         assert!((z.paper.unwrap() - 2.0 / 0.41).abs() < 1e-12, "Z the paper's PLm at alpha 1 implies");
         // Only alpha 1 reports Z; 3D reads its own levels (3 and 1.5).
         let rows = rows_for("default", &Mixture::reduced(3, 1.4), &cases(&[0.06]), 0);
-        assert!(rows.iter().all(|r| r.quantity != "Z"));
-        assert!((rows.iter().find(|r| r.quantity == "PL").unwrap().value.unwrap() - 50.0).abs() < 1e-9);
+        assert!(rows.iter().all(|r| r.quantity != Number::Z));
+        assert!((rows.iter().find(|r| r.quantity == Number::PL).unwrap().value.unwrap() - 50.0).abs() < 1e-9);
     }
 
     #[test]

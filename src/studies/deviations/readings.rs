@@ -15,7 +15,7 @@ pub struct Mixture {
 
 impl Mixture {
     pub(super) fn reduced(dim: u32, alpha: f64) -> Mixture {
-        let (box_mm, clearance) = geometry(if dim == 2 { 6 } else { 7 }, alpha, Scale::Reduced);
+        let (box_mm, clearance) = geometry(crate::quantity::Table::thresholds_of(dim), alpha, Scale::Reduced);
         Mixture { dim, alpha, box_mm, clearance }
     }
     pub(super) fn label(&self) -> String {
@@ -51,7 +51,7 @@ impl Scope {
             Scope::AlphaOne => all.into_iter().filter(|m| m.alpha == 1.0).collect(),
             Scope::Table1Boxes => [1.0, 2.0]
                 .iter()
-                .map(|&a| Mixture { dim: 2, alpha: a, box_mm: geometry(6, a, Scale::Paper).0, clearance: 4.0 })
+                .map(|&a| Mixture { dim: 2, alpha: a, box_mm: geometry(crate::quantity::Table::Six, a, Scale::Paper).0, clearance: 4.0 })
                 .collect(),
         }
     }

@@ -1,28 +1,27 @@
 //! deviations.md (singles table, run x count matrix, cost) and the chart.
 
-use super::count::{paper_value, Row};
+use super::count::{paper_value, Number, Row};
 use super::readings::*;
-use super::Options;
 use crate::error::Result;
 use std::fmt::Write as _;
 use std::path::Path;
 /// The columns of the report: (quantity, dim, alpha) with a short header.
-fn columns() -> Vec<(&'static str, u32, f64, String)> {
+fn columns() -> Vec<(Number, u32, f64, String)> {
     vec![
-        ("Z", 2, 1.0, "Z 2D a1".into()),
-        ("Z", 3, 1.0, "Z 3D a1".into()),
-        ("PL", 2, 1.0, "PLm a1".into()),
-        ("PL", 2, 2.0, "PLm a2".into()),
-        ("PL", 2, 5.0, "PLm a5".into()),
-        ("PS", 2, 1.0, "PSm a1".into()),
-        ("PS", 2, 2.0, "PSm a2".into()),
-        ("PS", 2, 5.0, "PSm a5".into()),
-        ("PL", 3, 1.4, "PL 3D a1.4".into()),
-        ("PS", 3, 1.4, "PS 3D a1.4".into()),
+        (Number::Z, 2, 1.0, "Z 2D a1".into()),
+        (Number::Z, 3, 1.0, "Z 3D a1".into()),
+        (Number::PL, 2, 1.0, "PLm a1".into()),
+        (Number::PL, 2, 2.0, "PLm a2".into()),
+        (Number::PL, 2, 5.0, "PLm a5".into()),
+        (Number::PS, 2, 1.0, "PSm a1".into()),
+        (Number::PS, 2, 2.0, "PSm a2".into()),
+        (Number::PS, 2, 5.0, "PSm a5".into()),
+        (Number::PL, 3, 1.4, "PL 3D a1.4".into()),
+        (Number::PS, 3, 1.4, "PS 3D a1.4".into()),
     ]
 }
 
-fn find<'a>(rows: &'a [Row], run: &str, count: &str, q: &str, dim: u32, alpha: f64) -> Option<&'a Row> {
+fn find<'a>(rows: &'a [Row], run: &str, count: &str, q: Number, dim: u32, alpha: f64) -> Option<&'a Row> {
     rows.iter().find(|r| r.run == run && r.count == count && r.quantity == q && r.dim == dim && r.alpha == alpha)
 }
 
@@ -30,7 +29,7 @@ fn find<'a>(rows: &'a [Row], run: &str, count: &str, q: &str, dim: u32, alpha: f
 fn mean_distance(rows: &[Row], run: &str, count: &str) -> Option<f64> {
     let d: Vec<f64> = rows
         .iter()
-        .filter(|r| r.run == run && r.count == count && r.quantity != "Z")
+        .filter(|r| r.run == run && r.count == count && r.quantity != Number::Z)
         .filter_map(|r| r.distance.map(f64::abs))
         .collect();
     (!d.is_empty()).then(|| d.iter().sum::<f64>() / d.len() as f64)
@@ -40,7 +39,7 @@ fn cell(r: Option<&Row>) -> String {
     match r.and_then(|r| r.value.map(|v| (v, r))) {
         None => "-".into(),
         Some((v, r)) => {
-            let prec = if r.quantity == "Z" { 2 } else { 1 };
+            let prec = if r.quantity == Number::Z { 2 } else { 1 };
             let sd = r.seed_std.map(|s| format!(" ±{s:.prec$}")).unwrap_or_default();
             let d = r.distance.map(|d| format!(" ({d:+.prec$})")).unwrap_or_default();
             format!("{v:.prec$}{sd}{d}")
@@ -48,7 +47,7 @@ fn cell(r: Option<&Row>) -> String {
     }
 }
 
-pub(super) fn render(rows: &[Row], complete: &[&RunReading], cost: &[(&str, u64, usize, f64)], o: &Options, wall_seconds: f64) -> String {
+pub(super) fn render(rows: &[Row], complete: &[&RunReading], cost: &[(&str, u64, usize, f64)], seeds: u64, wall_seconds: f64) -> String {
     let mut md = String::new();
     let cols = columns();
     let _ = writeln!(md, "# Deviations: each reading of the paper against its Tables 6-7\n");
@@ -68,12 +67,12 @@ pub(super) fn render(rows: &[Row], complete: &[&RunReading], cost: &[(&str, u64,
     let paper_row = |md: &mut String| {
         let cells: Vec<String> = cols
             .iter()
-            .map(|(q, d, a, _)| paper_value(q, *d, *a).map(|v| if *q == "Z" { format!("{v:.2}") } else { format!("{v:.0}") }).unwrap_or("-".into()))
+            .map(|(q, d, a, _)| paper_value(*q, *d, *a).map(|v| if *q == Number::Z { format!("{v:.2}") } else { format!("{v:.0}") }).unwrap_or("-".into()))
             .collect();
         let _ = writeln!(md, "| **paper** | {} | |", cells.join(" | "));
     };
     let line = |md: &mut String, label: &str, run: &str, count: &str| {
-        let cells: Vec<String> = cols.iter().map(|(q, d, a, _)| cell(find(rows, run, count, q, *d, *a))).collect();
+        let cells: Vec<String> = cols.iter().map(|(q, d, a, _)| cell(find(rows, run, count, *q, *d, *a))).collect();
         let dist = mean_distance(rows, run, count).map(|d| format!("{d:.1}")).unwrap_or("-".into());
         let _ = writeln!(md, "| {label} | {} | {dist} |", cells.join(" | "));
     };
@@ -100,7 +99,7 @@ pub(super) fn render(rows: &[Row], complete: &[&RunReading], cost: &[(&str, u64,
             .map(|c| {
                 let n = c.name();
                 let d = mean_distance(rows, r.name, &n).map(|d| format!("{d:.1}")).unwrap_or("-".into());
-                let z = |dim| find(rows, r.name, &n, "Z", dim, 1.0).and_then(|x| x.value).map(|v| format!("{v:.2}")).unwrap_or("-".into());
+                let z = |dim| find(rows, r.name, &n, Number::Z, dim, 1.0).and_then(|x| x.value).map(|v| format!("{v:.2}")).unwrap_or("-".into());
                 format!("{d} ({} / {})", z(2), z(3))
             })
             .collect();
@@ -122,7 +121,7 @@ pub(super) fn render(rows: &[Row], complete: &[&RunReading], cost: &[(&str, u64,
          3D alpha 1, 1.4 in B = 9, 13 mm (Tables 6-7's reduced boxes); kn_x100 covers alpha 1 only (10x the steps), \
          kn_per_mm 2D alpha 1 only (32x), mass_sphere 2D alpha 1 only (a 1 mm sphere weighs 1/1500 of a unit-thickness disk: \
          68x the steps at P = 0, and the guard's speed bound x39 with the grains' speeds), box_table1 2D alpha 1 and 2 only (the other cells: not run). This call: {wall_seconds:.0} s.",
-        o.seeds
+        seeds
     );
     md
 }
@@ -144,7 +143,7 @@ pub(super) fn chart(rows: &[Row], out: &Path) -> Result<()> {
     if lines.is_empty() {
         return Ok(());
     }
-    let groups: [(&str, u32, &str); 4] = [("PL", 2, "PLm 2D (alpha 1, 2, 5)"), ("PS", 2, "PSm 2D (alpha 1, 2, 5)"), ("PL", 3, "PL 3D (alpha 1.4)"), ("PS", 3, "PS 3D (alpha 1.4)")];
+    let groups: [(Number, u32, &str); 4] = [(Number::PL, 2, "PLm 2D (alpha 1, 2, 5)"), (Number::PS, 2, "PSm 2D (alpha 1, 2, 5)"), (Number::PL, 3, "PL 3D (alpha 1.4)"), (Number::PS, 3, "PS 3D (alpha 1.4)")];
     let n = lines.len();
     let mut series = vec![];
     let mut labels = vec![];

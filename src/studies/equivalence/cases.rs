@@ -15,15 +15,15 @@ pub struct Case {
 /// in its reduced 64 mm box, 3D alpha 1.4 P 50 % in Table 7's reduced 13 mm box.
 pub fn standard_cases() -> Vec<Case> {
     use crate::analysis::tables::{geometry, Scale};
-    let case = |label: &str, table: u32, alpha: f64, p: f64| {
-        let dim = if table == 6 { 2 } else { 3 };
-        let mut s = Scene::default_for(dim, alpha, p);
+    use crate::quantity::Table;
+    let case = |label: &str, table: Table, alpha: f64, p: f64| {
+        let mut s = Scene::default_for(table.dim(), alpha, p);
         let (b, clearance) = geometry(table, alpha, Scale::Reduced);
         s.box_.width = Quantity::new(b, "mm");
         s.measure.clearance_large_diameters = clearance;
         Case { label: label.into(), scene: s }
     };
-    vec![case("2d_a2_p50_b40", 6, 2.0, 50.0), case("2d_a9.5_p70_b64", 6, 9.5, 70.0), case("3d_a1.4_p50_b13", 7, 1.4, 50.0)]
+    vec![case("2d_a2_p50_b40", Table::Six, 2.0, 50.0), case("2d_a9.5_p70_b64", Table::Six, 9.5, 70.0), case("3d_a1.4_p50_b13", Table::Seven, 1.4, 50.0)]
 }
 
 /// Any other case, written as its label `{dim}d_a{alpha}_p{P}_b{box mm}`: the default scene of that

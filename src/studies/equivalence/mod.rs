@@ -14,9 +14,11 @@
 mod cases;
 mod protocol;
 mod report;
+mod rows;
 
 pub use cases::{select_cases, standard_cases, Case};
 pub use protocol::{legacy, Protocol};
+pub use rows::{EquivRow, Options, RunRow};
 
 use report::{charts, report};
 
@@ -25,70 +27,9 @@ use crate::io::read_summary;
 use crate::protocol::{run_jobs, Silent};
 use crate::scene::Scene;
 use crate::quantity::{Packing, Quantity};
-use crate::stats::{mean_std, paired, Equivalence, Verdict};
-use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
+use crate::stats::{mean_std, paired, Equivalence};
+use std::path::Path;
 
-
-pub struct Options {
-    pub cases: Vec<Case>,
-    pub baseline: Protocol,
-    pub candidates: Vec<Protocol>,
-    pub seeds: u64,
-    pub jobs: usize,
-    pub out: PathBuf,
-}
-
-/// One run of the study (runs.csv).
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct RunRow {
-    pub case: String,
-    pub protocol: String,
-    pub seed: u64,
-    /// Empty when the run finished; else the method's message.
-    pub failed: String,
-    pub porosity: f64,
-    pub zl: f64,
-    pub z: f64,
-    pub steps: u64,
-    pub steps_deposit: u64,
-    pub steps_compress: u64,
-    pub steps_free_fall: u64,
-    pub deposit_max_overlap_fraction: f64,
-    pub wall_seconds: f64,
-}
-
-crate::packing_fields!(RunRow);
-
-/// One comparison (equivalence.csv): a case, a candidate, a quantity.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct EquivRow {
-    pub case: String,
-    pub baseline: String,
-    pub candidate: String,
-    pub quantity: Quantity,
-    /// Seeds where both runs finished.
-    pub pairs: usize,
-    pub failed_baseline: usize,
-    pub failed_candidate: usize,
-    pub baseline_mean: f64,
-    pub baseline_sd: f64,
-    pub candidate_mean: f64,
-    pub candidate_sd: f64,
-    pub diff: f64,
-    pub ci90_lo: f64,
-    pub ci90_hi: f64,
-    pub margin: f64,
-    pub verdict: Verdict,
-    pub seeds_to_decide: Option<usize>,
-    /// Mean steps and wall time, candidate / baseline, over the paired seeds.
-    pub steps_ratio: f64,
-    pub deposit_steps_ratio: f64,
-    pub wall_ratio: f64,
-    pub candidate_steps: f64,
-    pub candidate_deposit_over_free_fall: f64,
-    pub candidate_deposit_max_overlap: f64,
-}
 
 /// A recorded failure in `dir` for this same scene (compared as a value, as `studies::holds`).
 fn recorded_failure(dir: &Path, s: &Scene) -> Option<String> {
@@ -245,6 +186,7 @@ pub fn run(o: &Options) -> Result<Vec<EquivRow>> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::stats::Verdict;
 
     #[test]
     fn protocols_parse_and_apply_their_patch_on_their_base() {

@@ -1,6 +1,7 @@
 //! equivalence.md and its charts.
 
-use super::*;
+use super::rows::{EquivRow, Options, RunRow};
+use crate::quantity::Quantity;
 
 use crate::error::Result;
 use crate::plot::{Chart, Series};

@@ -1,6 +1,6 @@
 //! tradeoff.csv, the terminal table and the speed-accuracy charts.
 
-use super::{TradeoffOptions, TradeoffRow};
+use super::options::{TradeoffOptions, TradeoffRow};
 use crate::error::Result;
 use crate::plot::{Chart, Series};
 

@@ -26,10 +26,7 @@ fn more_steps(s: &mut Scene, f: f64) {
 /// Every stiffness x `f` (particles, walls, the 3D contact modulus), with sqrt(f) times the step budget.
 pub fn scale_stiffness(s: &mut Scene, f: f64) {
     more_steps(s, f.sqrt());
-    for q in [&mut s.material.kn, &mut s.material.ks, &mut s.material.wall_kn, &mut s.material.wall_ks] {
-        *q = Quantity::new(q.value() * f, "N/m");
-    }
-    s.material.contact_modulus = Quantity::new(s.material.contact_modulus.value() * f, "Pa");
+    s.scale_stiffness(f);
 }
 
 /// The reference: small timestep, tight equilibrium.
