@@ -2,46 +2,44 @@
 //! distance to the paper) from a reading's cases.
 
 use super::readings::*;
-use crate::analysis::thresholds::crossing;
+use crate::analysis::tables::alpha_rows;
 use crate::error::Result;
 use crate::record::Summary;
 use crate::analysis::calibration::Case;
 use crate::paper;
-use crate::quantity::{Reading, Side};
+use crate::quantity::{Reading, Side, Table};
 use crate::stats::mean_std;
 use crate::sweep::curves::zl_levels;
 use serde::Serialize;
 use std::path::Path;
-/// One finished case under every count reading: (Z, ZL) per `Count::all()` entry.
+/// One finished case under every count reading: its summary as each `Count::all()` entry reads
+/// it (Z and ZL recounted; the rest as recorded).
 #[derive(Clone, Debug)]
 pub(super) struct Counted {
-    pub(super) p_percent: f64,
-    pub(super) seed: u64,
-    pub(super) z_zl: Vec<(f64, f64)>,
+    pub(super) readings: Vec<Summary>,
+}
+
+impl Counted {
     /// The case's own wall time (s), for the cost column.
-    pub(super) wall_seconds: f64,
+    pub(super) fn wall_seconds(&self) -> f64 {
+        self.readings[0].wall_seconds
+    }
 }
 
 /// Count the finished case in `dir` whose summary is `sum` under every count reading (the
 /// recounts are the report's: `analysis::calibration::Case`).
 pub(super) fn count_case(dir: &Path, sum: &Summary) -> Result<Counted> {
     let case = Case::load(dir, sum)?;
-    let z_zl = Count::all()
+    let readings = Count::all()
         .iter()
         .map(|c| match c {
-            Count::Overlap => (sum.z, sum.zl),
-            Count::Gap(g) => {
-                let k = case.within_gap(*g);
-                (k.z, k.zl)
-            }
-            Count::Circle => {
-                let k = case.in_circle();
-                (k.z, k.zl)
-            }
-            Count::NoRattlers => (sum.z_nr, sum.zl_nr),
+            Count::Overlap => sum.clone(),
+            Count::Gap(g) => case.within_gap(*g),
+            Count::Circle => case.in_circle(),
+            Count::NoRattlers => Summary { z: sum.z_nr, zl: sum.zl_nr, ..sum.clone() },
         })
         .collect();
-    Ok(Counted { p_percent: sum.p_percent, seed: sum.seed, z_zl, wall_seconds: sum.wall_seconds })
+    Ok(Counted { readings })
 }
 
 /// What a row of the study measures: Z at alpha 1 (against the Z the paper's PL implies) or a
@@ -99,28 +97,12 @@ pub(super) fn paper_value(quantity: Number, dim: u32, alpha: f64) -> Option<f64>
     }
 }
 
-/// Z (alpha 1 only), PL and PS of one mixture's counted cases under count reading `k`.
-pub(super) fn rows_for(run: &str, m: &Mixture, cases: &[Counted], k: usize) -> Vec<Row> {
+/// Z (alpha 1 only), PL and PS of one mixture's counted cases under count reading `k`: the
+/// thresholds are Table 6's or 7's rows (`analysis::tables::alpha_rows`) of the cases as that
+/// reading counts them.
+pub(super) fn rows_for(run: &str, m: &Mixture, cases: &[Counted], k: usize) -> Result<Vec<Row>> {
     let count = Count::all()[k].name();
-    let mut seeds: Vec<u64> = cases.iter().map(|c| c.seed).collect();
-    seeds.sort();
-    seeds.dedup();
-    let curve = |seed: Option<u64>| -> (Vec<f64>, Vec<f64>, Vec<f64>) {
-        let mut ps: Vec<f64> = cases.iter().map(|c| c.p_percent).collect();
-        ps.sort_by(|a, b| a.partial_cmp(b).unwrap());
-        ps.dedup();
-        let mut out = (vec![], vec![], vec![]);
-        for p in ps {
-            let g: Vec<&Counted> = cases.iter().filter(|c| c.p_percent == p && seed.is_none_or(|s| c.seed == s)).collect();
-            if g.is_empty() {
-                continue;
-            }
-            out.0.push(p);
-            out.1.push(mean_std(&g.iter().map(|c| c.z_zl[k].0).collect::<Vec<_>>()).0);
-            out.2.push(mean_std(&g.iter().map(|c| c.z_zl[k].1).collect::<Vec<_>>()).0);
-        }
-        out
-    };
+    let sums: Vec<Summary> = cases.iter().map(|c| c.readings[k].clone()).collect();
     let row = |quantity: Number, value: Option<f64>, per_seed: &[f64]| {
         let paper = paper_value(quantity, m.dim, m.alpha);
         Row {
@@ -141,24 +123,19 @@ pub(super) fn rows_for(run: &str, m: &Mixture, cases: &[Counted], k: usize) -> V
     if m.alpha == 1.0 {
         // Z does not depend on P at alpha 1 (one size class): the mean over each seed's packings
         // with particles, then over seeds.
-        let per_seed: Vec<f64> = seeds
-            .iter()
-            .map(|&s| mean_std(&cases.iter().filter(|c| c.seed == s).map(|c| c.z_zl[k].0).collect::<Vec<_>>()).0)
-            .collect();
+        let mut seeds: Vec<u64> = sums.iter().map(|c| c.seed).collect();
+        seeds.sort();
+        seeds.dedup();
+        let per_seed: Vec<f64> =
+            seeds.iter().map(|&s| mean_std(&sums.iter().filter(|c| c.seed == s).map(|c| c.z).collect::<Vec<_>>()).0).collect();
         out.push(row(Number::Z, Some(mean_std(&per_seed).0), &per_seed));
     }
-    let (lv_l, lv_s) = zl_levels(m.dim);
-    let (p, _, zl) = curve(None);
-    for (q, level) in [(Number::PL, lv_l), (Number::PS, lv_s)] {
-        let per_seed: Vec<f64> = seeds
-            .iter()
-            .filter_map(|&s| {
-                let (p, _, zl) = curve(Some(s));
-                crossing(&p, &zl, level)
-            })
-            .collect();
-        out.push(row(q, crossing(&p, &zl, level), &per_seed));
+    let table = alpha_rows(Table::thresholds_of(m.dim), m.alpha, &sums)?;
+    for q in [Number::PL, Number::PS] {
+        let Number::Threshold(side) = q else { unreachable!() };
+        let reading = Reading::ZlCrossing { side, dim: m.dim };
+        let r = table.rows.iter().find(|r| r.quantity == reading).expect("alpha_rows reads both ZL crossings");
+        out.push(row(q, r.ours_percent, &r.seed_values));
     }
-    out
+    Ok(out)
 }
-

@@ -110,10 +110,10 @@ pub fn run(o: &Options) -> Result<Outcome> {
         }
         complete.push(r);
         let cases: Vec<&Counted> = per_mixture.iter().flat_map(|(_, c)| c.iter()).collect();
-        cost.push((r.name, seeds, cases.len(), cases.iter().map(|c| c.wall_seconds).sum()));
+        cost.push((r.name, seeds, cases.len(), cases.iter().map(|c| c.wall_seconds()).sum()));
         for k in 0..Count::all().len() {
             for (m, counted) in &per_mixture {
-                rows.extend(rows_for(r.name, m, counted, k));
+                rows.extend(rows_for(r.name, m, counted, k)?);
             }
         }
     }
@@ -135,7 +135,8 @@ mod tests {
         for (s, &k) in slopes.iter().enumerate() {
             for p in paper_p_grid() {
                 let z = 4.0 + 0.1 * s as f64;
-                v.push(Counted { p_percent: p, seed: s as u64, z_zl: vec![(z, k * p); Count::all().len()], wall_seconds: 1.0 });
+                let sum = Summary { p_percent: p, seed: s as u64, z, zl: k * p, wall_seconds: 1.0, ..Summary::default() };
+                v.push(Counted { readings: vec![sum; Count::all().len()] });
             }
         }
         v
@@ -146,7 +147,7 @@ mod tests {
         // Slopes 0.04 and 0.05 per %: per seed ZL = 2 at P = 50 and 40, ZL = 1 at 25 and 20; the
         // mean curve 0.045 P crosses 2 at 44.4 %.
         let m = Mixture::reduced(2, 1.0);
-        let rows = rows_for("default", &m, &cases(&[0.04, 0.05]), 0);
+        let rows = rows_for("default", &m, &cases(&[0.04, 0.05]), 0).unwrap();
         let get = |q: Number| rows.iter().find(|r| r.quantity == q).unwrap();
         let pl = get(Number::PL);
         assert!((pl.value.unwrap() - 2.0 / 0.045).abs() < 1e-9);
@@ -158,7 +159,7 @@ mod tests {
         assert!((z.value.unwrap() - 4.05).abs() < 1e-12 && z.seeds == 2);
         assert!((z.paper.unwrap() - 2.0 / 0.41).abs() < 1e-12, "Z the paper's PLm at alpha 1 implies");
         // Only alpha 1 reports Z; 3D reads its own levels (3 and 1.5).
-        let rows = rows_for("default", &Mixture::reduced(3, 1.4), &cases(&[0.06]), 0);
+        let rows = rows_for("default", &Mixture::reduced(3, 1.4), &cases(&[0.06]), 0).unwrap();
         assert!(rows.iter().all(|r| r.quantity != Number::Z));
         assert!((rows.iter().find(|r| r.quantity == Number::PL).unwrap().value.unwrap() - 50.0).abs() < 1e-9);
     }
