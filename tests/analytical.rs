@@ -84,6 +84,38 @@ fn disk_resting_on_a_wall_overlaps_mg_over_k() {
     assert_relative_eq!(s.walls[0].force.y, -s.particles.mass[0] * 9.81, max_relative = 1e-6);
 }
 
+/// A column of a small, a large (alpha 3, nine times the mass) and a small disk on a wall under
+/// gravity, started touching and unloaded, relaxed by FIRE: every contact carries the weight above
+/// it, so each overlap is that weight over the contact's stiffness, and the motion has stopped.
+#[test]
+fn fire_brings_a_column_of_unequal_disks_to_its_static_equilibrium() {
+    let (r, big) = (0.5e-3, 1.5e-3);
+    let kn = 1.5e7;
+    let mut m = model(kn, 0.0, 0.0);
+    m.law = bimix::model::Law::Linear(bimix::model::StiffnessRule::Particle { kn, ks: kn, wall_kn: kn, wall_ks: kn });
+    let balls = [(r, DVec2::new(0.0, r)), (big, DVec2::new(0.0, 2.0 * r + big)), (r, DVec2::new(0.0, 2.0 * r + 2.0 * big + r))];
+    let mut s = sim::<D2>(&balls, vec![Wall::plane("bottom", 1, 1.0, 0.0)], m);
+    s.gravity = DVec2::new(0.0, -9.81);
+    s.set_timestep_fraction(0.5).unwrap();
+    let dt = s.dt;
+    s.start_fire(bimix::engine::FireParams::default()).unwrap();
+    let mut longest = 0.0f64;
+    for _ in 0..20_000 {
+        s.step(false).unwrap();
+        longest = longest.max(s.dt);
+    }
+    assert!(s.fire().unwrap().restarts > 0, "FIRE stopped the motion at least once");
+    assert!(longest <= dt, "FIRE never takes a step beyond the scene's");
+    assert!(s.stop_fire().is_some() && s.dt == dt, "the scene's step is back after FIRE");
+    let w: Vec<f64> = s.particles.mass.iter().map(|m| m * 9.81).collect();
+    let k = kn / 2.0; // two particle springs in series (the wall's kn equals the particles')
+    let y = |i: usize| s.particles.pos[i].y;
+    assert_relative_eq!(r - y(0), (w[0] + w[1] + w[2]) / k, max_relative = 1e-6);
+    assert_relative_eq!(r + big - (y(1) - y(0)), (w[1] + w[2]) / k, max_relative = 1e-6);
+    assert_relative_eq!(big + r - (y(2) - y(1)), w[2] / k, max_relative = 1e-6);
+    assert!(s.max_speed() < 1e-9, "at rest: {}", s.max_speed());
+}
+
 #[test]
 fn sphere_resting_on_a_wall_3d_modulus_rule() {
     let r = 0.5e-3;

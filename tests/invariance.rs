@@ -30,6 +30,22 @@ fn one_two_and_three_threads_give_identical_results() {
 }
 
 #[test]
+fn fire_gives_the_same_bits_on_one_and_two_threads() {
+    // FIRE's power and norms are sums over all particles: added per chunk in a fixed order.
+    // (FIRE over local damping: the textbook FIRE's undamped pile passes the speed guard at this
+    // scene's 64 g settling, reference/methods/fire/.)
+    let mut s = small_scene();
+    s.deposit.settle_method = bimix::scene::SettleMethod::FireDamped;
+    let a = prepare(&s, 1, &Silent).unwrap();
+    let b = prepare(&s, 2, &Silent).unwrap();
+    assert_eq!(a.assembly.pos, b.assembly.pos, "positions differ between thread counts under FIRE");
+    assert_eq!((a.summary.steps_deposit, a.summary.z), (b.summary.steps_deposit, b.summary.z));
+    // and it is another path than the damped settling's (the option is read).
+    let damped = prepare(&small_scene(), 1, &Silent).unwrap();
+    assert_ne!(a.assembly.pos, damped.assembly.pos);
+}
+
+#[test]
 fn translating_the_scene_translates_the_result() {
     // At the step 0.5: collisions amplify the different round-off of shifted coordinates
     // chaotically, and at the preparation's 0.8 faster (2.5e-9 m after the same simulated time),

@@ -7,6 +7,7 @@
 //! and bimix and YADE follow the same trajectory from the same cloud (tests/crosscheck.rs).
 
 use crate::dim::{Dim, Linear};
+use crate::engine::fire::{FireMix, FireSums};
 use crate::engine::forces::Slots;
 use crate::engine::neighbour::{NeighbourList, SECOND};
 use crate::engine::state::Particles;
@@ -24,6 +25,8 @@ pub struct MotionStats {
     pub fastest: usize,
     /// First particle (lowest index) whose state became non-finite.
     pub non_finite: Option<usize>,
+    /// FIRE's sums (zero without FIRE).
+    pub fire: FireSums,
 }
 
 impl MotionStats {
@@ -41,6 +44,7 @@ impl MotionStats {
                 (Some(x), Some(y)) => Some(x.min(y)),
                 (x, y) => x.or(y),
             },
+            fire: a.fire.add(b.fire),
         }
     }
 }
@@ -68,6 +72,8 @@ pub struct Step<'a, D: Dim> {
     pub dt: f64,
     /// Integrate rotations (only when the law produces torques).
     pub rotations: bool,
+    /// FIRE's mixing in place of local damping ([`crate::engine::fire`]; frictionless stages).
+    pub fire: Option<FireMix>,
 }
 
 /// One leapfrog step for every particle. When `unbalanced` is given, it receives |F| (undamped
@@ -81,17 +87,27 @@ pub fn advance<D: Dim>(p: &mut Particles<D>, s: &Step<'_, D>, unbalanced: Option
     if s.rotations {
         assert!(s.slots.t.len() == slots, "torque slots of another list");
     }
+    if s.fire.is_some() {
+        assert!(!s.rotations, "FIRE relaxes frictionless stages only (no spins)");
+        return match unbalanced {
+            Some(ub) => {
+                ub.resize(n, 0.0);
+                advance_in::<D, false, true, true>(p, s, ub)
+            }
+            None => advance_in::<D, false, false, true>(p, s, &mut []),
+        };
+    }
     match (unbalanced, s.rotations) {
         (Some(ub), false) => {
             ub.resize(n, 0.0);
-            advance_in::<D, false, true>(p, s, ub)
+            advance_in::<D, false, true, false>(p, s, ub)
         }
         (Some(ub), true) => {
             ub.resize(n, 0.0);
-            advance_in::<D, true, true>(p, s, ub)
+            advance_in::<D, true, true, false>(p, s, ub)
         }
-        (None, false) => advance_in::<D, false, false>(p, s, &mut []),
-        (None, true) => advance_in::<D, true, false>(p, s, &mut []),
+        (None, false) => advance_in::<D, false, false, false>(p, s, &mut []),
+        (None, true) => advance_in::<D, true, false, false>(p, s, &mut []),
     }
 }
 
@@ -106,11 +122,22 @@ struct MotionInputs<'a, D: Dim> {
     gravity: D::Vec,
     alpha: f64,
     dt: f64,
+    fire: FireMix,
 }
 
-/// The pass for one combination of rotations (ROT) and unbalanced-force output (UB), so that
-/// neither test is made per particle.
-fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: &Step<'_, D>, ub: &mut [f64]) -> MotionStats {
+/// The chunks' stats in one: FIRE's sums added in chunk order (the same bits on any thread
+/// count); without FIRE the maxima need no order.
+fn reduce_stats<I: IndexedParallelIterator<Item = MotionStats>>(chunks: I, ordered: bool) -> MotionStats {
+    if ordered {
+        chunks.collect::<Vec<_>>().into_iter().fold(MotionStats::default(), MotionStats::merge)
+    } else {
+        chunks.reduce(MotionStats::default, MotionStats::merge)
+    }
+}
+
+/// The pass for one combination of rotations (ROT), unbalanced-force output (UB) and FIRE, so
+/// that no test is made per particle.
+fn advance_in<D: Dim, const ROT: bool, const UB: bool, const FIRE: bool>(p: &mut Particles<D>, s: &Step<'_, D>, ub: &mut [f64]) -> MotionStats {
     let Particles { pos, vel, spin, mass, inv_mass, inv_inertia, .. } = p;
     let inputs = MotionInputs {
         nl: s.nl,
@@ -122,23 +149,26 @@ fn advance_in<D: Dim, const ROT: bool, const UB: bool>(p: &mut Particles<D>, s: 
         gravity: s.gravity,
         alpha: s.alpha,
         dt: s.dt,
+        fire: s.fire.unwrap_or(FireMix { freeze: false, keep: 1.0, steer: 0.0, damped: false }),
     };
     let inputs = &inputs;
     let stats = if UB {
-        pos.par_chunks_mut(CH)
+        let chunks = pos
+            .par_chunks_mut(CH)
             .zip(vel.par_chunks_mut(CH))
             .zip(spin.par_chunks_mut(CH))
             .zip(ub.par_chunks_mut(CH))
             .enumerate()
-            .map(|(c, (((xs, vs), ws), us))| advance_chunk::<D, ROT, UB>(inputs, c, xs, vs, ws, us))
-            .reduce(MotionStats::default, MotionStats::merge)
+            .map(|(c, (((xs, vs), ws), us))| advance_chunk::<D, ROT, UB, FIRE>(inputs, c, xs, vs, ws, us));
+        reduce_stats(chunks, FIRE)
     } else {
-        pos.par_chunks_mut(CH)
+        let chunks = pos
+            .par_chunks_mut(CH)
             .zip(vel.par_chunks_mut(CH))
             .zip(spin.par_chunks_mut(CH))
             .enumerate()
-            .map(|(c, ((xs, vs), ws))| advance_chunk::<D, ROT, UB>(inputs, c, xs, vs, ws, &mut []))
-            .reduce(MotionStats::default, MotionStats::merge)
+            .map(|(c, ((xs, vs), ws))| advance_chunk::<D, ROT, UB, FIRE>(inputs, c, xs, vs, ws, &mut []));
+        reduce_stats(chunks, FIRE)
     };
     MotionStats { max_disp: stats.max_disp.sqrt(), max_speed: stats.max_speed.sqrt(), ..stats }
 }
@@ -148,7 +178,7 @@ const CH: usize = 512;
 
 crate::engine::hot::hot_loop! {
     /// Chunk `c` of the law-of-motion pass (particles c x CH ..): gather, damp, advance.
-    fn advance_chunk<D: Dim, const ROT: bool, const UB: bool>(
+    fn advance_chunk<D: Dim, const ROT: bool, const UB: bool, const FIRE: bool>(
         inputs: &MotionInputs<'_, D>,
         c: usize,
         xs: &mut [D::Vec],
@@ -156,7 +186,8 @@ crate::engine::hot::hot_loop! {
         ws: &mut [D::Spin],
         us: &mut [f64],
     ) -> MotionStats {
-        let MotionInputs { nl, mass, inv_mass, inv_inertia, slot_f: sf, slot_t: st, gravity, alpha, dt } = *inputs;
+        let MotionInputs { nl, mass, inv_mass, inv_inertia, slot_f: sf, slot_t: st, gravity, alpha, dt, fire } = *inputs;
+        let mut sums = FireSums::default();
         // The chunk's slices of every per-particle array, all of its length: indexing them by m
         // needs no bounds check.
         let (base, len) = (c * CH, xs.len());
@@ -187,7 +218,18 @@ crate::engine::hot::hot_loop! {
                 us[m] = if im > 0.0 { f.norm() } else { 0.0 };
             }
             let (x, v) = (&mut xs[m], &mut vs[m]);
-            if im > 0.0 {
+            if FIRE && im > 0.0 {
+                // FIRE: undamped, steered towards the force, from rest after a negative power.
+                let v0 = if fire.freeze { D::Vec::ZERO } else { *v };
+                // With `fire.damped`, local damping on the update as without FIRE.
+                let fd = if fire.damped { local_damping(f, v0 + f * (0.5 * im * dt), alpha) } else { f };
+                let vn = (v0 + fd * (im * dt)) * fire.keep + f * (fire.steer * im);
+                *v = vn;
+                *x += vn * dt;
+                sums.power += D::dot(f, vn);
+                sums.vv += masses[m] * vn.norm_sq();
+                sums.ff += f.norm_sq() * im;
+            } else if im > 0.0 {
                 let v_now = *v + f * (0.5 * im * dt);
                 *v += local_damping(f, v_now, alpha) * (im * dt);
                 *x += *v * dt;
@@ -198,7 +240,7 @@ crate::engine::hot::hot_loop! {
                 *w += local_damping(t, w_now, alpha) * (iis[m] * dt);
             }
         }
-        motion_stats::<D>(base, xs, vs, refs)
+        MotionStats { fire: sums, ..motion_stats::<D>(base, xs, vs, refs) }
     }
 }
 
@@ -238,7 +280,7 @@ fn motion_stats<D: Dim>(base: usize, xs: &[D::Vec], vs: &[D::Vec], refs: &[D::Ve
     }
     let mut stats = MotionStats::default();
     for l in 0..STAT_LANES {
-        let lane = MotionStats { max_disp: max_disp[l], max_speed: max_speed[l], fastest: fastest[l], non_finite: None };
+        let lane = MotionStats { max_disp: max_disp[l], max_speed: max_speed[l], fastest: fastest[l], non_finite: None, fire: FireSums::default() };
         stats = MotionStats::merge(stats, lane);
     }
     if !sum.iter().all(|s| s.is_finite()) {

@@ -10,6 +10,7 @@
 //! for disks and spheres (`pair_avx2`, the same bits as the generic chunk, which its test checks).
 
 pub mod awake;
+pub mod fire;
 pub mod forces;
 pub mod frictionless;
 pub mod guard;
@@ -25,6 +26,7 @@ pub mod timing;
 pub mod walls;
 
 pub use awake::KeepAwake;
+pub use fire::{Fire, FireParams};
 pub use guard::Guard;
 pub use simulation::{ContactRecord, Simulation};
 pub use state::Particles;

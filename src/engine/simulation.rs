@@ -3,7 +3,7 @@
 //! 1. neighbour update: rebuild the Verlet lists when the skin is used up;
 //! 2. particle contact forces, with the stage's contact law;
 //! 3. wall contact forces, wall totals;
-//! 4. law of motion: gather, gravity, local damping, leapfrog;
+//! 4. law of motion: gather, gravity, local damping (or FIRE's mixing), leapfrog;
 //! 5. wall motion: servo velocity, then displacement;
 //! 6. stability guard.
 //!
@@ -12,6 +12,7 @@
 
 use crate::dim::{Dim, Linear};
 use crate::engine::forces::{pair_forces, wall_forces, Slots};
+use crate::engine::fire::{Fire, FireParams};
 use crate::engine::frictionless::OverlapPeak;
 use crate::engine::guard::Guard;
 use crate::engine::integrate::{advance, ordered_sum, MotionStats, Step};
@@ -49,6 +50,8 @@ pub struct Simulation<D: Dim> {
     pub overlap_high_water: f64,
     /// Where the steps' time goes, accumulated when set (benchmarks); None: the clock is not read.
     pub timing: Option<StepTimes>,
+    /// FIRE in place of local damping while set ([`Simulation::start_fire`]); it owns the step.
+    fire: Option<Fire>,
 }
 
 /// One contact, as measured (overlap > 0).
@@ -83,6 +86,7 @@ impl<D: Dim> Simulation<D> {
             last_motion: MotionStats::default(),
             overlap_high_water: 0.0,
             timing: None,
+            fire: None,
         }
     }
 
@@ -132,6 +136,26 @@ impl<D: Dim> Simulation<D> {
         Ok(())
     }
 
+    /// Relax with FIRE instead of local damping from the next step on, starting from rest at the
+    /// current step (which FIRE never exceeds). Frictionless stages only: a step with tangential
+    /// springs under FIRE is refused.
+    pub fn start_fire(&mut self, params: FireParams) -> Result<()> {
+        self.fire = Some(Fire::new(params, self.dt)?);
+        Ok(())
+    }
+
+    /// Back to local damping at the step FIRE started from; FIRE's final state (its restarts).
+    pub fn stop_fire(&mut self) -> Option<Fire> {
+        let fire = self.fire.take()?;
+        self.dt = fire.dt_max();
+        Some(fire)
+    }
+
+    /// FIRE's state while it runs.
+    pub fn fire(&self) -> Option<&Fire> {
+        self.fire.as_ref()
+    }
+
     /// Whether the current friction table needs tangential springs and spins.
     pub fn tangential(&self) -> bool {
         !self.model.friction.is_frictionless()
@@ -145,6 +169,12 @@ impl<D: Dim> Simulation<D> {
 
     fn step_with<L: ContactLaw<D>>(&mut self, law: &L, measure: bool) -> Result<()> {
         debug_assert!(self.dt > 0.0, "set a timestep before stepping");
+        if let Some(fire) = &self.fire {
+            if L::TANGENTIAL {
+                return Err(BimixError::invalid("friction", "non-zero", "FIRE relaxes frictionless stages only: stop it before a stage with friction"));
+            }
+            self.dt = fire.dt();
+        }
         // 1. neighbour update
         let clock = self.timing.map(|_| std::time::Instant::now());
         if L::TANGENTIAL {
@@ -176,12 +206,16 @@ impl<D: Dim> Simulation<D> {
             alpha: self.local_damping,
             dt: self.dt,
             rotations: L::TANGENTIAL,
+            fire: self.fire.as_ref().map(Fire::mix),
         };
         if !measure {
             self.unbalanced.clear();
         }
         let ub = if measure { Some(&mut self.unbalanced) } else { None };
         let motion = advance(&mut self.particles, &s, ub);
+        if let Some(fire) = &mut self.fire {
+            fire.update(motion.fire);
+        }
         // 5. walls: servo sets the velocity from this step's force, then every wall moves
         if let Some(servo) = self.servo {
             let w = &mut self.walls[servo.wall];

@@ -11,12 +11,17 @@
 //! settling ends at the stage's own tolerance: a tighter one (0.01) moved ZL at alpha 9.5 P 70 %
 //! by -0.07 [-0.12, -0.02] over 32 seeds, and by -0.04 even at the fall's gravity
 //! (reference/methods/equivalence/settle_variants_a9.5.md).
+//!
+//! With `deposit.settle_method = "fire"` the landed pile comes to rest under FIRE instead of local
+//! damping (`engine::fire`): the fall as before, then FIRE through the settling phases to the
+//! stage's end.
 
 use super::{run_until, Monitor};
 use crate::dim::Dim;
 use crate::engine::Simulation;
 use crate::error::Result;
-use crate::scene::Scene;
+use crate::engine::FireParams;
+use crate::scene::{Scene, SettleMethod};
 
 /// The cloud has landed once its kinetic energy has fallen below this fraction of its peak: the
 /// fall's impacts are over and what remains is the compaction of the loose pile.
@@ -31,9 +36,9 @@ pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor
     if s.deposit.skin_fraction > 0.0 {
         sim.set_skin(s.deposit.skin_fraction * s.mixture.d_small.value());
     }
-    let steps = match s.settle_gravity(sim.particles.mobile_mass()) {
-        Some(settle) => scheduled(sim, s, g, settle, monitor),
-        None => until_settled(sim, s, "deposit", monitor),
+    let steps = match (s.settle_gravity(sim.particles.mobile_mass()), s.deposit.settle_method) {
+        (None, SettleMethod::Damped) => until_settled(sim, s, "deposit", monitor),
+        (settle, method) => scheduled(sim, s, g, settle, method, monitor),
     };
     if sim.neighbours().skin() != skin {
         sim.set_skin(skin);
@@ -42,11 +47,44 @@ pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor
     steps
 }
 
-/// Fall, settle at `settle` x `g`, then the criteria again at the fall's gravity (already set).
-fn scheduled<D: Dim>(sim: &mut Simulation<D>, s: &Scene, g: D::Vec, settle: f64, monitor: &dyn Monitor) -> Result<u64> {
+/// Fall; settle at `settle` x `g` (when given); then the criteria again at the fall's gravity
+/// (already set); the settling phases under `method`.
+fn scheduled<D: Dim>(sim: &mut Simulation<D>, s: &Scene, g: D::Vec, settle: Option<f64>, method: SettleMethod, monitor: &dyn Monitor) -> Result<u64> {
     let fall_gravity = sim.gravity;
+    let fall = fall(sim, s, monitor)?;
+    let how = match method {
+        SettleMethod::Damped => "",
+        SettleMethod::Fire | SettleMethod::FireDamped => {
+            let damped = method == SettleMethod::FireDamped;
+            sim.start_fire(FireParams { damped, ..FireParams::default() })?;
+            if damped {
+                ", FIRE over local damping"
+            } else {
+                ", FIRE"
+            }
+        }
+    };
+    let settling = |sim: &mut Simulation<D>| -> Result<u64> {
+        let mut steps = 0;
+        if let Some(settle) = settle {
+            sim.gravity = g * settle;
+            steps += until_settled(sim, s, &format!("deposit (settle at {settle:.1} g{how})"), monitor)?;
+            sim.gravity = fall_gravity;
+        }
+        let name = if settle.is_some() { format!("deposit (back at the fall's gravity{how})") } else { format!("deposit (settle{how})") };
+        Ok(steps + until_settled(sim, s, &name, monitor)?)
+    };
+    let settled = settling(sim);
+    // Local damping and the scene's step again, whatever the settling's outcome.
+    sim.stop_fire();
+    sim.gravity = fall_gravity;
+    Ok(fall + settled?)
+}
+
+/// Step until the cloud has landed: its kinetic energy below [`LANDED_ENERGY_FRACTION`] of its peak.
+fn fall<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor) -> Result<u64> {
     let mut peak = 0.0f64;
-    let fall = run_until(
+    run_until(
         sim,
         "deposit (fall)",
         s.deposit.max_steps,
@@ -61,12 +99,7 @@ fn scheduled<D: Dim>(sim: &mut Simulation<D>, s: &Scene, g: D::Vec, settle: f64,
             )
         },
         "Raise deposit.max_steps",
-    )?;
-    sim.gravity = g * settle;
-    let settled = until_settled(sim, s, &format!("deposit (settle at {settle:.1} g)"), monitor)?;
-    sim.gravity = fall_gravity;
-    let back = until_settled(sim, s, "deposit (back at the fall's gravity)", monitor)?;
-    Ok(fall + settled + back)
+    )
 }
 
 /// Step until the deposit's criteria hold (unbalanced ratio and floating fraction).

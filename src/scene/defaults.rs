@@ -78,6 +78,7 @@ impl Scene {
                 settle_gravity_factor: GravityFactor::Auto,
                 skin_fraction: 0.5,
                 settle_load_fraction: settle_load_fraction(),
+                settle_method: SettleMethod::Damped,
             },
             compress: CompressSpec {
                 target_stress: Quantity::new(100.0, "kPa"),

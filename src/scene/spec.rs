@@ -243,6 +243,22 @@ pub struct DepositSpec {
     /// "auto" settle factor: the pile's weight at most this fraction of target stress x top area.
     #[serde(default = "settle_load_fraction")]
     pub settle_load_fraction: f64,
+    /// How the landed pile is brought to rest: "damped" (local damping, PFC's, as in the fall)
+    /// "fire" (FIRE, `engine::fire`, from the landing to the stage's end) or "fire_damped" (FIRE's
+    /// mixing and restarts over the local damping). ("damped" in scene files written before it
+    /// existed.)
+    #[serde(default)]
+    pub settle_method: SettleMethod,
+}
+
+/// `deposit.settle_method`.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SettleMethod {
+    #[default]
+    Damped,
+    Fire,
+    FireDamped,
 }
 
 /// Serde default of the fields that were absent (= 1) in files written before them.
