@@ -111,7 +111,7 @@ pub(super) fn section(md: &mut String, judgements: &[Judgement], out: &Path, box
     if !shifts.is_empty() {
         let _ = writeln!(
             md,
-            "\nThe box moves the thresholds (reference/convergence/, the report's reduced box against the largest recorded, seed means with Welch's 90 % interval, \
+            "\nThe box moves the thresholds (reference/convergence/: the reduced report's default box against the largest box recorded there, whatever boxes this report ran; seed means with Welch's 90 % interval, \
              `agree` within +-{} point):\n",
             crate::studies::convergence::MARGIN_POINTS
         );
