@@ -8,7 +8,8 @@ use crate::dim::{Dim, Linear};
 use crate::engine::{Servo, Simulation};
 use crate::model::FrictionTable;
 use crate::error::{BimixError, Result};
-use crate::scene::Scene;
+use crate::engine::FireParams;
+use crate::scene::{Scene, SettleMethod};
 
 /// Area the top wall loads: B in 2D (per unit thickness, 1 m), B^2 in 3D.
 pub fn top_area(width: f64, dim: usize) -> f64 {
@@ -78,7 +79,17 @@ fn servo_stage<D: Dim>(sim: &mut Simulation<D>, s: &Scene, density_scale: f64, m
         sim.model.friction = f;
         sim.set_timestep_fraction(s.integration.dt_fraction)?;
     }
-    let mut steps = servo_to_equilibrium(sim, s, area, "compress", monitor);
+    // FIRE for the frictionless servo stage (`compress.settle_method`); never under friction.
+    let fire = match (s.compress.settle_method, friction.is_some() && !s.compress.friction_after_servo) {
+        (SettleMethod::Damped, _) | (_, true) => None,
+        (m, false) => Some(FireParams { damped: m == SettleMethod::FireDamped, ..FireParams::default() }),
+    };
+    let name = if fire.is_some() { "compress (FIRE)" } else { "compress" };
+    if let Some(p) = fire {
+        sim.start_fire(p)?;
+    }
+    let mut steps = servo_to_equilibrium(sim, s, area, name, monitor);
+    sim.stop_fire();
     if let (Some(f), true, Ok(first)) = (friction, s.compress.friction_after_servo, &steps) {
         let first = *first;
         sim.model.friction = f;

@@ -96,6 +96,7 @@ impl Scene {
                 density_scale: 16.0,
                 friction_case: 0,
                 friction_after_servo: false,
+                settle_method: SettleMethod::Damped,
             },
             measure: MeasureSpec {
                 clearance_large_diameters: if three { 2.0 } else { 4.0 },

@@ -348,6 +348,11 @@ pub struct CompressSpec {
     /// frictionless servo to equilibrium, then friction on and the servo to equilibrium again.
     #[serde(default)]
     pub friction_after_servo: bool,
+    /// How the frictionless servo stage comes to rest: "damped" (local damping), "fire" or
+    /// "fire_damped" (as `deposit.settle_method`); a stage with friction always runs damped.
+    /// ("damped" in scene files written before it existed.)
+    #[serde(default)]
+    pub settle_method: SettleMethod,
 }
 
 
