@@ -189,3 +189,38 @@ fn the_preparation_and_the_shear_take_their_own_timesteps() {
     let p = prepare(&s, 1, &Silent).unwrap();
     approx::assert_relative_eq!(p.summary.dt_s / p.summary.dt_critical_s, 0.5, max_relative = 1e-12);
 }
+
+/// Tables 4-5 from two seeds on a tiny plan: every cell sheared on both seeds' assemblies, Table 4's
+/// rows the seed means (with their spread), Table 5's onset read on the mean difference curve with
+/// each seed's own onset as the verdict's sample; a plan asking for more shear seeds than it
+/// prepares is refused by name.
+#[test]
+fn tables_4_and_5_from_two_seeds_carry_each_seeds_tests() {
+    use bimix::analysis::shear_tables::run_shear_tables;
+    use bimix::analysis::tables::{Scale, TablePlan};
+    use bimix::quantity::{Reading, Table};
+    let mut plan = TablePlan::new(Table::Six, Scale::Reduced, 2, Some(&[2.0])).unwrap();
+    plan.p_percent = vec![0.0, 50.0, 100.0];
+    plan.box_mm = Some(12.0);
+    plan.clearance_large_diameters = Some(1.0);
+    let dir = tempfile::tempdir().unwrap();
+    let e = run_shear_tables(&plan, None, 3, dir.path(), 2).err().expect("3 shear seeds of 2 prepared").to_string();
+    assert!(e.contains("shear_seeds") && e.contains('3'), "{e}");
+    let t = run_shear_tables(&plan, None, 2, dir.path(), 2).unwrap();
+    // 3 P x 4 cases, each the mean of two tests (a guard stop would leave a cell with one).
+    assert_eq!(t.table4.rows.len(), 12);
+    for r in &t.table4.rows {
+        assert!(r.seeds == 2 && r.seed_values.len() == 2 && r.seed_std_points.is_some(), "{r:?}");
+        let (a, b) = (r.seed_values[0], r.seed_values[1]);
+        assert!((r.ours_percent.unwrap() - 0.5 * (a + b)).abs() < 1e-12);
+        assert_ne!(a, b, "two seeds' assemblies are two samples");
+    }
+    let csv = std::fs::read_to_string(dir.path().join("table4.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 24, "one line per test");
+    assert!(csv.lines().next().unwrap().ends_with(",seed"));
+    for r in &t.table5.rows {
+        assert!(matches!(r.quantity, Reading::RangeMidpoint(_)));
+        assert!(r.seed_values.len() <= 2 && r.seed_values.iter().all(|&p| (0.0..=100.0).contains(&p)), "{r:?}");
+    }
+    assert!(t.table5.markdown.contains("Seeds 1-2") && t.table4.markdown.contains("seeds 1-2"), "{}", t.table5.markdown);
+}

@@ -13,6 +13,7 @@ use crate::plot::{Chart, Series};
 use crate::protocol::shear::{shear_prepared_on_current_pool, ShearSummary};
 use crate::protocol::{longest_first, run_jobs_in_order, Silent};
 use crate::quantity::{Reading, Side, Table};
+use crate::stats::mean_std;
 use crate::sweep::Case;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
@@ -91,6 +92,22 @@ pub fn onset_range(p: &[f64], diff: &[f64]) -> Option<Range> {
     (k > 0).then(|| Range { lo: p[k - 1], hi: p[k] })
 }
 
+/// The P at which an angle-difference curve first reaches `ONSET_DEG`, linear between the two
+/// sheared P that bracket it ([`onset_range`]'s bracket): one seed's onset as a number, so that the
+/// seeds' onsets have a mean and a spread.
+pub fn onset_crossing(p: &[f64], diff: &[f64]) -> Option<f64> {
+    let r = onset_range(p, diff)?;
+    let k = p.iter().position(|&x| x == r.hi)?;
+    let (d0, d1) = (diff[k - 1], diff[k]);
+    // d0 < ONSET_DEG <= d1 (up to the 1e-9 of the rule): d1 > d0.
+    Some(if d1 > d0 { r.lo + ((ONSET_DEG - d0) / (d1 - d0)).clamp(0.0, 1.0) * (r.hi - r.lo) } else { r.hi })
+}
+
+/// Serde default of Table4Row::seed (files written when only seed 1 was sheared).
+fn seed_one() -> u64 {
+    1
+}
+
 /// One row of table4.csv.
 #[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
 pub struct Table4Row {
@@ -104,6 +121,9 @@ pub struct Table4Row {
     pub peak_at_end: bool,
     pub displacement_at_peak_mm: f64,
     pub wall_seconds: f64,
+    /// The assembly's seed (1: the paper's one assembly per case).
+    #[serde(default = "seed_one")]
+    pub seed: u64,
 }
 
 /// Tables 4 and 5 from one set of shear tests (they are written together).
@@ -112,10 +132,15 @@ pub struct ShearTables {
     pub table5: TableResult,
 }
 
-/// Run (or reuse) the preparations of Table 6's plan and the four shear tests of each seed-1 case
-/// whose P is in `shear_p` (all of the plan's when None), then write table4.{md,csv},
-/// table5.{md,csv} and the Fig. 4-5 charts; both tables come back as data (rows and Markdown).
-pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, out: &Path, jobs: usize) -> Result<ShearTables> {
+/// Run (or reuse) the preparations of Table 6's plan and the four shear tests of each case of
+/// seeds 1..=`shear_seeds` whose P is in `shear_p` (all of the plan's when None), then write
+/// table4.{md,csv}, table5.{md,csv} and the Fig. 4-5 charts; both tables come back as data (rows
+/// and Markdown). One seed is the paper's design; with more, Table 4's cells are seed means and
+/// Table 5's onset is read on the seeds' mean difference curve, with each seed's onset beside it.
+pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, shear_seeds: u64, out: &Path, jobs: usize) -> Result<ShearTables> {
+    if !(1..=plan.seeds).contains(&shear_seeds) {
+        return Err(BimixError::invalid("shear_seeds", shear_seeds, &format!("shears prepared assemblies: 1 to the plan's {} seed(s)", plan.seeds)));
+    }
     let t0 = Instant::now();
     let scale = plan.scale;
     let list = plan.alphas.clone();
@@ -127,10 +152,10 @@ pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, out: &Path, j
     // expensive first (both cores busy to the end).
     let prepared = plan.prepare_all(Table::Six, out, jobs, "prepare")?;
     let (specs, dirs) = (&prepared.specs, &prepared.dirs);
-    // One assembly per case, as the paper: seed 1.
+    // One assembly per case and seed (the paper: one, seed 1).
     let mut tasks: Vec<(usize, Case, u32)> = vec![];
     for (a, spec) in specs.iter().enumerate() {
-        for c in spec.cases().into_iter().filter(|c| c.seed == 1 && shear_p.is_none_or(|ps| ps.contains(&c.p_percent))) {
+        for c in spec.cases().into_iter().filter(|c| c.seed <= shear_seeds && shear_p.is_none_or(|ps| ps.contains(&c.p_percent))) {
             tasks.extend((1..=4).map(|k| (a, c.clone(), k)));
         }
     }
@@ -147,7 +172,7 @@ pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, out: &Path, j
     for ((a, c, k), r) in tasks.iter().zip(results) {
         let alpha = list[*a];
         let paper_row = t4.row.iter().find(|r| r.alpha == alpha);
-        let what = format!("alpha {alpha}, P = {}%, case {k}", c.p_percent);
+        let what = format!("alpha {alpha}, P = {}%, case {k}, seed {}", c.p_percent, c.seed);
         let s = match r {
             Ok(s) => s,
             // A test the guard stopped is a result too: its cell says so, the table goes on.
@@ -171,9 +196,13 @@ pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, out: &Path, j
             peak_at_end: s.peak_at_end,
             displacement_at_peak_mm: s.displacement_at_peak_m * 1e3,
             wall_seconds: s.wall_seconds,
+            seed: c.seed,
         });
     }
-    all.sort_by(|a, b| (a.alpha, a.case, a.p_percent).partial_cmp(&(b.alpha, b.case, b.p_percent)).unwrap());
+    all.sort_by(|a, b| (a.alpha, a.case, a.p_percent, a.seed).partial_cmp(&(b.alpha, b.case, b.p_percent, b.seed)).unwrap());
+    let seeds: Vec<u64> = (1..=shear_seeds).collect();
+    // A cell's tests over the seeds, and their mean angle.
+    let cell = |alpha: f64, k: u32, p: f64| -> Vec<&Table4Row> { all.iter().filter(|r| r.alpha == alpha && r.case == k && r.p_percent == p).collect() };
     let wall_seconds = t0.elapsed().as_secs_f64();
     let cost: f64 = all.iter().map(|r| r.wall_seconds).sum();
 
@@ -181,21 +210,27 @@ pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, out: &Path, j
     let ps: Vec<f64> = shear_p.map(|p| p.to_vec()).unwrap_or_else(|| plan.p_percent.clone());
     let mut md4 = String::new();
     let _ = writeln!(md4, "# Table 4 (2D): peak friction angle phi_max (deg), bimix (paper), {scale:?} scale\n");
-    let _ = writeln!(md4, "Boxes as Table 6 at this scale; shear displacement shear.displacement_fraction x B (default 6 %); a `*` marks a peak at the end of the run.\n");
+    let _ = writeln!(md4, "Boxes as Table 6 at this scale; shear displacement shear.displacement_fraction x B (default 6 %); a `*` marks a peak at the end of the run.");
+    if shear_seeds > 1 {
+        let _ = writeln!(md4, "Each cell: the mean over seeds 1-{shear_seeds} +- their standard deviation [the seeds that finished].");
+    }
+    let _ = writeln!(md4);
     let _ = writeln!(md4, "| alpha | case | {} |", ps.iter().map(|p| format!("P {p}")).collect::<Vec<_>>().join(" | "));
     let _ = writeln!(md4, "|---|---|{}", "---|".repeat(ps.len()));
     for &alpha in &list {
         for k in 1..=4 {
             let cells: Vec<String> = ps
                 .iter()
-                .map(|&p| match all.iter().find(|r| r.alpha == alpha && r.case == k && r.p_percent == p) {
-                    Some(r) => format!(
-                        "{:.1}{} ({})",
-                        r.bimix_deg,
-                        if r.peak_at_end { "*" } else { "" },
-                        r.paper_deg.map(|x| format!("{x:.1}")).unwrap_or("-".into())
-                    ),
-                    None => "stopped".into(),
+                .map(|&p| {
+                    let c = cell(alpha, k, p);
+                    let Some(first) = c.first() else { return "stopped".into() };
+                    let (m, sd) = mean_std(&c.iter().map(|r| r.bimix_deg).collect::<Vec<_>>());
+                    let spread = if shear_seeds > 1 { format!(" +-{sd:.1} [{}]", c.len()) } else { String::new() };
+                    format!(
+                        "{m:.1}{spread}{} ({})",
+                        if c.iter().any(|r| r.peak_at_end) { "*" } else { "" },
+                        first.paper_deg.map(|x| format!("{x:.1}")).unwrap_or("-".into())
+                    )
                 })
                 .collect();
             let _ = writeln!(md4, "| {alpha} | {k} | {} |", cells.join(" | "));
@@ -221,31 +256,64 @@ pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, out: &Path, j
     let _ = writeln!(md5, "dPS = phi2 - phi1 (Eq. 1), dPL = phi3 - phi4 (Eq. 2); a range is [last P with d < {ONSET_DEG} deg, first P with d >= {ONSET_DEG} deg),");
     let _ = writeln!(md5, "the rule that turns the paper's Table 4 into its Table 5 exactly.\n");
     let grid: Vec<String> = ps.iter().map(|p| format!("{p}")).collect();
-    let _ = writeln!(md5, "| threshold | alpha | paper | bimix | d (deg) at P = {} |", grid.join(", "));
-    let _ = writeln!(md5, "|---|---|---|---|---|");
+    if shear_seeds > 1 {
+        let _ = writeln!(
+            md5,
+            "Seeds 1-{shear_seeds}: bimix's range is read on the seeds' mean difference curve (d below: mean +- sd); each seed's onset, linear between \
+             its bracketing P, gives the onset's mean +- sd over the seeds that reach it.\n"
+        );
+    }
+    let _ = writeln!(md5, "| threshold | alpha | paper | bimix | onset P per seed (%) | d (deg) at P = {} |", grid.join(", "));
+    let _ = writeln!(md5, "|---|---|---|---|---|---|");
     let mut rows5: Vec<TableRow> = vec![];
     let mut fig4 = vec![];
     let mut fig5 = vec![];
     let fmt = |r: Option<Range>| r.map(|r| format!("{} <= P < {}", r.lo, r.hi)).unwrap_or_else(|| "-".into());
     for &alpha in &list {
-        let phi = |k: u32| -> Vec<Option<f64>> {
-            ps.iter().map(|&p| all.iter().find(|r| r.alpha == alpha && r.case == k && r.p_percent == p).map(|r| r.bimix_deg)).collect()
+        let phi = |k: u32, seed: u64| -> Vec<Option<f64>> {
+            ps.iter().map(|&p| all.iter().find(|r| r.alpha == alpha && r.case == k && r.p_percent == p && r.seed == seed).map(|r| r.bimix_deg)).collect()
         };
-        let (c1, c2, c3, c4) = (phi(1), phi(2), phi(3), phi(4));
         let paper = t5.row.iter().find(|r| r.alpha == alpha);
-        for (side, a, b, paper_range, fig) in [(Side::Small, &c2, &c1, paper.map(|r| r.ps), &mut fig4), (Side::Large, &c3, &c4, paper.map(|r| r.pl), &mut fig5)] {
+        for (side, ka, kb, paper_range, fig) in [(Side::Small, 2, 1, paper.map(|r| r.ps), &mut fig4), (Side::Large, 3, 4, paper.map(|r| r.pl), &mut fig5)] {
             let name = side.name();
-            let pts: Vec<(f64, f64)> = ps.iter().zip(a.iter().zip(b.iter())).filter_map(|(&p, (x, y))| Some((p, (*x)? - (*y)?))).collect();
-            let pv: Vec<f64> = pts.iter().map(|x| x.0).collect();
-            let dv: Vec<f64> = pts.iter().map(|x| x.1).collect();
+            // Each seed's difference curve over the P where both its tests finished.
+            let curves: Vec<Vec<(f64, f64)>> = seeds
+                .iter()
+                .map(|&seed| {
+                    let (a, b) = (phi(ka, seed), phi(kb, seed));
+                    ps.iter().zip(a.iter().zip(b.iter())).filter_map(|(&p, (x, y))| Some((p, (*x)? - (*y)?))).collect()
+                })
+                .collect();
+            // The mean curve: at each P, the seeds that have it.
+            let mean: Vec<(f64, f64, f64)> = ps
+                .iter()
+                .filter_map(|&p| {
+                    let d: Vec<f64> = curves.iter().filter_map(|c| c.iter().find(|x| x.0 == p).map(|x| x.1)).collect();
+                    (!d.is_empty()).then(|| {
+                        let (m, sd) = mean_std(&d);
+                        (p, m, if d.len() > 1 { sd } else { 0.0 })
+                    })
+                })
+                .collect();
+            let pv: Vec<f64> = mean.iter().map(|x| x.0).collect();
+            let dv: Vec<f64> = mean.iter().map(|x| x.1).collect();
             let ours = onset_range(&pv, &dv);
-            let _ = writeln!(
-                md5,
-                "| {name} | {alpha} | {} | {} | {} |",
-                fmt(paper_range),
-                fmt(ours),
-                dv.iter().map(|d| format!("{d:.1}")).collect::<Vec<_>>().join(", ")
-            );
+            let onsets: Vec<f64> = curves
+                .iter()
+                .filter_map(|c| onset_crossing(&c.iter().map(|x| x.0).collect::<Vec<_>>(), &c.iter().map(|x| x.1).collect::<Vec<_>>()))
+                .collect();
+            let with_curve = curves.iter().filter(|c| !c.is_empty()).count();
+            let per_seed = match onsets.len() {
+                0 => "-".to_string(),
+                1 => format!("{:.1} ({} of {with_curve})", onsets[0], 1),
+                n => {
+                    let (m, sd) = mean_std(&onsets);
+                    format!("{m:.1} +- {sd:.1} ({n} of {with_curve})")
+                }
+            };
+            let d_cells: Vec<String> =
+                mean.iter().map(|&(_, m, sd)| if shear_seeds > 1 { format!("{m:.1}+-{sd:.1}") } else { format!("{m:.1}") }).collect();
+            let _ = writeln!(md5, "| {name} | {alpha} | {} | {} | {per_seed} | {} |", fmt(paper_range), fmt(ours), d_cells.join(", "));
             let mid = |r: Option<Range>| r.map(|r| 0.5 * (r.lo + r.hi));
             rows5.push(TableRow {
                 quantity: Reading::RangeMidpoint(side),
@@ -256,13 +324,13 @@ pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, out: &Path, j
                     (Some(x), Some(y)) => Some(y - x),
                     _ => None,
                 },
-                seed_std_points: None,
-                seeds: 1,
-                seed_values: vec![],
+                seed_std_points: (onsets.len() > 1).then(|| mean_std(&onsets).1),
+                seeds: onsets.len().max(1),
+                // Each seed's own onset (linear between its bracketing P): the verdict's interval.
+                seed_values: onsets.clone(),
             });
-            fig.push(Series { name: format!("alpha = {alpha}"), points: pts.iter().map(|&(p, d)| (p, d, 0.0)).collect(), line: true, hollow: false });
+            fig.push(Series { name: format!("alpha = {alpha}"), points: mean.clone(), line: true, hollow: false });
             if let Some(r) = t4.row.iter().find(|r| r.alpha == alpha) {
-                let (ka, kb) = if side == Side::Small { (2, 1) } else { (3, 4) };
                 let pp: Vec<(f64, f64, f64)> = t4.meta.p_percent.iter().enumerate().map(|(i, &p)| (p, r.case(ka)[i] - r.case(kb)[i], 0.0)).collect();
                 fig.push(Series { name: format!("paper alpha = {alpha}"), points: pp, line: false, hollow: true });
             }
@@ -295,18 +363,28 @@ pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, out: &Path, j
     write_atomic(&out.join("table5.csv"), &w.into_inner().expect("in memory"))?;
     write_atomic(&out.join("table4.md"), md4.as_bytes())?;
     write_atomic(&out.join("table5.md"), md5.as_bytes())?;
-    let rows4 = all.iter()
-                .map(|r| TableRow {
-                    quantity: Reading::PhiMax { case: r.case, p_percent: r.p_percent },
-                    alpha: r.alpha,
-                    paper_percent: r.paper_deg,
-                    ours_percent: Some(r.bimix_deg),
-                    diff_points: r.diff_deg,
-                    seed_std_points: None,
-                    seeds: 1,
-                    seed_values: vec![],
-                })
-                .collect();
+    // Table 4's rows: one per cell, the mean over its seeds.
+    let mut rows4: Vec<TableRow> = vec![];
+    for &alpha in &list {
+        for k in 1..=4 {
+            for &p in &ps {
+                let c = cell(alpha, k, p);
+                let Some(first) = c.first() else { continue };
+                let v: Vec<f64> = c.iter().map(|r| r.bimix_deg).collect();
+                let (m, sd) = mean_std(&v);
+                rows4.push(TableRow {
+                    quantity: Reading::PhiMax { case: k, p_percent: p },
+                    alpha,
+                    paper_percent: first.paper_deg,
+                    ours_percent: Some(m),
+                    diff_points: first.paper_deg.map(|x| m - x),
+                    seed_std_points: (v.len() > 1).then_some(sd),
+                    seeds: v.len(),
+                    seed_values: v,
+                });
+            }
+        }
+    }
     Ok(ShearTables {
         table4: TableResult { rows: rows4, markdown: md4, wall_seconds },
         table5: TableResult { rows: rows5, markdown: md5, wall_seconds },
@@ -316,6 +394,18 @@ pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, out: &Path, j
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_seeds_onset_is_linear_between_its_bracketing_p() {
+        let p = [0.0, 10.0, 20.0, 30.0];
+        // Crosses 1 deg between 10 % (0.6) and 20 % (1.4): at 15 %.
+        assert_eq!(onset_crossing(&p, &[0.2, 0.6, 1.4, 2.0]), Some(15.0));
+        assert_eq!(onset_range(&p, &[0.2, 0.6, 1.4, 2.0]), Some(Range { lo: 10.0, hi: 20.0 }));
+        // Exactly at a sheared P: that P; never reached, or already at the first P: none.
+        assert_eq!(onset_crossing(&p, &[0.2, 1.0, 1.4, 2.0]), Some(10.0));
+        assert_eq!(onset_crossing(&p, &[0.2, 0.3, 0.4, 0.5]), None);
+        assert_eq!(onset_crossing(&p, &[1.2, 1.3, 1.4, 1.5]), None);
+    }
 
     #[test]
     fn the_onset_rule_turns_the_papers_table_4_into_its_table_5() {

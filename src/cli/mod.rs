@@ -148,7 +148,7 @@ impl Cmd {
 
 /// What `bimix` without a command runs.
 fn default_job() -> Cmd {
-    Cmd::Reproduce(ReproduceArgs { scale: crate::analysis::tables::Scale::Reduced, seeds: 3, plan: None, jobs: 2, out: PathBuf::from("out/report") })
+    Cmd::Reproduce(ReproduceArgs { scale: crate::analysis::tables::Scale::Reduced, seeds: 3, plan: None, shear_seeds: 1, jobs: 2, out: PathBuf::from("out/report") })
 }
 
 /// The parser, with every numeric flag taking a value that starts with a minus (`--dim -1`,

@@ -15,6 +15,10 @@ pub(super) struct ReproduceArgs {
     /// scale's default; --scale and --seeds are then taken from it.
     #[arg(long)]
     pub(super) plan: Option<PathBuf>,
+    /// Seeds whose assemblies Tables 4-5 shear (1: the paper's design; at most --seeds): Table 5's
+    /// onset then gets an interval over the seeds.
+    #[arg(long, default_value_t = 1)]
+    pub(super) shear_seeds: u64,
     /// Cases run at a time.
     #[arg(long, default_value_t = 2)]
     pub(super) jobs: usize,
@@ -24,11 +28,11 @@ pub(super) struct ReproduceArgs {
 
 impl ReproduceArgs {
     pub(super) fn run(self) -> Result<()> {
-        let ReproduceArgs { scale, seeds, plan, jobs, out } = self;
+        let ReproduceArgs { scale, seeds, plan, shear_seeds, jobs, out } = self;
         crate::protocol::thread_pool(jobs, "--jobs")?;
         let plan = match plan {
             Some(path) => crate::report::ReportPlan::from_toml(&crate::io::read_text(&path)?, &path)?,
-            None => crate::report::ReportPlan::for_scale(scale, seeds),
+            None => crate::report::ReportPlan { shear_seeds, ..crate::report::ReportPlan::for_scale(scale, seeds) },
         };
         let r = crate::report::reproduce(&plan, &out, jobs)?;
         let t = crate::report::verdict::tally(&r.judgements);
@@ -134,6 +138,8 @@ pub(super) struct TablesArgs {
     pub(super) table: crate::quantity::Table,
     #[arg(long, value_enum, default_value = "reduced")]
     pub(super) scale: crate::analysis::tables::Scale,
+    /// Seeds per point (Tables 4-5: the assemblies of seeds 1..N are sheared, and Table 5's onset
+    /// gets an interval over them; 1 is the paper's design).
     #[arg(long, default_value_t = 1)]
     pub(super) seeds: u64,
     /// Restrict to some of the table's alphas (comma-separated).
@@ -150,13 +156,11 @@ impl TablesArgs {
         let TablesArgs { table, scale, seeds, alphas, jobs, out } = self;
         let scale_name = format!("{scale:?}").to_lowercase();
         let r = if table.is_shear() {
-            if seeds != 1 {
-                return Err(BimixError::invalid("--seeds", seeds, "Tables 4 and 5 run one assembly per case (the paper's design)"));
-            }
-            // Tables 4-6 share the 2D assemblies: Table 6's folder by default.
+            // Tables 4-6 share the 2D assemblies: Table 6's folder by default. --seeds N shears
+            // the assemblies of seeds 1..N (1: the paper's design).
             let out = out.unwrap_or_else(|| PathBuf::from(format!("out/table6_{scale_name}")));
-            let plan = crate::analysis::tables::TablePlan::new(crate::quantity::Table::Six, scale, 1, alphas.as_deref())?;
-            let both = crate::analysis::shear_tables::run_shear_tables(&plan, None, &out, jobs)?;
+            let plan = crate::analysis::tables::TablePlan::new(crate::quantity::Table::Six, scale, seeds, alphas.as_deref())?;
+            let both = crate::analysis::shear_tables::run_shear_tables(&plan, None, seeds, &out, jobs)?;
             let r = if table == crate::quantity::Table::Four { both.table4 } else { both.table5 };
             println!("-> {}", out.join(format!("table{table}.md")).display());
             r

@@ -70,7 +70,7 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
         None
     } else {
         let sp = TablePlan { alphas: plan.shear_alphas.clone(), ..p6.clone() };
-        Some(run_shear_tables(&sp, Some(&plan.shear_p), &dir6, jobs)?)
+        Some(run_shear_tables(&sp, Some(&plan.shear_p), plan.shear_seeds, &dir6, jobs)?)
     };
     let runs6: Vec<AlphaRun> = p6.alphas.iter().map(|&a| alpha_run(&p6, Table::Six, &dir6, a)).collect::<Result<_>>()?;
     let runs7: Vec<AlphaRun> = p7.alphas.iter().map(|&a| alpha_run(&p7, Table::Seven, &dir7, a)).collect::<Result<_>>()?;

@@ -30,9 +30,17 @@ pub struct ReportPlan {
     /// Tables 4-5: the alphas and P whose seed-1 assemblies are sheared (four cases each).
     pub shear_alphas: Vec<f64>,
     pub shear_p: Vec<f64>,
+    /// Tables 4-5: the seeds 1..=shear_seeds whose assemblies are sheared (1: the paper's design;
+    /// 1 in plans written before it existed).
+    #[serde(default = "one_seed")]
+    pub shear_seeds: u64,
     /// Fig. 11: the alpha (the paper: 5) and the P levels pictured.
     pub render_alpha: f64,
     pub render_p: Vec<f64>,
+}
+
+fn one_seed() -> u64 {
+    1
 }
 
 impl ReportPlan {
@@ -54,6 +62,7 @@ impl ReportPlan {
             clearance_large_diameters: None,
             shear_alphas,
             shear_p,
+            shear_seeds: 1,
             render_alpha: 5.0,
             render_p: vec![0.0, 20.0, 40.0, 70.0, 80.0, 100.0],
         }
@@ -79,6 +88,9 @@ impl ReportPlan {
         }
         if let Some(a) = self.shear_alphas.iter().find(|a| !self.table6_alphas.contains(a)) {
             return Err(BimixError::invalid("shear_alphas", a, "shears Table 6's assemblies: list the alpha in table6_alphas too"));
+        }
+        if !(1..=self.seeds).contains(&self.shear_seeds) {
+            return Err(BimixError::invalid("shear_seeds", self.shear_seeds, &format!("shears prepared assemblies: 1 to seeds ({})", self.seeds)));
         }
         if let Some(p) = self.shear_p.iter().chain(&self.render_p).find(|p| !self.p_percent.contains(p)) {
             return Err(BimixError::invalid("shear_p / render_p", p, "must be one of p_percent"));

@@ -202,11 +202,19 @@ pub(super) fn judge(table: Table, r: &TableRow) -> Judgement {
     }
 }
 
-/// A Table 5 range (one seed, the paper's design) against the paper's: bimix's range is the two
-/// sheared P that bracket the onset, so on a coarser P grid than the paper's it is wider.
+/// A Table 5 range against the paper's. One seed (the paper's design): bimix's range is the two
+/// sheared P that bracket the onset, so on a coarser P grid than the paper's it is wider. Several
+/// seeds: the 90 % prediction interval of one run's onset (each seed's onset linear between its
+/// bracketing P) against the paper's range: inside it `reproduced`, apart from it `differs`,
+/// overlapping its edge `inconclusive`.
 pub(super) fn judge_range(r: &TableRow, paper: &crate::analysis::shear_tables::PaperTable5, grid: &[f64]) -> Judgement {
     let side = r.quantity.side().unwrap_or(Side::Large);
     let theirs = paper.row.iter().find(|x| x.alpha == r.alpha).map(|x| if side == Side::Small { x.ps } else { x.pl });
+    if r.seed_values.len() >= 2 {
+        if let Some(t) = theirs {
+            return judge_onsets(r, side, t);
+        }
+    }
     let ours = r.ours_percent.and_then(|m| grid.windows(2).find(|w| 0.5 * (w[0] + w[1]) == m).map(|w| (w[0], w[1])));
     let verdict = match (theirs, ours) {
         (None, _) => Verdict::new(Decision::None, "no paper value", None),
@@ -236,10 +244,90 @@ pub(super) fn judge_range(r: &TableRow, paper: &crate::analysis::shear_tables::P
     }
 }
 
+/// Table 5 from several seeds: one run's onset interval against the paper's range `t`.
+fn judge_onsets(r: &TableRow, side: Side, t: crate::analysis::shear_tables::Range) -> Judgement {
+    let n = r.seed_values.len();
+    let (m, s) = crate::stats::mean_std(&r.seed_values);
+    let half = one_run_half_width(s, n);
+    let (lo, hi) = (m - half, m + half);
+    let paper = format!("the paper's {} <= P < {}", t.lo, t.hi);
+    let interval = format!("one run's onset [{lo:.1}, {hi:.1}] ({n} seeds, {m:.1} +- {s:.1})");
+    let verdict = if lo >= t.lo && hi <= t.hi {
+        Verdict::new(Decision::Reproduced, "reproduced", Some(format!("{interval} lies in {paper}")))
+    } else if hi < t.lo || lo >= t.hi {
+        Verdict::new(Decision::Differs, format!("differs: {interval} is apart from {paper}"), None)
+    } else {
+        // What would decide: an interval narrower than the mean's distance to the nearest edge of
+        // the paper's range (inside: reproduced; outside: differs).
+        let dist = (m - t.lo).min(t.hi - m).abs();
+        let limit = 1.6448536269514722 * s;
+        let decides = if limit >= dist {
+            format!("no number of seeds decides it: one run's own spread (1.645 s = {limit:.1} points) exceeds the mean's distance to the range's edge ({dist:.1}); a larger box would")
+        } else {
+            let needed = (n..=10_000).find(|&k| one_run_half_width(s, k) <= dist).unwrap_or(10_000);
+            format!("about {needed} seeds would decide it at today's spread and mean")
+        };
+        Verdict::new(Decision::Inconclusive, "inconclusive", Some(format!("{interval} overlaps the edge of {paper}: {decides}")))
+    };
+    Judgement {
+        table: Table::Five,
+        quantity: Reading::Range(side),
+        alpha: r.alpha,
+        paper_percent: r.paper_percent,
+        bimix_percent: Some(m),
+        seeds: n,
+        interval_lo: Some(lo),
+        interval_hi: Some(hi),
+        verdict,
+        cause: String::new(),
+        gap_percent: None,
+        gap_verdict: None,
+        circle_percent: None,
+        circle_verdict: None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::analysis::tables::TableRow;
+
+    #[test]
+    fn table_5_from_several_seeds_is_judged_by_one_runs_onset_interval_against_the_papers_range() {
+        let paper = crate::analysis::shear_tables::paper_table5().unwrap();
+        // alpha 2's paper ranges: PS and PL.
+        let p2 = paper.row.iter().find(|r| r.alpha == 2.0).unwrap();
+        let (t, side) = (p2.pl, Side::Large);
+        let mid = 0.5 * (t.lo + t.hi);
+        let onset_row = |onsets: &[f64]| TableRow {
+            quantity: Reading::RangeMidpoint(side),
+            alpha: 2.0,
+            paper_percent: Some(mid),
+            ours_percent: Some(mid),
+            diff_points: Some(0.0),
+            seed_std_points: None,
+            seeds: onsets.len(),
+            seed_values: onsets.to_vec(),
+        };
+        let grid = [0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0, 90.0, 100.0];
+        // Narrow and inside: 8 onsets at mid +- 0.5, half-width 1.895 x 0.53 x 1.06 ~ 1.1.
+        let near: Vec<f64> = (0..8).map(|k| mid + if k % 2 == 0 { 0.5 } else { -0.5 }).collect();
+        let j = judge_range(&onset_row(&near), &paper, &grid);
+        assert_eq!(j.verdict.decision, Decision::Reproduced, "{:?}", j.verdict);
+        assert!(j.interval_lo.unwrap() >= t.lo && j.interval_hi.unwrap() <= t.hi && j.seeds == 8);
+        // Narrow and apart: the same spread 30 points above.
+        let far: Vec<f64> = near.iter().map(|x| x + 30.0).collect();
+        assert_eq!(judge_range(&onset_row(&far), &paper, &grid).verdict.decision, Decision::Differs);
+        // Wide: a spread of +-6 points around the range's upper edge.
+        let wide: Vec<f64> = (0..8).map(|k| t.hi + if k % 2 == 0 { 6.0 } else { -6.0 }).collect();
+        let j = judge_range(&onset_row(&wide), &paper, &grid);
+        assert_eq!(j.verdict.decision, Decision::Inconclusive);
+        assert!(j.verdict.detail.as_deref().unwrap_or("").contains("no number of seeds"), "{:?}", j.verdict);
+        // One seed: the paper's rule (bracketing P), as before.
+        let mut one = onset_row(&[]);
+        one.seeds = 1;
+        assert_eq!(judge_range(&one, &paper, &grid).seeds, 1);
+    }
 
     fn row(paper: f64, ours: f64, sd: Option<f64>, seeds: usize) -> TableRow {
         TableRow {
