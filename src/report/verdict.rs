@@ -78,6 +78,29 @@ pub struct Judgement {
     pub circle_verdict: Option<Verdict>,
 }
 
+impl Judgement {
+    /// A judgement under the default reading (no cause, no other reading yet).
+    #[allow(clippy::too_many_arguments)]
+    fn of(table: Table, quantity: Reading, alpha: f64, paper: Option<f64>, bimix: Option<f64>, seeds: usize, interval: Option<(f64, f64)>, verdict: Verdict) -> Judgement {
+        Judgement {
+            table,
+            quantity,
+            alpha,
+            paper_percent: paper,
+            bimix_percent: bimix,
+            seeds,
+            interval_lo: interval.map(|x| x.0),
+            interval_hi: interval.map(|x| x.1),
+            verdict,
+            cause: String::new(),
+            gap_percent: None,
+            gap_verdict: None,
+            circle_percent: None,
+            circle_verdict: None,
+        }
+    }
+}
+
 /// At alpha = 1 the large particles are the small ones relabelled, so ZL = Z x_L with x_L = P:
 /// the P at a ZL level is level / Z. The paper's P then implies a mean Z, to set against the Z
 /// bimix measures (the same for every P at alpha 1). `runs` are the judged table's.
@@ -184,22 +207,7 @@ pub(super) fn judge(table: Table, r: &TableRow) -> Judgement {
         ),
         (Some(p), Some(m), None) => Verdict::new(Decision::None, format!("{:+.1} points", m - p), Some("one seed: no interval".into())),
     };
-    Judgement {
-        table,
-        quantity: r.quantity,
-        alpha: r.alpha,
-        paper_percent: r.paper_percent,
-        bimix_percent: r.ours_percent,
-        seeds: n,
-        interval_lo: interval.map(|x| x.0),
-        interval_hi: interval.map(|x| x.1),
-        verdict,
-        cause: String::new(),
-        gap_percent: None,
-        gap_verdict: None,
-        circle_percent: None,
-        circle_verdict: None,
-    }
+    Judgement::of(table, r.quantity, r.alpha, r.paper_percent, r.ours_percent, n, interval, verdict)
 }
 
 /// A Table 5 range against the paper's. One seed (the paper's design): bimix's range is the two
@@ -226,22 +234,7 @@ pub(super) fn judge_range(r: &TableRow, paper: &crate::analysis::shear_tables::P
         }
         (Some(t), Some((lo, hi))) => Verdict::new(Decision::Differs, format!("differs: the paper's {} <= P < {}, bimix's {lo} <= P < {hi}", t.lo, t.hi), None),
     };
-    Judgement {
-        table: Table::Five,
-        quantity: Reading::Range(side),
-        alpha: r.alpha,
-        paper_percent: r.paper_percent,
-        bimix_percent: r.ours_percent,
-        seeds: 1,
-        interval_lo: ours.map(|x| x.0),
-        interval_hi: ours.map(|x| x.1),
-        verdict,
-        cause: String::new(),
-        gap_percent: None,
-        gap_verdict: None,
-        circle_percent: None,
-        circle_verdict: None,
-    }
+    Judgement::of(Table::Five, Reading::Range(side), r.alpha, r.paper_percent, r.ours_percent, 1, ours, verdict)
 }
 
 /// Table 5 from several seeds: one run's onset interval against the paper's range `t`.
@@ -269,22 +262,7 @@ fn judge_onsets(r: &TableRow, side: Side, t: crate::analysis::shear_tables::Rang
         };
         Verdict::new(Decision::Inconclusive, "inconclusive", Some(format!("{interval} overlaps the edge of {paper}: {decides}")))
     };
-    Judgement {
-        table: Table::Five,
-        quantity: Reading::Range(side),
-        alpha: r.alpha,
-        paper_percent: r.paper_percent,
-        bimix_percent: Some(m),
-        seeds: n,
-        interval_lo: Some(lo),
-        interval_hi: Some(hi),
-        verdict,
-        cause: String::new(),
-        gap_percent: None,
-        gap_verdict: None,
-        circle_percent: None,
-        circle_verdict: None,
-    }
+    Judgement::of(Table::Five, Reading::Range(side), r.alpha, r.paper_percent, Some(m), n, Some((lo, hi)), verdict)
 }
 
 #[cfg(test)]
