@@ -8,8 +8,7 @@ use crate::dim::{Dim, Linear};
 use crate::engine::{Servo, Simulation};
 use crate::model::FrictionTable;
 use crate::error::{BimixError, Result};
-use crate::engine::FireParams;
-use crate::scene::{Scene, SettleMethod};
+use crate::scene::Scene;
 
 /// Area the top wall loads: B in 2D (per unit thickness, 1 m), B^2 in 3D.
 pub fn top_area(width: f64, dim: usize) -> f64 {
@@ -80,10 +79,8 @@ fn servo_stage<D: Dim>(sim: &mut Simulation<D>, s: &Scene, density_scale: f64, m
         sim.set_timestep_fraction(s.integration.dt_fraction)?;
     }
     // FIRE for the frictionless servo stage (`compress.settle_method`); never under friction.
-    let fire = match (s.compress.settle_method, friction.is_some() && !s.compress.friction_after_servo) {
-        (SettleMethod::Damped, _) | (_, true) => None,
-        (m, false) => Some(FireParams { damped: m == SettleMethod::FireDamped, ..FireParams::default() }),
-    };
+    let under_friction = friction.is_some() && !s.compress.friction_after_servo;
+    let fire = if under_friction { None } else { super::fire_params(s.compress.settle_method) };
     let name = if fire.is_some() { "compress (FIRE)" } else { "compress" };
     if let Some(p) = fire {
         sim.start_fire(p)?;

@@ -20,7 +20,6 @@ use super::{run_until, Monitor};
 use crate::dim::Dim;
 use crate::engine::Simulation;
 use crate::error::Result;
-use crate::engine::FireParams;
 use crate::scene::{Scene, SettleMethod};
 
 /// The cloud has landed once its kinetic energy has fallen below this fraction of its peak: the
@@ -52,12 +51,11 @@ pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor
 fn scheduled<D: Dim>(sim: &mut Simulation<D>, s: &Scene, g: D::Vec, settle: Option<f64>, method: SettleMethod, monitor: &dyn Monitor) -> Result<u64> {
     let fall_gravity = sim.gravity;
     let fall = fall(sim, s, monitor)?;
-    let how = match method {
-        SettleMethod::Damped => "",
-        SettleMethod::Fire | SettleMethod::FireDamped => {
-            let damped = method == SettleMethod::FireDamped;
-            sim.start_fire(FireParams { damped, ..FireParams::default() })?;
-            if damped {
+    let how = match super::fire_params(method) {
+        None => "",
+        Some(p) => {
+            sim.start_fire(p)?;
+            if p.damped {
                 ", FIRE over local damping"
             } else {
                 ", FIRE"

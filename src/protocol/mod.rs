@@ -15,6 +15,15 @@ use crate::engine::Simulation;
 use crate::error::{BimixError, Result};
 use serde::Serialize;
 
+/// FIRE's constants for a stage's `settle_method` (None: local damping alone).
+pub fn fire_params(method: crate::scene::SettleMethod) -> Option<crate::engine::FireParams> {
+    use crate::scene::SettleMethod;
+    match method {
+        SettleMethod::Damped => None,
+        SettleMethod::Fire | SettleMethod::FireDamped => Some(crate::engine::FireParams { damped: method == SettleMethod::FireDamped, ..Default::default() }),
+    }
+}
+
 /// The most threads (or jobs) any command takes.
 pub const MAX_THREADS: usize = 1024;
 
