@@ -89,6 +89,40 @@ fn bench_times_the_thread_counts_asked_in_rounds_and_checks_every_run_bit_for_bi
     assert_eq!(rows.len(), 1);
 }
 
+/// `bench --processes`: after each round the same steps as two one-thread processes at once, each
+/// in its own folder under --dir (nothing in the caller's directory), timing the same packing.
+#[test]
+fn bench_processes_times_two_copies_of_the_work_in_their_own_folders() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = dir.path().join("case");
+    prepare_small(&case);
+    let n = {
+        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(case.join("summary.json")).unwrap()).unwrap();
+        v["n_small"].as_u64().unwrap() + v["n_large"].as_u64().unwrap()
+    };
+    let caller = dir.path().join("caller");
+    std::fs::create_dir_all(&caller).unwrap();
+    let work = dir.path().join("b");
+    let o = Command::new(env!("CARGO_BIN_EXE_bimix"))
+        .current_dir(&caller)
+        .args(["bench", "--from", case.to_str().unwrap(), "--steps", "300", "--threads", "1,2", "--repeats", "2", "--processes", "--dir", work.to_str().unwrap()])
+        .output()
+        .unwrap();
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(text.contains("two 1-thread processes at once: ") && text.contains("of 1 thread alone in the same round"), "{text}");
+    for k in 0..2 {
+        let rate: Vec<serde_json::Value> = serde_json::from_str(&std::fs::read_to_string(work.join(format!("processes/copy{k}/rate.json"))).unwrap()).unwrap();
+        assert_eq!(rate.len(), 1);
+        assert_eq!((rate[0]["particles"].as_u64().unwrap(), rate[0]["steps"].as_u64().unwrap(), rate[0]["threads"].as_u64().unwrap()), (n, 300, 1));
+        let (a, b) = (rate[0]["started_unix_s"].as_f64().unwrap(), rate[0]["ended_unix_s"].as_f64().unwrap());
+        assert!(a > 1.7e9 && b > a, "a timed window on the wall clock: {a} - {b}");
+    }
+    assert_eq!(std::fs::read_dir(&caller).unwrap().count(), 0, "nothing written in the caller's directory");
+    // Only a prepared folder can be copied into another process.
+    fails_with(&["bench", "--processes", "--steps", "10"], &["--from"]);
+}
+
 fn fails_with(args: &[&str], needles: &[&str]) {
     let o = bimix(args);
     assert_eq!(o.status.code(), Some(2), "must fail: {args:?}");

@@ -339,6 +339,7 @@ fn race_runs_the_same_scene_in_all_three_codes() {
         steps: 300,
         repeats: 2,
         out: out.path().to_path_buf(),
+        processes_exe: Some(env!("CARGO_BIN_EXE_bimix").into()),
     };
     let rows = race(&opts, &bimix::protocol::Silent).unwrap();
     assert_eq!(rows.len(), 12, "3 codes x 2 thread counts x 2 rounds: {rows:#?}");
@@ -369,6 +370,13 @@ fn race_runs_the_same_scene_in_all_three_codes() {
             (Code::Bimix, None) => panic!("a bimix cell without its hand-off costs: {r:?}"),
             (_, h) => assert_eq!(h, None, "{r:?}"),
         }
+        // bimix's one-thread cells carry the two-process yardstick of their round: two copies ran
+        // (each at a positive rate) and their timed windows were compared.
+        match (r.code, r.threads, r.two_processes) {
+            (Code::Bimix, 1, Some(tp)) => assert!(tp.rates.iter().all(|x| x.is_finite() && *x > 0.0) && (0.0..=1.0).contains(&tp.overlap), "{r:?}"),
+            (Code::Bimix, 1, None) => panic!("a bimix one-thread cell without the two-process yardstick: {r:?}"),
+            (_, _, tp) => assert_eq!(tp, None, "{r:?}"),
+        }
         let rel = (r.max_displacement_m - bimix_d).abs() / bimix_d;
         assert!(rel < 0.05, "{} on {} threads moved the packing by {:.3e} m, bimix by {bimix_d:.3e} m", r.code, r.threads, r.max_displacement_m);
     }
@@ -376,7 +384,7 @@ fn race_runs_the_same_scene_in_all_three_codes() {
     let back = bimix::bench::race::read_rows(&out.path().join("bench.json"));
     assert_eq!(back, rows);
     let md = std::fs::read_to_string(out.path().join("bench.md")).unwrap();
-    for c in ["| bimix |", "| yade |", "| liggghts |", "| host x2 |"] {
+    for c in ["| bimix |", "| yade |", "| liggghts |", "| host x2 |", "| 2 processes |"] {
         assert!(md.contains(c), "{md}");
     }
 }

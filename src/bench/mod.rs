@@ -7,6 +7,7 @@
 //! and alpha.
 
 pub mod host;
+pub mod processes;
 pub mod protocol;
 pub mod race;
 pub mod scaling;
@@ -52,7 +53,7 @@ pub fn settled<D: Dim>(s: &Scene) -> Result<Simulation<D>> {
     Ok(sim)
 }
 
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, serde::Deserialize)]
 pub struct Rate {
     pub threads: usize,
     pub particles: usize,
@@ -68,6 +69,12 @@ pub struct Rate {
     pub max_displacement_m: f64,
     /// Heap bytes of the simulation (state, lists, buffers) per particle after the run.
     pub bytes_per_particle: f64,
+    /// The timed window, seconds since the Unix epoch (wall clock, so that windows of separate
+    /// processes can be compared: [`processes`]). 0 in rows written before it existed.
+    #[serde(default)]
+    pub started_unix_s: f64,
+    #[serde(default)]
+    pub ended_unix_s: f64,
 }
 
 impl Rate {
@@ -84,15 +91,30 @@ pub fn rate<D: Dim>(sim: &Simulation<D>, steps: u64, threads: usize) -> Result<(
 where
     Simulation<D>: Clone,
 {
+    rate_from(sim, steps, threads, None)
+}
+
+/// [`rate`], with the timed steps held back (after the warm-up) until the wall clock reads
+/// `start_at`, if it has not yet: how separate processes start their timed windows together.
+pub fn rate_from<D: Dim>(sim: &Simulation<D>, steps: u64, threads: usize, start_at: Option<std::time::SystemTime>) -> Result<(Rate, Vec<f64>)>
+where
+    Simulation<D>: Clone,
+{
+    let unix = |t: std::time::SystemTime| t.duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64());
     let pool = crate::protocol::thread_pool(threads, "--threads")?;
     let mut s = sim.clone();
     pool.install(|| crate::engine::awake::on_own_pool(|| -> Result<_> {
         s.run(10)?; // warm caches and lists
         let start = s.particles.pos.clone();
         let rebuilds_before = s.neighbours().rebuilds();
+        if let Some(wait) = start_at.and_then(|at| at.duration_since(std::time::SystemTime::now()).ok()) {
+            std::thread::sleep(wait);
+        }
+        let started = std::time::SystemTime::now();
         let t = Instant::now();
         s.run(steps)?;
         let secs = t.elapsed().as_secs_f64();
+        let ended = std::time::SystemTime::now();
         let max_displacement_m = start.iter().zip(&s.particles.pos).map(|(a, b)| (*b - *a).norm()).fold(0.0, f64::max);
         let n = s.particles.len();
         let rebuilds = s.neighbours().rebuilds() - rebuilds_before;
@@ -115,6 +137,8 @@ where
                 candidate_pairs: s.neighbours().pairs().len(),
                 max_displacement_m,
                 bytes_per_particle: s.heap_bytes() as f64 / n as f64,
+                started_unix_s: unix(started),
+                ended_unix_s: unix(ended),
             },
             flat,
         ))

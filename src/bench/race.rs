@@ -83,6 +83,11 @@ pub struct RaceRow {
     /// ([`super::host::handoff`]). None for the peers and for older rows.
     #[serde(default)]
     pub handoff: Option<super::host::Handoff>,
+    /// bimix 1-thread rows: the same steps as two one-thread processes at once, timed right after
+    /// the round's bimix cells ([`super::processes`]): what the host gives two independent copies
+    /// of the work. None for the peers, other rows and older rows.
+    #[serde(default)]
+    pub two_processes: Option<super::processes::TwoProcesses>,
 }
 
 pub struct RaceOptions {
@@ -93,6 +98,9 @@ pub struct RaceOptions {
     /// Rounds of the race: every cell is timed this many times (at least 1).
     pub repeats: usize,
     pub out: PathBuf,
+    /// bimix's executable, to time the two-process yardstick beside each round's bimix cells
+    /// (None: not timed, e.g. from a test binary, which is not bimix).
+    pub processes_exe: Option<PathBuf>,
 }
 
 /// The settled scene's `prepare` folder, made (on 2 threads) unless a matching one is there.
@@ -102,7 +110,7 @@ pub fn settled_scene(rs: &RaceScene, out: &Path, monitor: &dyn Monitor) -> Resul
 
 /// bimix on the prepared folder, walls fixed, for each thread count; the thread counts must give
 /// bit-identical positions (else an error: the result would depend on the machine).
-fn run_bimix<D: Dim>(dir: &Path, name: &str, steps: u64, threads: &[usize], repeat: usize) -> Result<Vec<RaceRow>>
+fn run_bimix<D: Dim>(dir: &Path, name: &str, steps: u64, threads: &[usize], repeat: usize, copies: Option<(&Path, &Path)>) -> Result<Vec<RaceRow>>
 where
     crate::engine::Simulation<D>: Clone,
 {
@@ -136,11 +144,15 @@ where
             repeat,
             host_sweep_gbps: Some(host),
             handoff: None,
+            two_processes: None,
         });
     }
     let handoff = super::host::handoff()?;
     for r in &mut rows {
         r.handoff = Some(handoff);
+    }
+    if let (Some((exe, work)), Some(row)) = (copies, rows.iter_mut().find(|r| r.threads == 1)) {
+        row.two_processes = Some(super::processes::two_processes(exe, dir, steps, work)?);
     }
     Ok(rows)
 }
@@ -184,7 +196,9 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
             if o.threads.iter().any(|&t| !have(&rows, &rs.name, Code::Bimix, t, k)) {
                 rows.retain(|r| !(r.scene == rs.name && r.code == Code::Bimix && r.repeat == k));
                 monitor.tick(0, &format!("bimix, round {} of {}", k + 1, o.repeats));
-                let new = crate::with_dim!(rs.dim, D => run_bimix::<D>(&dir, &rs.name, o.steps, &o.threads, k)?);
+                let work = o.out.join("runs").join(&rs.name).join("bimix").join(format!("processes_r{k}"));
+                let copies = o.processes_exe.as_deref().map(|exe| (exe, work.as_path()));
+                let new = crate::with_dim!(rs.dim, D => run_bimix::<D>(&dir, &rs.name, o.steps, &o.threads, k, copies)?);
                 rows.extend(new);
                 save(&mut rows)?;
             }
@@ -211,6 +225,7 @@ pub fn race(o: &RaceOptions, monitor: &dyn Monitor) -> Result<Vec<RaceRow>> {
                         repeat: k,
                         host_sweep_gbps: None,
                         handoff: None,
+                        two_processes: None,
                     });
                     save(&mut rows)?;
                 }
@@ -242,14 +257,14 @@ pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
     let _ = writeln!(s, "# The race: particle-steps per second on the same settled scenes\n");
     let _ = writeln!(
         s,
-        "Written by `bimix bench --vs yade,liggghts`; rows in bench.json ({rounds} round(s): every cell timed once per round, each round running every code before the next starts). Rates: the median over the rounds, [min - max] beside it. bimix / code = how many times faster bimix is on the same thread count (the median of the same round's ratios); x2 = the code's own rate on 2 threads (ranks) over 1 (median of the rounds' ratios); host x2 (bimix rows) = the same for a memory-bound sweep over as many bytes as bimix's simulation holds, timed right after each bimix cell on as many long-lived threads: what this host gives a loop of that working set from a second core, in the same minutes; hand-off (bimix rows) = how long a job forked in a two-thread rayon pool takes to start on the other worker when that worker has parked / when bimix holds it awake (`engine::KeepAwake`), microseconds, median of the rounds.\n"
+        "Written by `bimix bench --vs yade,liggghts`; rows in bench.json ({rounds} round(s): every cell timed once per round, each round running every code before the next starts). Rates: the median over the rounds, [min - max] beside it. bimix / code = how many times faster bimix is on the same thread count (the median of the same round's ratios); x2 = the code's own rate on 2 threads (ranks) over 1 (median of the rounds' ratios); host x2 (bimix rows) = the same for a memory-bound sweep over as many bytes as bimix's simulation holds, timed right after each bimix cell on as many long-lived threads: what this host gives a loop of that working set from a second core, in the same minutes; 2 processes (bimix rows) = the same steps as two one-thread bimix processes at once (no shared code, memory or hand-off; their timed windows start together) over one thread alone in the same round, median [range] of the rounds: what this host gives two independent copies of the work, the yardstick for x2; hand-off (bimix rows) = how long a job forked in a two-thread rayon pool takes to start on the other worker when that worker has parked / when bimix holds it awake (`engine::KeepAwake`), microseconds, median of the rounds.\n"
     );
     let _ = writeln!(
         s,
         "Each peer at its best settings for these scenes: the box trimmed to the lid (`export_prepared_for_race`: no empty headroom for a domain decomposition to split); LIGGGHTS `processors * 1 1` in 2D and `* * 1` in 3D (ranks split the width the particles fill, so each of 2 ranks holds half of them), `newton off`, `neighbor SKIN bin` (SKIN: the scene's Verlet skin, `integration.skin_fraction` x DS, the same for every code), `pair_style gran model hooke/stiffness` with `tangential no_history` for these frictionless scenes; YADE `-jT` (OpenMP threads), `InsertionSortCollider` with `verletDist` = the skin and `Law2_ScGeom_FrictPhys_CundallStrack` with friction 0; bimix `--threads T`. Timed: the stepping loop only, after 10 warm-up steps, walls fixed.\n"
     );
-    let _ = writeln!(s, "| scene | code | particles | steps | 1 thread | 2 threads | bimix / code (1) | bimix / code (2) | x2 | host x2 | hand-off parked / awake (us) | max displacement (m) |");
-    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(s, "| scene | code | particles | steps | 1 thread | 2 threads | bimix / code (1) | bimix / code (2) | x2 | 2 processes | host x2 | hand-off parked / awake (us) | max displacement (m) |");
+    let _ = writeln!(s, "|---|---|---|---|---|---|---|---|---|---|---|---|---|");
     let mut keys: Vec<(String, Code)> = vec![];
     for r in rows {
         if !keys.contains(&(r.scene.clone(), r.code)) {
@@ -284,13 +299,15 @@ pub fn write_table(rows: &[RaceRow], path: &Path) -> Result<()> {
         let host = per_round(&|r| r.host_sweep_gbps);
         let two = |x: f64| format!("{x:.2}");
         let host = if host.is_empty() { "-".to_string() } else { spread(&host, two, two) };
+        let procs: Vec<f64> = c1.iter().filter_map(|r| Some(r.two_processes?.total() / r.particle_steps_per_second)).collect();
+        let procs = if procs.is_empty() { "-".to_string() } else { spread(&procs, two, two) };
         let hand = |of: fn(&super::host::Handoff) -> f64| -> Vec<f64> { c1.iter().chain(&c2).filter_map(|r| r.handoff.as_ref().map(of)).collect() };
         let (parked, awake) = (hand(|h| h.rayon_parked_us), hand(|h| h.rayon_awake_us));
         let hand = if parked.is_empty() { "-".to_string() } else { format!("{:.1} / {:.2}", median(&parked), median(&awake)) };
         let dmax = rows.iter().filter(|r| r.scene == scene && r.code == code).map(|r| r.max_displacement_m).fold(0.0, f64::max);
         let _ = writeln!(
             s,
-            "| {scene} | {code} | {} | {} | {} | {} | {} | {} | {x2} | {host} | {hand} | {dmax:.1e} |",
+            "| {scene} | {code} | {} | {} | {} | {} | {} | {} | {x2} | {procs} | {host} | {hand} | {dmax:.1e} |",
             any.particles,
             any.steps,
             rate(&c1),

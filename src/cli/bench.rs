@@ -56,9 +56,20 @@ pub(super) struct BenchArgs {
     /// With --protocol: prepare this scene (a TOML file, as `bimix scene` writes) instead.
     #[arg(long, requires = "protocol")]
     pub(super) scene: Option<PathBuf>,
-    /// Working and output folder of the race, the scaling study and --protocol.
+    /// Working and output folder of the race, the scaling study, --protocol and --processes.
     #[arg(long, default_value = "out/bench")]
     pub(super) dir: PathBuf,
+    /// With --from: after each round, the same steps as two one-thread processes at once (each in
+    /// its own folder under --dir): what the host gives two independent copies of the work, the
+    /// yardstick for x2 that shares no code or memory with it.
+    #[arg(long, requires = "from")]
+    pub(super) processes: bool,
+    /// A two-process copy (`--processes`): time one thread once and write only the rate to --out.
+    #[arg(long, hide = true, requires_all = ["from", "out"])]
+    pub(super) rate_only: bool,
+    /// A two-process copy: hold the timed steps (after the warm-up) until this wall-clock time.
+    #[arg(long, hide = true, requires = "rate_only")]
+    pub(super) start_at_unix: Option<f64>,
 }
 
 impl BenchArgs {
@@ -81,7 +92,15 @@ impl BenchArgs {
 
     pub(super) fn run(self) -> Result<()> {
         self.check_counts()?;
-        let BenchArgs { dim, alpha, n, steps, out, uniform_grid, from, vs, threads, repeats, single, scaling, replot, protocol, scene, dir: bench_dir } = self;
+        let BenchArgs { dim, alpha, n, steps, out, uniform_grid, from, vs, threads, repeats, single, scaling, replot, protocol, scene, dir: bench_dir, processes, rate_only, start_at_unix } = self;
+        if rate_only {
+            // One copy of a two-process measurement: the parent reads the file, nothing is printed.
+            let (Some(dir), Some(o)) = (from, out) else { unreachable!("clap requires --from and --out") };
+            let at = start_at_unix.map(|t| std::time::UNIX_EPOCH + std::time::Duration::from_secs_f64(t.max(0.0)));
+            let s = crate::protocol::load::load_scene(&dir)?;
+            let rate = crate::with_dim!(s.dim, D => crate::bench::rate_from(&crate::protocol::load::load_prepared::<D>(&dir)?.1, steps, 1, at)?.0);
+            return crate::io::write_atomic(&o, serde_json::to_string_pretty(&[rate]).unwrap().as_bytes());
+        }
         if protocol {
             let s = match &scene {
                 Some(f) => crate::io::read_text(f).and_then(|t| crate::scene::Scene::from_toml(&t)).map_err(|e| super::case::with_flag("--scene", e))?,
@@ -124,7 +143,8 @@ impl BenchArgs {
         if !vs.is_empty() {
             let peers = crate::code::Code::peers(&vs);
             let scenes = if single { vec![crate::bench::race::RaceScene::new(dim, alpha, n)] } else { crate::bench::race::default_scenes() };
-            let opts = crate::bench::race::RaceOptions { scenes, peers, threads, steps, repeats, out: bench_dir.clone() };
+            let processes_exe = Some(std::env::current_exe().map_err(|e| BimixError::io("the bimix executable", e))?);
+            let opts = crate::bench::race::RaceOptions { scenes, peers, threads, steps, repeats, out: bench_dir.clone(), processes_exe };
             with_progress(|bar| crate::bench::race::race(&opts, bar))?;
             print!("{}", std::fs::read_to_string(bench_dir.join("bench.md")).map_err(|e| BimixError::io(bench_dir.join("bench.md"), e))?);
             println!("-> {}/bench.json", bench_dir.display());
@@ -132,17 +152,30 @@ impl BenchArgs {
         }
         let rows = if let Some(dir) = from {
             let s = crate::protocol::load::load_scene(&dir)?;
-            crate::with_dim!(s.dim, D => bench_sim::<D>(&crate::protocol::load::load_prepared(&dir)?.1, steps, uniform_grid, &threads, repeats)?)
+            let copies = if processes {
+                let exe = std::env::current_exe().map_err(|e| BimixError::io("the bimix executable", e))?;
+                Some(Copies { exe, from: dir.clone(), work: bench_dir.join("processes") })
+            } else {
+                None
+            };
+            crate::with_dim!(s.dim, D => bench_sim::<D>(&crate::protocol::load::load_prepared(&dir)?.1, steps, uniform_grid, &threads, repeats, copies.as_ref())?)
         } else {
             let s = crate::bench::bench_scene(dim, alpha, n)?;
             eprintln!("settling a {dim}D packing of ~{n} particles (alpha {alpha}) ...");
-            crate::with_dim!(dim, D => bench_sim::<D>(&crate::bench::settled::<D>(&s)?, steps, uniform_grid, &threads, repeats)?)
+            crate::with_dim!(dim, D => bench_sim::<D>(&crate::bench::settled::<D>(&s)?, steps, uniform_grid, &threads, repeats, None)?)
         };
         if let Some(o) = out {
             crate::io::write_atomic(&o, serde_json::to_string_pretty(&rows).unwrap().as_bytes())?;
         }
         Ok(())
     }
+}
+
+/// `--processes`: the executable to copy, the folder both copies time, where they run.
+struct Copies {
+    exe: PathBuf,
+    from: PathBuf,
+    work: PathBuf,
 }
 
 /// "1 thread" or "N threads".
@@ -154,7 +187,14 @@ fn threads_label(t: usize) -> String {
 /// round's ratio to the first count is taken within minutes of the host's state; every run's
 /// positions are compared bit for bit with the first's, and after each round the host's memory
 /// sweep of the same bytes is timed on each count. Returns every round's rows, in order.
-fn bench_sim<D: crate::dim::Dim>(sim: &crate::engine::Simulation<D>, steps: u64, uniform: bool, threads: &[usize], rounds: usize) -> Result<Vec<crate::bench::Rate>> {
+fn bench_sim<D: crate::dim::Dim>(
+    sim: &crate::engine::Simulation<D>,
+    steps: u64,
+    uniform: bool,
+    threads: &[usize],
+    rounds: usize,
+    copies: Option<&Copies>,
+) -> Result<Vec<crate::bench::Rate>> {
     let first = threads[0]; // at least one: `BenchArgs::check_counts`
     if uniform {
         let mut u = sim.clone();
@@ -163,11 +203,14 @@ fn bench_sim<D: crate::dim::Dim>(sim: &crate::engine::Simulation<D>, steps: u64,
         println!("uniform grid, 1 thread: {:.3e} particle-steps/s, one rebuild {:.2} ms", ru.particle_steps_per_second, ru.rebuild_ms);
     }
     // runs[k][c]: round k, thread count c; sweeps[k][c] likewise, in GB/s.
-    let (mut runs, mut sweeps) = (vec![], vec![]);
+    let (mut runs, mut sweeps, mut pairs) = (vec![], vec![], vec![]);
     for _ in 0..rounds {
         let round = threads.iter().map(|&t| crate::bench::rate(sim, steps, t)).collect::<Result<Vec<_>>>()?;
         let bytes = round[0].0.heap_bytes();
         sweeps.push(threads.iter().map(|&t| crate::bench::host::sweep_rate(bytes, t)).collect::<Result<Vec<_>>>()?);
+        if let Some(c) = copies {
+            pairs.push(crate::bench::processes::two_processes(&c.exe, &c.from, steps, &c.work)?);
+        }
         runs.push(round);
     }
     let (r0, x0) = &runs[0][0];
@@ -198,6 +241,16 @@ fn bench_sim<D: crate::dim::Dim>(sim: &crate::engine::Simulation<D>, steps: u64,
     let last = threads.len() - 1;
     let ratio = if last > 0 { format!(" (x{})", spread(&per_round(&|k| sweeps[k][last] / sweeps[k][0]), two, two)) } else { String::new() };
     println!("memory sweep of the same {:.1} MB: {}{ratio}", r0.heap_bytes() as f64 / 1e6, each.join(", "));
+    // Two independent copies of the one-thread work, as two processes at once.
+    if !pairs.is_empty() {
+        let alone = |k: usize| threads.iter().position(|&t| t == 1).map_or(f64::NAN, |c| rate(k, c));
+        println!(
+            "two 1-thread processes at once: {} particle-steps/s together (x{} of 1 thread alone in the same round), timed windows overlapping {}",
+            spread(&per_round(&|k| pairs[k].total()), sci, sci),
+            spread(&per_round(&|k| pairs[k].total() / alone(k)), two, two),
+            spread(&per_round(&|k| 100.0 * pairs[k].overlap), |x| format!("{x:.0} %"), |x| format!("{x:.0}")),
+        );
+    }
     // What a fork costs the second thread: parked, or held awake (engine::KeepAwake).
     let h = crate::bench::host::handoff()?;
     println!(

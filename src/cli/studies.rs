@@ -74,7 +74,7 @@ impl MethodsArgs {
             let t = crate::studies::tradeoff::TradeoffOptions { base, seeds: 5, families: vec![], shear_case: Some(2), peers: peers.clone(), jobs: 1, out: out.join("tradeoff") };
             crate::studies::tradeoff::tradeoff(&t, bar)?;
             if !peers.is_empty() {
-                let r = crate::bench::race::RaceOptions { scenes: crate::bench::race::default_scenes(), peers: peers.clone(), threads: vec![1, 2], steps: 2000, repeats: 3, out: out.join("bench") };
+                let r = crate::bench::race::RaceOptions { scenes: crate::bench::race::default_scenes(), peers: peers.clone(), threads: vec![1, 2], steps: 2000, repeats: 3, out: out.join("bench"), processes_exe: std::env::current_exe().ok() };
                 crate::bench::race::race(&r, bar)?;
             }
             for t in [1, 2] {
