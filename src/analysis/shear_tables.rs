@@ -145,7 +145,6 @@ pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, shear_seeds: 
     let scale = plan.scale;
     let list = plan.alphas.clone();
     let t4 = paper_table4()?;
-    let t5 = paper_table5()?;
     let mut all: Vec<Table4Row> = vec![];
     let mut failures: Vec<String> = vec![];
     // Every alpha's preparations in one queue, then every shear test in one queue, the most
@@ -199,15 +198,47 @@ pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, shear_seeds: 
             seed: c.seed,
         });
     }
+    let ps: Vec<f64> = shear_p.map(|p| p.to_vec()).unwrap_or_else(|| plan.p_percent.clone());
+    tables_from_tests(all, &failures, &Sheared { alphas: list, p_percent: ps, seeds: shear_seeds, scale }, t0.elapsed().as_secs_f64(), out)
+}
+
+/// What a set of shear tests covers: the alphas, the sheared P and the seeds 1..=seeds.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Sheared {
+    pub alphas: Vec<f64>,
+    pub p_percent: Vec<f64>,
+    pub seeds: u64,
+    pub scale: super::tables::Scale,
+}
+
+impl Sheared {
+    /// What the rows of a table4.csv cover (alphas, P and seeds as they appear in it).
+    pub fn of_rows(rows: &[Table4Row], scale: super::tables::Scale) -> Sheared {
+        let mut alphas: Vec<f64> = rows.iter().map(|r| r.alpha).collect();
+        let mut p_percent: Vec<f64> = rows.iter().map(|r| r.p_percent).collect();
+        for v in [&mut alphas, &mut p_percent] {
+            v.sort_by(f64::total_cmp);
+            v.dedup();
+        }
+        Sheared { alphas, p_percent, seeds: rows.iter().map(|r| r.seed).max().unwrap_or(1), scale }
+    }
+}
+
+/// Tables 4 and 5 from finished shear tests (`all`, and the tests the guard stopped, as
+/// sentences): table4.{md,csv}, table5.{md,csv} and the Fig. 4-5 charts into `out`, and both
+/// tables as data. The reading [`run_shear_tables`] applies to the tests it ran, and the report to
+/// a recorded table4.csv.
+pub fn tables_from_tests(mut all: Vec<Table4Row>, failures: &[String], what: &Sheared, wall_seconds: f64, out: &Path) -> Result<ShearTables> {
+    std::fs::create_dir_all(out).map_err(|e| BimixError::io(out, e))?;
+    let (t4, t5) = (paper_table4()?, paper_table5()?);
+    let Sheared { alphas: list, p_percent: ps, seeds: shear_seeds, scale } = what.clone();
     all.sort_by(|a, b| (a.alpha, a.case, a.p_percent, a.seed).partial_cmp(&(b.alpha, b.case, b.p_percent, b.seed)).unwrap());
     let seeds: Vec<u64> = (1..=shear_seeds).collect();
     // A cell's tests over the seeds, and their mean angle.
     let cell = |alpha: f64, k: u32, p: f64| -> Vec<&Table4Row> { all.iter().filter(|r| r.alpha == alpha && r.case == k && r.p_percent == p).collect() };
-    let wall_seconds = t0.elapsed().as_secs_f64();
     let cost: f64 = all.iter().map(|r| r.wall_seconds).sum();
 
     // Table 4 as Markdown: per alpha, one line per case, "bimix (paper)" per P.
-    let ps: Vec<f64> = shear_p.map(|p| p.to_vec()).unwrap_or_else(|| plan.p_percent.clone());
     let mut md4 = String::new();
     let _ = writeln!(md4, "# Table 4 (2D): peak friction angle phi_max (deg), bimix (paper), {scale:?} scale\n");
     let _ = writeln!(md4, "Boxes as Table 6 at this scale; shear displacement shear.displacement_fraction x B (default 6 %); a `*` marks a peak at the end of the run.");
@@ -244,7 +275,7 @@ pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, shear_seeds: 
     }
     if !failures.is_empty() {
         let _ = writeln!(md4, "\n{} test(s) stopped by the stability guard (cells `stopped`; rerunning repeats them):\n", failures.len());
-        for f in &failures {
+        for f in failures {
             let _ = writeln!(md4, "- {f}");
         }
     }

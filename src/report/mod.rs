@@ -11,6 +11,7 @@ pub mod html;
 mod page;
 mod plan;
 pub mod readings;
+pub mod recorded;
 pub mod render;
 pub mod verdict;
 
@@ -113,12 +114,25 @@ pub fn reproduce(plan: &ReportPlan, out: &Path, jobs: usize) -> Result<Report> {
             other_readings.push(r);
         }
     }
+    // Table 5: judged on the recorded several-seed tests where they are this build's (one seed
+    // cannot resolve an onset), else on this run's own.
+    let recorded = match &shear {
+        Some(_) if plan.shear_seeds == 1 => {
+            let this_run: Vec<crate::analysis::shear_tables::Table4Row> = crate::io::read_csv(&dir6.join("table4.csv"))?;
+            Some(recorded::recorded_shear(&recorded::record_dir(), plan.scale, &plan.shear_alphas, &plan.shear_p, &this_run, &out.join("table5_recorded"))?)
+        }
+        _ => None,
+    };
     if let Some(s) = &shear {
         let paper5 = crate::analysis::shear_tables::paper_table5()?;
-        judgements.extend(s.table5.rows.iter().map(|r| judge_range(r, &paper5, &plan.shear_p)));
+        let rows5 = match &recorded {
+            Some(recorded::Recorded::Used { tables, .. }) => &tables.table5.rows,
+            _ => &s.table5.rows,
+        };
+        judgements.extend(rows5.iter().map(|r| judge_range(r, &paper5, &plan.shear_p)));
     }
     let wall_seconds = t0.elapsed().as_secs_f64();
-    let md = page::markdown(plan, out, &judgements, &other_readings, (&t6, &t7), shear.as_ref(), &runs6, &runs7, fig13, &pictures, wall_seconds)?;
+    let md = page::markdown(plan, out, &judgements, &other_readings, (&t6, &t7), (shear.as_ref(), recorded.as_ref()), &runs6, &runs7, fig13, &pictures, wall_seconds)?;
     write_atomic(&out.join("REPORT.md"), md.as_bytes())?;
     write_atomic(&out.join("report.html"), html::to_html(&md, out, "bimix: the paper regenerated")?.as_bytes())?;
     crate::io::write_csv(&out.join("verdicts.csv"), &judgements)?;

@@ -101,7 +101,7 @@ pub(super) fn markdown(
     judgements: &[Judgement],
     readings: &[super::readings::Readings],
     tables: (&Option<TableResult>, &Option<TableResult>),
-    shear: Option<&ShearTables>,
+    (shear, recorded): (Option<&ShearTables>, Option<&super::recorded::Recorded>),
     runs6: &[AlphaRun],
     runs7: &[AlphaRun],
     fig13: bool,
@@ -147,7 +147,9 @@ pub(super) fn markdown(
          With one seed there is no interval. Table 5's \
          ranges (one assembly per case, as the paper) are `reproduced` when bimix's range (the two sheared P that \
          bracket the onset) is the paper's, `consistent` when a coarser sheared P grid gives a range that contains the \
-         paper's; the columns then give range midpoints and bimix's range.\n",
+         paper's; the columns then give range midpoints and bimix's range. From several seeds (the recorded Table 5, \
+         below), each seed's onset is linear between its bracketing P and one run's 90 % onset interval is judged \
+         against the paper's range: inside it `reproduced`, apart from it `differs`, across its edge `inconclusive`.\n",
         margin = super::verdict::MARGIN_POINTS
     );
     let _ = writeln!(md, "| table | quantity | alpha | paper (%) | bimix (%) | 90 % interval of one run | seeds | verdict | measured cause |");
@@ -248,14 +250,29 @@ pub(super) fn markdown(
         let _ = writeln!(md, "{}\n", body(&t.markdown));
     }
     if let Some(s) = shear {
-        let _ = writeln!(
-            md,
-            "## Tables 4 and 5, Figs. 4 and 5: direct shear (subset: alpha {:?}, P {:?} %, seed 1)\n",
-            plan.shear_alphas, plan.shear_p
-        );
+        let seeds = if plan.shear_seeds == 1 { "seed 1".to_string() } else { format!("seeds 1-{}", plan.shear_seeds) };
+        let _ = writeln!(md, "## Tables 4 and 5, Figs. 4 and 5: direct shear (subset: alpha {:?}, P {:?} %, {seeds})\n", plan.shear_alphas, plan.shear_p);
         let _ = writeln!(md, "{}\n", body(&s.table4.markdown));
         let _ = writeln!(md, "{}\n", body(&s.table5.markdown));
         let _ = writeln!(md, "![Fig. 4](table6/fig4_dps.png)\n\n![Fig. 5](table6/fig5_dpl.png)\n");
+        match recorded {
+            Some(super::recorded::Recorded::Used { tables, seeds, matched }) => {
+                let _ = writeln!(
+                    md,
+                    "### Table 5 from {seeds} seeds (recorded), the one the verdicts use\n\nOne seed cannot resolve an onset, so the verdicts \
+                     above judge Table 5 on the {seeds}-seed shear tests recorded in `reference/results_reduced/table5_seeds8/` (its README: \
+                     command, version, machine, times). They are this build's: all {matched} tests of this run are in the record with the same \
+                     peak angle, bit for bit. Re-read here (`table5_recorded/`):\n"
+                );
+                let _ = writeln!(md, "{}\n", body(&tables.table4.markdown));
+                let _ = writeln!(md, "{}\n", body(&tables.table5.markdown));
+                let _ = writeln!(md, "![Fig. 4, {seeds} seeds](table5_recorded/fig4_dps.png)\n\n![Fig. 5, {seeds} seeds](table5_recorded/fig5_dpl.png)\n");
+            }
+            Some(super::recorded::Recorded::NotUsed(why)) => {
+                let _ = writeln!(md, "The recorded several-seed shear tests were not used ({why}): Table 5's verdicts rest on this run's one seed.\n");
+            }
+            None => {}
+        }
     }
     Ok(md)
 }
