@@ -15,6 +15,13 @@ fn prepare_small(out: &Path) {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
 }
 
+/// `prepare_small`, returning the prepared particle count (from its summary.json).
+fn prepare_small_counted(out: &Path) -> u64 {
+    prepare_small(out);
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    v["n_small"].as_u64().unwrap() + v["n_large"].as_u64().unwrap()
+}
+
 #[test]
 fn prepare_writes_the_documented_outputs() {
     let dir = tempfile::tempdir().unwrap();
@@ -59,11 +66,7 @@ fn scene_command_prints_a_scene_that_prepare_reads() {
 fn bench_times_the_thread_counts_asked_in_rounds_and_checks_every_run_bit_for_bit() {
     let dir = tempfile::tempdir().unwrap();
     let case = dir.path().join("case");
-    prepare_small(&case);
-    let n = {
-        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(case.join("summary.json")).unwrap()).unwrap();
-        v["n_small"].as_u64().unwrap() + v["n_large"].as_u64().unwrap()
-    };
+    let n = prepare_small_counted(&case);
     let json = dir.path().join("bench.json");
     let o = bimix(&["bench", "--from", case.to_str().unwrap(), "--steps", "200", "--threads", "1,3", "--repeats", "2", "--out", json.to_str().unwrap()]);
     let text = String::from_utf8_lossy(&o.stdout);
@@ -95,11 +98,7 @@ fn bench_times_the_thread_counts_asked_in_rounds_and_checks_every_run_bit_for_bi
 fn bench_processes_times_two_copies_of_the_work_in_their_own_folders() {
     let dir = tempfile::tempdir().unwrap();
     let case = dir.path().join("case");
-    prepare_small(&case);
-    let n = {
-        let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(case.join("summary.json")).unwrap()).unwrap();
-        v["n_small"].as_u64().unwrap() + v["n_large"].as_u64().unwrap()
-    };
+    let n = prepare_small_counted(&case);
     let caller = dir.path().join("caller");
     std::fs::create_dir_all(&caller).unwrap();
     let work = dir.path().join("b");
