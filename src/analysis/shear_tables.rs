@@ -146,7 +146,7 @@ pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, shear_seeds: 
     let list = plan.alphas.clone();
     let t4 = paper_table4()?;
     let mut all: Vec<Table4Row> = vec![];
-    let mut failures: Vec<String> = vec![];
+    let mut failures: Vec<Stopped> = vec![];
     // Every alpha's preparations in one queue, then every shear test in one queue, the most
     // expensive first (both cores busy to the end).
     let prepared = plan.prepare_all(Table::Six, out, jobs, "prepare")?;
@@ -175,8 +175,8 @@ pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, shear_seeds: 
         let s = match r {
             Ok(s) => s,
             // A test the guard stopped is a result too: its cell says so, the table goes on.
-            Err(e @ BimixError::Unstable { .. }) => {
-                failures.push(format!("{what}: {e}"));
+            Err(e @ BimixError::Unstable { cause, .. }) => {
+                failures.push(Stopped { what: format!("{what}: {e}"), cause });
                 continue;
             }
             Err(e) => return Err(BimixError::Input { what, detail: e.to_string() }),
@@ -200,6 +200,13 @@ pub fn run_shear_tables(plan: &TablePlan, shear_p: Option<&[f64]>, shear_seeds: 
     }
     let ps: Vec<f64> = shear_p.map(|p| p.to_vec()).unwrap_or_else(|| plan.p_percent.clone());
     tables_from_tests(all, &failures, &Sheared { alphas: list, p_percent: ps, seeds: shear_seeds, scale }, t0.elapsed().as_secs_f64(), out)
+}
+
+/// A shear test the stability guard stopped: which, with the guard's message, and why.
+#[derive(Clone, Debug)]
+pub struct Stopped {
+    pub what: String,
+    pub cause: crate::error::Instability,
 }
 
 /// What a set of shear tests covers: the alphas, the sheared P and the seeds 1..=seeds.
@@ -228,7 +235,7 @@ impl Sheared {
 /// sentences): table4.{md,csv}, table5.{md,csv} and the Fig. 4-5 charts into `out`, and both
 /// tables as data. The reading [`run_shear_tables`] applies to the tests it ran, and the report to
 /// a recorded table4.csv.
-pub fn tables_from_tests(mut all: Vec<Table4Row>, failures: &[String], what: &Sheared, wall_seconds: f64, out: &Path) -> Result<ShearTables> {
+pub fn tables_from_tests(mut all: Vec<Table4Row>, failures: &[Stopped], what: &Sheared, wall_seconds: f64, out: &Path) -> Result<ShearTables> {
     std::fs::create_dir_all(out).map_err(|e| BimixError::io(out, e))?;
     let (t4, t5) = (paper_table4()?, paper_table5()?);
     let Sheared { alphas: list, p_percent: ps, seeds: shear_seeds, scale } = what.clone();
@@ -276,7 +283,17 @@ pub fn tables_from_tests(mut all: Vec<Table4Row>, failures: &[String], what: &Sh
     if !failures.is_empty() {
         let _ = writeln!(md4, "\n{} test(s) stopped by the stability guard (cells `stopped`; rerunning repeats them):\n", failures.len());
         for f in failures {
-            let _ = writeln!(md4, "- {f}");
+            let _ = writeln!(md4, "- {}", f.what);
+        }
+        if failures.iter().any(|f| f.cause == crate::error::Instability::Overlap) {
+            // Measured, not inferred: reference/results_reduced/guard_table3/.
+            let _ = writeln!(
+                md4,
+                "\nAn overlap stop is the N/m reading of Table 3's stiffness (1.5e7 N/m: the overlaps of large disks on small ones under \
+                 100 kPa). Read as printed, kN/m (x1000), the overlaps are 1,000 times smaller and such a test finishes, at ~32x the steps and \
+                 on a stiffer prepared state (`--set 'material.kn=\"1.5e7 kN/m\"'` and the same for ks, wall_kn, wall_ks, prepared anew): \
+                 measured on alpha 9.5 P 80 % case 2 in reference/results_reduced/guard_table3/."
+            );
         }
     }
     let _ = writeln!(md4, "\nShear tests: {} ({cost:.0} s of test time; this run {wall_seconds:.0} s wall, reused tests count zero).", all.len());
@@ -436,6 +453,37 @@ mod tests {
         assert_eq!(onset_crossing(&p, &[0.2, 1.0, 1.4, 2.0]), Some(10.0));
         assert_eq!(onset_crossing(&p, &[0.2, 0.3, 0.4, 0.5]), None);
         assert_eq!(onset_crossing(&p, &[1.2, 1.3, 1.4, 1.5]), None);
+    }
+
+    /// A test the guard stopped leaves its cell `stopped`, is listed with the guard's message, and,
+    /// when an overlap stopped it, the table names the reading of Table 3 that lets it finish.
+    #[test]
+    fn a_stopped_test_is_named_in_its_cell_and_an_overlap_stop_gets_the_table_3_note() {
+        let row = |case: u32, p: f64| Table4Row {
+            alpha: 9.5,
+            case,
+            p_percent: p,
+            paper_deg: None,
+            bimix_deg: 30.0 + case as f64,
+            diff_deg: None,
+            peak_at_end: false,
+            displacement_at_peak_mm: 1.0,
+            wall_seconds: 1.0,
+            seed: 1,
+        };
+        // P 0 and 50: every case but case 2 at 50 finished.
+        let rows: Vec<Table4Row> = [0.0, 50.0].iter().flat_map(|&p| (1..=4).map(move |k| (k, p))).filter(|&(k, p)| !(k == 2 && p == 50.0)).map(|(k, p)| row(k, p)).collect();
+        let what = Sheared { alphas: vec![9.5], p_percent: vec![0.0, 50.0], seeds: 1, scale: super::super::tables::Scale::Reduced };
+        let out = tempfile::tempdir().unwrap();
+        let stop = |cause| vec![Stopped { what: "alpha 9.5, P = 50%, case 2, seed 1: unstable run at step 7".into(), cause }];
+        let t = tables_from_tests(rows.clone(), &stop(crate::error::Instability::Overlap), &what, 0.0, out.path()).unwrap();
+        let md = &t.table4.markdown;
+        assert!(md.contains("| 9.5 | 2 | 32.0 (-) | stopped |"), "{md}");
+        assert!(md.contains("1 test(s) stopped") && md.contains("- alpha 9.5, P = 50%, case 2, seed 1: unstable run at step 7"), "{md}");
+        assert!(md.contains("kN/m") && md.contains("guard_table3"), "{md}");
+        // A speed stop is not the stiffness's reading: no Table 3 note.
+        let t = tables_from_tests(rows, &stop(crate::error::Instability::Speed), &what, 0.0, out.path()).unwrap();
+        assert!(t.table4.markdown.contains("1 test(s) stopped") && !t.table4.markdown.contains("kN/m"), "{}", t.table4.markdown);
     }
 
     #[test]
