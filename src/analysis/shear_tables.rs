@@ -395,6 +395,8 @@ pub fn tables_from_tests(mut all: Vec<Table4Row>, failures: &[Stopped], what: &S
             log_x: false,
             log_y: false,
             labels: vec![],
+            // Where it hides no point or seed bar (the middle right sat on P 100 %'s bar).
+            legend_at: crate::plot::LegendAt::Auto,
             ..Default::default()
         }
         .save(&out.join(stem))?;
