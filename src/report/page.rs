@@ -244,6 +244,12 @@ pub(super) fn markdown(
                  looser than a settled pile because the servo stage re-equilibrates to 1e-3 anyway; the paper measures a \
                  deposit at equilibrium. The hollow markers are the same samples after 100 kPa.\n"
             );
+            let _ = writeln!(
+                md,
+                "The paper calls Fig. 13 consistent with Pinson et al. (1998, measured steel-ball packings) and Biazzo et al. (2009, \
+                 theory, arXiv:0903.5099) at alpha 1.4 and 2. Their partial coordination numbers are not recorded in reference/ \
+                 (the sources at hand give them, where at all, as figures), so this report does not compare with them.\n"
+            );
         }
         let _ = writeln!(md, "## Fig. 14 and Table 7 (3D)\n");
         fig(&mut md, "fig14_zl_vs_p", "Fig. 14");
