@@ -94,13 +94,17 @@ where
     rate_from(sim, steps, threads, None)
 }
 
+/// Seconds since the Unix epoch (0 before it): the wall clock that separate processes share.
+pub fn unix_seconds(t: std::time::SystemTime) -> f64 {
+    t.duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64())
+}
+
 /// [`rate`], with the timed steps held back (after the warm-up) until the wall clock reads
 /// `start_at`, if it has not yet: how separate processes start their timed windows together.
 pub fn rate_from<D: Dim>(sim: &Simulation<D>, steps: u64, threads: usize, start_at: Option<std::time::SystemTime>) -> Result<(Rate, Vec<f64>)>
 where
     Simulation<D>: Clone,
 {
-    let unix = |t: std::time::SystemTime| t.duration_since(std::time::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64());
     let pool = crate::protocol::thread_pool(threads, "--threads")?;
     let mut s = sim.clone();
     pool.install(|| crate::engine::awake::on_own_pool(|| -> Result<_> {
@@ -137,8 +141,8 @@ where
                 candidate_pairs: s.neighbours().pairs().len(),
                 max_displacement_m,
                 bytes_per_particle: s.heap_bytes() as f64 / n as f64,
-                started_unix_s: unix(started),
-                ended_unix_s: unix(ended),
+                started_unix_s: unix_seconds(started),
+                ended_unix_s: unix_seconds(ended),
             },
             flat,
         ))

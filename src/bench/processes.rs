@@ -12,8 +12,8 @@
 use super::Rate;
 use crate::error::{BimixError, Result};
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::path::Path;
+use std::process::Command;
 use std::time::{Duration, SystemTime};
 
 /// The two copies' rates and how much of their timed windows coincided.
@@ -42,20 +42,14 @@ const LEAD: Duration = Duration::from_secs(3);
 pub fn two_processes(exe: &Path, dir: &Path, steps: u64, work: &Path) -> Result<TwoProcesses> {
     let absolute = |p: &Path| std::path::absolute(p).map_err(|e| BimixError::io(p, e));
     let dir = absolute(dir)?;
-    let start = SystemTime::now() + LEAD;
-    let start_unix = start.duration_since(SystemTime::UNIX_EPOCH).map_or(0.0, |d| d.as_secs_f64());
+    let start_unix = super::unix_seconds(SystemTime::now() + LEAD);
     let mut children = vec![];
     for k in 0..2 {
         let own = absolute(&work.join(format!("copy{k}")))?;
-        std::fs::create_dir_all(&own).map_err(|e| BimixError::io(&own, e))?;
-        let log = own.join("log.txt");
-        let out = own.join("rate.json");
+        let (log, out) = (own.join("log.txt"), own.join("rate.json"));
         let _ = std::fs::remove_file(&out);
-        let logf = std::fs::File::create(&log).map_err(|e| BimixError::io(&log, e))?;
-        let errf = logf.try_clone().map_err(|e| BimixError::io(&log, e))?;
-        let child = Command::new(exe)
-            .current_dir(&own)
-            .args(["bench", "--threads", "1", "--repeats", "1", "--rate-only"])
+        let mut cmd = Command::new(exe);
+        cmd.args(["bench", "--threads", "1", "--repeats", "1", "--rate-only"])
             .arg("--from")
             .arg(&dir)
             .arg("--steps")
@@ -63,28 +57,19 @@ pub fn two_processes(exe: &Path, dir: &Path, steps: u64, work: &Path) -> Result<
             .arg("--start-at-unix")
             .arg(format!("{start_unix:.6}"))
             .arg("--out")
-            .arg(&out)
-            .stdin(Stdio::null())
-            .stdout(logf)
-            .stderr(errf)
-            .spawn()
-            .map_err(|e| BimixError::External { code: exe.display().to_string(), detail: format!("cannot start a copy for the two-process measurement: {e}") })?;
-        children.push((child, log, out));
+            .arg(&out);
+        children.push((crate::crosscheck::peers::spawn_logged(exe, cmd, &own, &log)?, log, out));
     }
     let mut rates: Vec<Rate> = vec![];
     for (mut child, log, out) in children {
         let status = child.wait().map_err(|e| BimixError::io(&log, e))?;
-        if !status.success() {
-            let text = std::fs::read_to_string(&log).unwrap_or_default();
-            let tail: String = text.lines().rev().take(5).collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join(" | ");
-            return Err(BimixError::External { code: "bimix (two-process copy)".into(), detail: format!("{status}: {tail} (log {})", log.display()) });
-        }
+        crate::crosscheck::peers::check_exit(exe, status, &log)?;
         rates.push(read_rate(&out)?);
     }
     Ok(TwoProcesses { rates: [rates[0].particle_steps_per_second, rates[1].particle_steps_per_second], overlap: overlap(&rates[0], &rates[1]) })
 }
 
-fn read_rate(path: &PathBuf) -> Result<Rate> {
+fn read_rate(path: &Path) -> Result<Rate> {
     let text = std::fs::read_to_string(path).map_err(|e| BimixError::io(path, e))?;
     let rows: Vec<Rate> = serde_json::from_str(&text).map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() })?;
     rows.into_iter().next().ok_or_else(|| BimixError::Input { what: path.display().to_string(), detail: "no rate in the copy's output".into() })

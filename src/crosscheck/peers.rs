@@ -120,26 +120,39 @@ fn command(code: Peer, driver: Driver, export: &Path, out: &Path, threads: usize
     Ok((exe, cmd))
 }
 
-/// Run `cmd` with stdout and stderr into `log`; an exit failure is an error quoting the log's end.
-/// Returns the process's wall time, s.
-fn run_logged(exe: &Path, mut cmd: Command, out: &Path, log: &Path) -> Result<f64> {
+/// Start `cmd` in its own folder `out` (made if missing; its working directory), stdin empty, stdout
+/// and stderr into `log`. The peers' runs and bimix's own copies (`bench --processes`) start so.
+pub(crate) fn spawn_logged(exe: &Path, mut cmd: Command, out: &Path, log: &Path) -> Result<std::process::Child> {
     std::fs::create_dir_all(out).map_err(|e| BimixError::io(out, e))?;
     let logf = std::fs::File::create(log).map_err(|e| BimixError::io(log, e))?;
     let errf = logf.try_clone().map_err(|e| BimixError::io(log, e))?;
     // The run's own folder is its working directory: whatever a peer writes beside its outputs
     // (LIGGGHTS' restart_forced_*.data when it is signalled, YADE's history) stays there.
-    cmd.current_dir(out).env("OMP_NUM_THREADS", "1").stdin(Stdio::null()).stdout(logf).stderr(errf);
-    let t0 = std::time::Instant::now();
-    let status = cmd.status().map_err(|e| BimixError::External { code: exe.display().to_string(), detail: e.to_string() })?;
-    let secs = t0.elapsed().as_secs_f64();
-    if !status.success() {
-        let tail = std::fs::read_to_string(log).unwrap_or_default();
-        let tail: Vec<&str> = tail.lines().rev().take(8).collect();
-        return Err(BimixError::External {
-            code: exe.display().to_string(),
-            detail: format!("exited with {status}; last lines of {}:\n{}", log.display(), tail.into_iter().rev().collect::<Vec<_>>().join("\n")),
-        });
+    cmd.current_dir(out).stdin(Stdio::null()).stdout(logf).stderr(errf);
+    cmd.spawn().map_err(|e| BimixError::External { code: exe.display().to_string(), detail: e.to_string() })
+}
+
+/// An exit failure of `exe` as an error quoting the last lines of its log.
+pub(crate) fn check_exit(exe: &Path, status: std::process::ExitStatus, log: &Path) -> Result<()> {
+    if status.success() {
+        return Ok(());
     }
+    let tail = std::fs::read_to_string(log).unwrap_or_default();
+    let tail: Vec<&str> = tail.lines().rev().take(8).collect();
+    Err(BimixError::External {
+        code: exe.display().to_string(),
+        detail: format!("exited with {status}; last lines of {}:\n{}", log.display(), tail.into_iter().rev().collect::<Vec<_>>().join("\n")),
+    })
+}
+
+/// Run `cmd` with stdout and stderr into `log`; an exit failure is an error quoting the log's end.
+/// Returns the process's wall time, s.
+fn run_logged(exe: &Path, mut cmd: Command, out: &Path, log: &Path) -> Result<f64> {
+    cmd.env("OMP_NUM_THREADS", "1");
+    let t0 = std::time::Instant::now();
+    let status = spawn_logged(exe, cmd, out, log)?.wait().map_err(|e| BimixError::External { code: exe.display().to_string(), detail: e.to_string() })?;
+    let secs = t0.elapsed().as_secs_f64();
+    check_exit(exe, status, log)?;
     Ok(secs)
 }
 
