@@ -1,4 +1,4 @@
-//! The codes by name: bimix itself and the two peers it is checked against. One enum for the CLI
+//! The codes by name: bimix itself and the three peers it is checked against. One enum for the CLI
 //! (clap value lists), Python, the runners and every result row (serde spells them lowercase, as
 //! the recorded files always have).
 
@@ -13,6 +13,7 @@ use serde::{Deserialize, Serialize};
 pub enum Code {
     #[default]
     Bimix,
+    Lammps,
     Liggghts,
     Yade,
 }
@@ -22,18 +23,20 @@ pub enum Code {
 #[cfg_attr(feature = "harness", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum Peer {
+    Lammps,
     Liggghts,
     Yade,
 }
 
 impl Code {
     /// Every code, in declaration order.
-    pub const ALL: [Code; 3] = [Code::Bimix, Code::Liggghts, Code::Yade];
+    pub const ALL: [Code; 4] = [Code::Bimix, Code::Lammps, Code::Liggghts, Code::Yade];
 
     /// The name the CLI, the output folders and the result rows use.
     pub fn name(self) -> &'static str {
         match self {
             Code::Bimix => "bimix",
+            Code::Lammps => "lammps",
             Code::Liggghts => "liggghts",
             Code::Yade => "yade",
         }
@@ -43,6 +46,7 @@ impl Code {
     pub fn peer(self) -> Option<Peer> {
         match self {
             Code::Bimix => None,
+            Code::Lammps => Some(Peer::Lammps),
             Code::Liggghts => Some(Peer::Liggghts),
             Code::Yade => Some(Peer::Yade),
         }
@@ -61,17 +65,21 @@ impl Code {
 
     /// A code from its name, as Python passes it; an unknown name is an error naming `field`.
     pub fn parse(name: &str, field: &str) -> Result<Code> {
-        Code::ALL.into_iter().find(|c| c.name() == name).ok_or_else(|| BimixError::invalid(field, name, "known codes: bimix, yade, liggghts"))
+        Code::ALL.into_iter().find(|c| c.name() == name).ok_or_else(|| BimixError::invalid(field, name, "known codes: bimix, yade, liggghts, lammps"))
     }
 }
 
 impl Peer {
+    /// Every peer, in declaration order.
+    pub const ALL: [Peer; 3] = [Peer::Lammps, Peer::Liggghts, Peer::Yade];
+
     pub fn name(self) -> &'static str {
         self.code().name()
     }
 
     pub fn code(self) -> Code {
         match self {
+            Peer::Lammps => Code::Lammps,
             Peer::Liggghts => Code::Liggghts,
             Peer::Yade => Code::Yade,
         }
@@ -104,14 +112,14 @@ mod tests {
             assert_eq!(<Code as clap::ValueEnum>::from_str(c.name(), false).unwrap(), c);
             assert_eq!(c.peer().map(Peer::code).unwrap_or(Code::Bimix), c);
         }
-        let e = Code::parse("lammps", "codes").unwrap_err().to_string();
-        assert!(e.contains("codes") && e.contains("lammps") && e.contains("yade"), "{e}");
+        let e = Code::parse("lammmps", "codes").unwrap_err().to_string();
+        assert!(e.contains("codes") && e.contains("lammmps") && e.contains("yade, liggghts, lammps"), "{e}");
         assert_eq!(Code::peers(&[Code::Yade, Code::Bimix, Code::Yade, Code::Liggghts]), vec![Peer::Yade, Peer::Liggghts]);
     }
 
     #[test]
     fn sorted_codes_keep_the_order_of_their_names() {
-        let mut codes = [Code::Yade, Code::Bimix, Code::Liggghts];
+        let mut codes = [Code::Yade, Code::Bimix, Code::Lammps, Code::Liggghts];
         codes.sort();
         let names: Vec<&str> = codes.iter().map(|c| c.name()).collect();
         let mut sorted = names.clone();

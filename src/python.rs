@@ -316,10 +316,10 @@ fn sweep(py: Python<'_>, scene: &PyScene, p: Vec<f64>, seeds: u64, out: PathBuf,
     Ok(d.into_any().unbind())
 }
 
-/// `bimix crosscheck`: the same scenes in bimix, YADE and LIGGGHTS, compared case by case.
+/// `bimix crosscheck`: the same scenes in bimix, YADE, LIGGGHTS and LAMMPS, compared case by case.
 /// Returns {"rows": [...], "verdicts": [...], "report": markdown, "out": folder}.
 #[pyfunction]
-#[pyo3(signature = (dim, alpha, p, *, box_mm=None, kn=None, seed=1, seeds=2, codes=vec!["yade".to_string(), "liggghts".to_string()], jobs=2, out=None))]
+#[pyo3(signature = (dim, alpha, p, *, box_mm=None, kn=None, seed=1, seeds=2, codes=vec!["yade".to_string(), "liggghts".to_string(), "lammps".to_string()], jobs=2, out=None))]
 #[allow(clippy::too_many_arguments)]
 fn crosscheck(
     py: Python<'_>,

@@ -25,7 +25,7 @@ pub(super) struct BenchArgs {
     /// Time this prepared assembly (a `prepare` output folder) instead of settling one.
     #[arg(long)]
     pub(super) from: Option<PathBuf>,
-    /// Race these peers (yade, liggghts) on the three scenes (or the --dim/--alpha/--n
+    /// Race these peers (yade, liggghts, lammps) on the three scenes (or the --dim/--alpha/--n
     /// one with --single); settled scenes and runs are kept under --dir, and the race resumes.
     #[arg(long, value_delimiter = ',')]
     pub(super) vs: Vec<crate::code::Code>,

@@ -53,7 +53,7 @@ impl ExportArgs {
             }
             None => crate::export::export_scene(&case.scene(scene.as_ref())?, to, &out)?,
         };
-        println!("exported {} particles for {:?} -> {}", spec.n_particles, to, out.display());
+        println!("exported {} particles for {} -> {}", spec.n_particles, to, out.display());
         Ok(())
     }
 }

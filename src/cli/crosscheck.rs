@@ -1,4 +1,4 @@
-//! `crosscheck`: the same sweep in bimix, YADE and LIGGGHTS, judged case by case.
+//! `crosscheck`: the same sweep in bimix, YADE, LIGGGHTS and LAMMPS, judged case by case.
 
 use crate::error::Result;
 use std::path::PathBuf;
@@ -21,7 +21,7 @@ pub(super) struct CrosscheckArgs {
     #[arg(long, default_value_t = 2)]
     pub(super) seeds: u64,
     /// Codes besides bimix (always run).
-    #[arg(long, value_delimiter = ',', default_value = "yade,liggghts")]
+    #[arg(long, value_delimiter = ',', default_value = "yade,liggghts,lammps")]
     pub(super) codes: Vec<crate::code::Code>,
     /// Change one scene field for every code, `field.path=value` as `bimix scene` names it
     /// (repeatable), e.g. `--set deposit.max_floating_fraction=0.01` to extend a set recorded

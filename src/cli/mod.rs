@@ -96,7 +96,7 @@ enum Cmd {
     /// work; what bimix does there (OUT/stability.csv, stability.md, charts).
     Stability(StabilityArgs),
     /// Throughput (particle-steps per second) on settled packings, on each of --threads (default 1 and 2). With
-    /// `--vs yade,liggghts`: the race on the same settled scenes (OUT/bench.json, bench.md); with
+    /// `--vs yade,liggghts,lammps`: the race on the same settled scenes (OUT/bench.json, bench.md); with
     /// `--scaling`: cost per particle-step against N (10^3 to 10^5) and alpha (OUT/scaling.csv).
     Bench(BenchArgs),
     /// The regression gate for CI: the recorded gate sets (reference/gate/, compiled in) run with

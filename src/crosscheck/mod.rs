@@ -1,4 +1,4 @@
-//! Cross-code verification: the same exported scene run in bimix, YADE and LIGGGHTS, measured by
+//! Cross-code verification: the same exported scene run in bimix, YADE, LIGGGHTS and LAMMPS, measured by
 //! one code (bimix's), compared case by case.
 //!
 //! Each code follows its own trajectory from the same initial cloud (granular packings are

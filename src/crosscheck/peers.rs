@@ -2,7 +2,8 @@
 //!
 //! Two drivers per code: the preparation protocol (`prepare.py` / `prepare.in`) and the timed
 //! benchmark (`race.py` / `race.in`); both build the model from the same shared scene file
-//! (`bimix_scene.py` / `setup.in`).
+//! (`bimix_scene.py` / `setup.in`). LIGGGHTS and LAMMPS run the same way (`-in`, `-var`, `-log`,
+//! MPI ranks through mpirun).
 
 use crate::error::{BimixError, Result};
 use crate::code::Peer;
@@ -27,7 +28,7 @@ pub fn locate(code: Peer) -> Result<(PathBuf, PathBuf)> {
 }
 
 /// The drivers, compiled in: a pip-installed bimix has no source tree to find them in.
-const DRIVERS: [(&str, &str); 7] = [
+const DRIVERS: [(&str, &str); 11] = [
     ("yade_scripts/prepare.py", include_str!("../../yade_scripts/prepare.py")),
     ("yade_scripts/race.py", include_str!("../../yade_scripts/race.py")),
     ("yade_scripts/bimix_scene.py", include_str!("../../yade_scripts/bimix_scene.py")),
@@ -35,6 +36,10 @@ const DRIVERS: [(&str, &str); 7] = [
     ("liggghts_inputs/race.in", include_str!("../../liggghts_inputs/race.in")),
     ("liggghts_inputs/readback.in", include_str!("../../liggghts_inputs/readback.in")),
     ("liggghts_inputs/setup.in", include_str!("../../liggghts_inputs/setup.in")),
+    ("lammps_inputs/prepare.in", include_str!("../../lammps_inputs/prepare.in")),
+    ("lammps_inputs/race.in", include_str!("../../lammps_inputs/race.in")),
+    ("lammps_inputs/readback.in", include_str!("../../lammps_inputs/readback.in")),
+    ("lammps_inputs/setup.in", include_str!("../../lammps_inputs/setup.in")),
 ];
 
 /// Where the drivers are: the source tree this bimix was built from when it is still there (so an
@@ -69,11 +74,14 @@ pub fn locate_driver(code: Peer, driver: Driver) -> Result<(PathBuf, PathBuf)> {
         (Peer::Liggghts, Driver::Prepare) => ("liggghts", "liggghts_inputs/prepare.in", "BIMIX_LIGGGHTS_DRIVER"),
         (Peer::Yade, Driver::Race) => ("yade", "yade_scripts/race.py", "BIMIX_YADE_RACE"),
         (Peer::Liggghts, Driver::Race) => ("liggghts", "liggghts_inputs/race.in", "BIMIX_LIGGGHTS_RACE"),
+        (Peer::Lammps, Driver::Prepare) => ("lmp", "lammps_inputs/prepare.in", "BIMIX_LAMMPS_DRIVER"),
+        (Peer::Lammps, Driver::Race) => ("lmp", "lammps_inputs/race.in", "BIMIX_LAMMPS_RACE"),
     };
     let driver = std::env::var_os(env).map(PathBuf::from).unwrap_or_else(|| root.join(file));
+    let package = if code == Peer::Lammps { "lammps" } else { exe };
     let exe_path = on_path(exe).ok_or_else(|| BimixError::External {
         code: exe.into(),
-        detail: format!("`{exe}` is not on PATH; install it with `apt-get update && apt-get install -y {exe}` (Debian)"),
+        detail: format!("`{exe}` is not on PATH; install it with `apt-get update && apt-get install -y {package}` (Debian)"),
     })?;
     if !driver.is_file() {
         return Err(BimixError::External { code: exe.into(), detail: format!("driver {} not found (set {env})", driver.display()) });
@@ -96,14 +104,14 @@ fn command(code: Peer, driver: Driver, export: &Path, out: &Path, threads: usize
             }
             c
         }
-        Peer::Liggghts => {
+        Peer::Liggghts | Peer::Lammps => {
             // stdbuf keeps the error message when LIGGGHTS calls MPI_Abort (peers.md).
             let mut c = Command::new("stdbuf");
             c.args(["-oL", "-eL"]);
             if threads > 1 {
                 let mpirun = on_path("mpirun").ok_or_else(|| BimixError::External {
                     code: "mpirun".into(),
-                    detail: format!("LIGGGHTS on {threads} ranks needs `mpirun` (apt-get install -y openmpi-bin)"),
+                    detail: format!("{code} on {threads} ranks needs `mpirun` (apt-get install -y openmpi-bin)"),
                 })?;
                 c.arg(mpirun).args(["--allow-run-as-root", "--oversubscribe", "-np"]).arg(threads.to_string());
             }
@@ -113,11 +121,30 @@ fn command(code: Peer, driver: Driver, export: &Path, out: &Path, threads: usize
             if driver == Driver::Race {
                 c.arg("-var").arg("steps").arg(steps.to_string()).arg("-var").arg("ranks").arg(threads.to_string());
             }
-            c.arg("-log").arg(out.join("log.liggghts"));
+            c.arg("-log").arg(out.join(log_name(code)));
             c
         }
     };
     Ok((exe, cmd))
+}
+
+/// The log file a LAMMPS-family run writes into its output folder.
+fn log_name(code: Peer) -> &'static str {
+    if code == Peer::Lammps {
+        "log.lammps"
+    } else {
+        "log.liggghts"
+    }
+}
+
+/// LAMMPS' decks cannot print their own version: they write "log", and this puts in the one
+/// the log's first line names ("LAMMPS (29 Sep 2021 - Update 2)").
+fn fill_version(v: &mut serde_json::Value, out: &Path) {
+    if v["version"] == "log" {
+        if let Some(ver) = crate::protocol::load::lammps_version(out) {
+            v["version"] = serde_json::json!(ver);
+        }
+    }
 }
 
 /// Start `cmd` in its own folder `out` (made if missing; its working directory), stdin empty, stdout
@@ -178,8 +205,11 @@ pub fn run(code: Peer, export: &Path, out: &Path, log: &Path) -> Result<()> {
     let mut v = driver_output(&exe, &run, log)?;
     // The measurement needs the scene; LIGGGHTS cannot time itself (wall_seconds = -1): fill both in.
     std::fs::copy(export.join("scene.toml"), out.join("scene.toml")).map_err(|e| BimixError::io(out.join("scene.toml"), e))?;
-    if v["wall_seconds"].as_f64().unwrap_or(-1.0) < 0.0 {
-        v["wall_seconds"] = serde_json::json!(secs);
+    if v["wall_seconds"].as_f64().unwrap_or(-1.0) < 0.0 || v["version"] == "log" {
+        if v["wall_seconds"].as_f64().unwrap_or(-1.0) < 0.0 {
+            v["wall_seconds"] = serde_json::json!(secs);
+        }
+        fill_version(&mut v, out);
         crate::io::write_atomic(&run, serde_json::to_string_pretty(&v).expect("json").as_bytes())?;
     }
     Ok(())
@@ -205,11 +235,13 @@ pub fn race(code: Peer, export: &Path, out: &Path, steps: u64, threads: usize) -
     let (exe, cmd) = command(code, Driver::Race, export, out, threads, steps)?;
     run_logged(&exe, cmd, out, &log)?;
     let mut v = driver_output(&exe, &out.join("race.json"), &log)?;
+    fill_version(&mut v, out);
     if v["wall_seconds"].as_f64().unwrap_or(-1.0) < 0.0 {
-        let text = std::fs::read_to_string(out.join("log.liggghts")).unwrap_or_default();
+        let log = out.join(log_name(code));
+        let text = std::fs::read_to_string(&log).unwrap_or_default();
         v["wall_seconds"] = serde_json::json!(loop_time(&text, steps).ok_or_else(|| BimixError::External {
             code: exe.display().to_string(),
-            detail: format!("no \"Loop time of ... for {steps} steps\" line in {}", out.join("log.liggghts").display()),
+            detail: format!("no \"Loop time of ... for {steps} steps\" line in {}", log.display()),
         })?);
     }
     let run: RaceRun = serde_json::from_value(v)
@@ -246,7 +278,7 @@ mod tests {
             assert_eq!(std::fs::read(root.join(f)).unwrap(), std::fs::read(source.join(f)).unwrap(), "{f}");
         }
         // Every driver file of the source tree is compiled in.
-        for d in ["yade_scripts", "liggghts_inputs"] {
+        for d in ["yade_scripts", "liggghts_inputs", "lammps_inputs"] {
             for e in std::fs::read_dir(source.join(d)).unwrap() {
                 let name = format!("{d}/{}", e.unwrap().file_name().to_string_lossy());
                 if name.ends_with(".py") || name.ends_with(".in") {

@@ -1,12 +1,12 @@
-//! Exporters: the scene exactly as bimix sees it, for YADE and LIGGGHTS.
+//! Exporters: the scene exactly as bimix sees it, for YADE, LIGGGHTS and LAMMPS.
 //!
 //! An export folder holds `export.json` (every number a driver needs, SI, contact stiffnesses as
 //! contact values), `particles.csv` (the generated cloud, bimix's ids), `scene.toml` (the bimix
-//! scene, for the record) and, for LIGGGHTS, `particles.data` and `top.stl`. The drivers in
-//! `yade_scripts/` and `liggghts_inputs/` read these and write `particles.csv`, `contacts.csv` and
+//! scene, for the record) and, for LIGGGHTS and LAMMPS, `particles.data` and `vars.in` (LIGGGHTS also
+//! `top.stl`). The drivers in `yade_scripts/`, `liggghts_inputs/` and `lammps_inputs/` read these and write `particles.csv`, `contacts.csv` and
 //! `run.json`; `bimix measure` turns them into `summary.json` with bimix's own measurement code.
 
-pub mod liggghts;
+pub mod lmp;
 mod spec;
 
 pub use spec::{ExportSpec, WallSpec};
@@ -61,8 +61,8 @@ fn write_export<D: Dim>(s: &Scene, sim: &Simulation<D>, code: Peer, out: &Path, 
     let a = Assembly::of(sim, vec![]);
     crate::io::write_csv(&out.join("particles.csv"), particle_rows(&a))?;
     write_atomic(&out.join("scene.toml"), s.to_toml().as_bytes())?;
-    if code == Peer::Liggghts {
-        liggghts::write_inputs(&spec, &a, out, race)?;
+    if matches!(code, Peer::Liggghts | Peer::Lammps) {
+        lmp::write_inputs(&spec, code, &a, out, race)?;
     }
     write_atomic(&out.join("export.json"), serde_json::to_string_pretty(&spec).expect("serialises").as_bytes())?;
     Ok(spec)

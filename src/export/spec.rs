@@ -86,6 +86,11 @@ pub struct ExportSpec {
 }
 
 impl ExportSpec {
+    /// Every friction of the scene is 0 (the preparation protocol's contacts).
+    pub fn frictionless(&self) -> bool {
+        [self.friction_ll, self.friction_ls, self.friction_ss, self.friction_wall].iter().all(|&m| m == 0.0)
+    }
+
     pub fn of<D: Dim>(s: &Scene, sim: &Simulation<D>, code: Peer) -> Result<Self> {
         let (pair_kn, pair_ks, wall_kn, wall_ks) = match sim.model.law {
             Law::Linear(rule @ StiffnessRule::Particle { .. }) => {

@@ -154,7 +154,7 @@ pub struct PeerRun {
     pub unbalanced_ratio: f64,
     pub wall_seconds: f64,
     pub threads: usize,
-    /// LIGGGHTS only: the atom type of large particles in atoms.dump (2, or 1 with no small ones).
+    /// LIGGGHTS and LAMMPS: the atom type of large particles in atoms.dump (2, or 1 with no small ones).
     #[serde(default)]
     pub large_type: Option<f64>,
 }
@@ -171,14 +171,25 @@ pub fn measure_peer(dir: &Path) -> Result<crate::record::Summary> {
         dump_to_particles(&dir.join("atoms.dump"), &dir.join("particles.csv"), s.dim, lt)?;
     }
     // A run by hand (not through bimix's runner, which times the process) has no wall time:
-    // LIGGGHTS' own "Loop time" lines in the folder's log give the stepping time.
+    // LIGGGHTS' or LAMMPS' own "Loop time" lines in the folder's log give the stepping time.
     let mut run = run;
+    let log = dir.join(if run.code == crate::code::Code::Lammps { "log.lammps" } else { "log.liggghts" });
     if run.wall_seconds < 0.0 {
-        if let Some(t) = std::fs::read_to_string(dir.join("log.liggghts")).ok().and_then(|log| loop_time_total(&log)) {
+        if let Some(t) = std::fs::read_to_string(&log).ok().and_then(|log| loop_time_total(&log)) {
             run.wall_seconds = t;
         }
     }
+    if run.version == "log" {
+        run.version = lammps_version(dir).unwrap_or(run.version);
+    }
     crate::with_dim!(s.dim, D => measure_peer_in::<D>(dir, &run))
+}
+
+/// The version a LAMMPS log's first line names ("LAMMPS (29 Sep 2021 - Update 2)"): LAMMPS' decks
+/// cannot print their own, so their run.json says "log".
+pub fn lammps_version(dir: &Path) -> Option<String> {
+    let log = std::fs::read_to_string(dir.join("log.lammps")).ok()?;
+    log.lines().find_map(|l| l.strip_prefix("LAMMPS (").and_then(|r| r.strip_suffix(')'))).map(str::to_string)
 }
 
 /// A LIGGGHTS log's "Loop time of T on N procs for M steps" lines, in order, as (T s, M).

@@ -101,7 +101,7 @@ pub fn recorded_peers(dim: u32, alpha: f64, box_mm: f64, quantity: &str) -> Vec<
         .filter_map(|x| Some((x.get(ic)?.to_string(), x.get(ip)?.parse().ok()?, x.get(iq)?.parse().ok()?)))
         .collect();
     let mut out = vec![];
-    for code in [crate::code::Peer::Yade, crate::code::Peer::Liggghts] {
+    for code in [crate::code::Peer::Yade, crate::code::Peer::Liggghts, crate::code::Peer::Lammps] {
         let mine: Vec<(f64, f64)> = rows.iter().filter(|r| r.0 == code.name()).map(|r| (r.1, r.2)).collect();
         let points = per_p(&mine);
         if !points.is_empty() {

@@ -1,8 +1,11 @@
-//! LIGGGHTS inputs: `particles.data` (read_data, atom_style sphere: id type diameter density x y z;
-//! types 1 small, 2 large, 3 walls) and `vars.in` (the numbers of export.json as LIGGGHTS
-//! variables, included by liggghts_inputs/prepare.in).
+//! Inputs for the two codes of the LAMMPS family, LAMMPS and its fork LIGGGHTS: `particles.data`
+//! (read_data, atom_style sphere: id type diameter density x y z; types 1 small, 2 large, 3 the
+//! walls in LIGGGHTS, the servo lid's marker atom in LAMMPS) and `vars.in` (the numbers of
+//! export.json as variables, included by the decks in liggghts_inputs/ and lammps_inputs/), plus
+//! LIGGGHTS' `top.stl` (its servo lid is a mesh).
 
 use super::spec::ExportSpec;
+use crate::code::Peer;
 use crate::error::Result;
 use crate::io::write_atomic;
 use crate::model::Kind;
@@ -10,12 +13,24 @@ use crate::record::Assembly;
 use std::fmt::Write;
 use std::path::Path;
 
-/// Per-atom density that gives LIGGGHTS (which in 2D takes m = rho pi r^2) the scene's mass.
-fn density_for(spec: &ExportSpec, r: f64) -> f64 {
-    if spec.dim == 2 && spec.mass == crate::model::MassConvention::Sphere {
-        spec.density * 4.0 / 3.0 * r
+/// Per-atom density that gives `code` the scene's mass: in 2D LIGGGHTS takes m = rho pi r^2 from
+/// read_data, LAMMPS (29 Sep 2021) m = 4/3 rho pi r^3 (measured by lammps_inputs/readback.in).
+fn density_for(spec: &ExportSpec, code: Peer, r: f64) -> f64 {
+    use crate::model::MassConvention::{Disk, Sphere};
+    match (spec.dim, code, spec.mass) {
+        (2, Peer::Liggghts, Sphere) => spec.density * 4.0 / 3.0 * r,
+        (2, Peer::Lammps, Disk) => spec.density * 3.0 / (4.0 * r),
+        _ => spec.density,
+    }
+}
+
+/// A LAMMPS `tangential` model for one friction: none at all when it is 0 (the frictionless
+/// protocol), else the linear spring with history and Coulomb's limit.
+fn lammps_tangential(spec: &ExportSpec, kt: f64, mu: f64) -> String {
+    if mu == 0.0 && spec.frictionless() {
+        "linear_nohistory 0.0 0.0".into()
     } else {
-        spec.density
+        format!("linear_history {kt:e} 0.0 {mu:e}")
     }
 }
 
@@ -62,12 +77,13 @@ pub fn large_type(a: &Assembly) -> u32 {
     }
 }
 
-pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path, race: bool) -> Result<()> {
+/// Write `particles.data`, `vars.in` (and LIGGGHTS' `top.stl`) for `code` into `out`.
+pub fn write_inputs(spec: &ExportSpec, code: Peer, a: &Assembly, out: &Path, race: bool) -> Result<()> {
     let lt = large_type(a);
     let b = spec.box_width;
     let top = spec.walls[spec.top_wall].position;
     let mut s = String::new();
-    let _ = writeln!(s, "LIGGGHTS data file written by bimix {}\n", env!("CARGO_PKG_VERSION"));
+    let _ = writeln!(s, "{code} data file written by bimix {}\n", env!("CARGO_PKG_VERSION"));
     let _ = writeln!(s, "{} atoms\n3 atom types\n", a.pos.len());
     let (zlo, zhi) = if spec.dim == 2 { (-0.5 * b, 0.5 * b) } else { (0.0, b) };
     // Headroom above the top wall: LIGGGHTS drops atoms that leave a fixed boundary, and a
@@ -85,13 +101,15 @@ pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path, race: bool) -> 
     for i in 0..a.pos.len() {
         let t = if a.kind[i] == Kind::Large { lt } else { 1 };
         let p = a.pos[i];
-        let _ = writeln!(s, "{} {t} {:e} {:e} {:e} {:e} {:e}", i + 1, 2.0 * a.radius[i], density_for(spec, a.radius[i]), p[0], p[1], p[2]);
+        let _ = writeln!(s, "{} {t} {:e} {:e} {:e} {:e} {:e}", i + 1, 2.0 * a.radius[i], density_for(spec, code, a.radius[i]), p[0], p[1], p[2]);
     }
     write_atomic(&out.join("particles.data"), s.as_bytes())?;
-    write_atomic(&out.join("top.stl"), top_stl(spec, zlo, zhi).as_bytes())?;
+    if code == Peer::Liggghts {
+        write_atomic(&out.join("top.stl"), top_stl(spec, zlo, zhi).as_bytes())?;
+    }
     let cmp_dt = if spec.compress_dt > 0.0 { spec.compress_dt } else { spec.dt };
     let mut v = String::new();
-    let _ = writeln!(v, "# written by bimix from export.json; included by liggghts_inputs/prepare.in");
+    let _ = writeln!(v, "# written by bimix from export.json; included by {code}_inputs/setup.in");
     for (k, val) in [
         ("dim", spec.dim as f64),
         ("dt", spec.dt),
@@ -134,10 +152,15 @@ pub fn write_inputs(spec: &ExportSpec, a: &Assembly, out: &Path, race: bool) -> 
         ("cmp_dt", cmp_dt),
         ("cmp_gravity", spec.gravity / spec.compress_density_scale),
         ("rmax", a.radius.iter().cloned().fold(0.0, f64::max)),
+        ("servo_gain", spec.servo_gain),
     ] {
         let _ = writeln!(v, "variable {k} equal {val:e}");
     }
-    let frictionless = [spec.friction_ll, spec.friction_ls, spec.friction_ss, spec.friction_wall].iter().all(|&m| m == 0.0);
-    let _ = writeln!(v, "variable tangential string {}", if frictionless { "no_history" } else { "history" });
+    let _ = writeln!(v, "variable tangential string {}", if spec.frictionless() { "no_history" } else { "history" });
+    // LAMMPS' granular style takes the tangential model per type pair (types as mapped above).
+    let (mu_11, mu_22) = if lt == 1 { (spec.friction_ll, spec.friction_ll) } else { (spec.friction_ss, spec.friction_ll) };
+    for (k, kt, mu) in [("tang_11", spec.pair_ks, mu_11), ("tang_12", spec.pair_ks, spec.friction_ls), ("tang_22", spec.pair_ks, mu_22), ("tang_w", spec.wall_ks, spec.friction_wall)] {
+        let _ = writeln!(v, "variable {k} string \"{}\"", lammps_tangential(spec, kt, mu));
+    }
     write_atomic(&out.join("vars.in"), v.as_bytes())
 }
