@@ -1,7 +1,7 @@
-//! Cross-code tests: recorded YADE / LIGGGHTS runs compared offline with bimix as it is now, the
-//! exporter round trip and short-time dynamics against a real YADE, and a live three-code run.
+//! Cross-code tests: recorded YADE / LIGGGHTS / LAMMPS runs compared offline with bimix as it is
+//! now, the exporter round trip and short-time dynamics against real peers, and a live four-code run.
 //!
-//! Live tests need `yade` and `liggghts` on PATH (`apt-get install -y yade liggghts`). Without them
+//! Live tests need `yade`, `liggghts` and `lmp` on PATH (`apt-get install -y yade liggghts lammps`). Without them
 //! they print a loud banner and do not pass as if they had run: under CI (CI set) or with
 //! BIMIX_REQUIRE_PEERS=1 they fail.
 
@@ -14,7 +14,7 @@ use std::path::Path;
 use std::process::Command;
 
 fn peers_or_explain(test: &str) -> bool {
-    let missing: Vec<&str> = ["yade", "liggghts"]
+    let missing: Vec<&str> = ["yade", "liggghts", "lmp"]
         .into_iter()
         .filter(|exe| Command::new("sh").arg("-c").arg(format!("command -v {exe}")).output().map(|o| !o.status.success()).unwrap_or(true))
         .collect();
@@ -24,9 +24,9 @@ fn peers_or_explain(test: &str) -> bool {
     let msg = format!(
         "\n#####################################################################\n\
          ## {test}: NOT RUN - {} not on PATH.\n\
-         ## Install with: apt-get update && apt-get install -y yade liggghts\n\
+         ## Install with: apt-get update && apt-get install -y yade liggghts lammps\n\
          #####################################################################\n",
-        missing.join(" and ")
+        missing.join(", ")
     );
     if std::env::var_os("CI").is_some() || std::env::var_os("BIMIX_REQUIRE_PEERS").is_some() {
         panic!("{msg}");
@@ -211,28 +211,28 @@ fn yade_and_bimix_follow_the_same_early_trajectory() {
     }
 }
 
-/// One small case through all three codes for real, judged by the equivalence test: 2D alpha 1,
+/// One small case through all four codes for real, judged by the equivalence test: 2D alpha 1,
 /// P 50 %, B 12 mm (~140 disks), 12 seeds per code. Each run reaches the target stress and a dense
-/// frictionless packing; Z must come out `agree` with both peers (measured here: 90 % intervals
-/// [-0.05, +0.03] and [-0.04, +0.06] against +-0.1, so 12 seeds are enough), and nothing may
+/// frictionless packing; Z must come out `agree` with every peer (measured here: 90 % intervals
+/// [-0.05, +0.03] and [-0.04, +0.06] for YADE and LIGGGHTS against +-0.1, so 12 seeds are enough), and nothing may
 /// `differ`. Porosity in this box's 2 mm circle spreads by 0.013-0.018 per seed, too much to
 /// decide +-0.005 with 12 seeds: it stays `inconclusive` (the report gives the seeds it would take).
 #[test]
-fn live_three_code_equivalence_on_a_small_case() {
-    if !peers_or_explain("live_three_code_equivalence_on_a_small_case") {
+fn live_cross_code_equivalence_on_a_small_case() {
+    if !peers_or_explain("live_cross_code_equivalence_on_a_small_case") {
         return;
     }
     let s = tiny_scene(2);
     let spec = SweepSpec::new(s, vec![50.0], 12).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let (rows, v) = bimix::crosscheck::run(&spec, dir.path(), &[Peer::Yade, Peer::Liggghts], 2).unwrap();
-    assert_eq!(rows.len(), 36);
+    let (rows, v) = bimix::crosscheck::run(&spec, dir.path(), &Peer::ALL, 2).unwrap();
+    assert_eq!(rows.len(), 48);
     for r in &rows {
         assert!((r.stress_top_pa - 1e5).abs() < 2e3, "{}: stress {}", r.code, r.stress_top_pa);
         assert!(r.z > 3.5 && r.z < 4.6, "{}: Z {}", r.code, r.z);
         assert!(r.porosity > 0.07 && r.porosity < 0.22, "{}: porosity {}", r.code, r.porosity);
     }
-    assert_eq!(v.len(), 6, "two peers x porosity, ZL, Z");
+    assert_eq!(v.len(), 9, "three peers x porosity, ZL, Z");
     let report = std::fs::read_to_string(dir.path().join("crosscheck.md")).unwrap();
     eprintln!("{report}");
     for x in &v {
@@ -260,7 +260,7 @@ fn peers_measure_a_bimix_packing_as_bimix_does() {
     s.mixture.p_percent = 50.0;
     let p = bimix::protocol::prepare::prepare(&s, 2, &bimix::protocol::Silent).unwrap();
     bimix::io::write_prepared(&prep, &p).unwrap();
-    for code in [Peer::Yade, Peer::Liggghts] {
+    for code in Peer::ALL {
         let export = dir.path().join(format!("{code:?}/export"));
         let res = dir.path().join(format!("{code:?}/result"));
         let spec = bimix::export::export_prepared(&prep, code, &export).unwrap();
@@ -275,66 +275,71 @@ fn peers_measure_a_bimix_packing_as_bimix_does() {
     }
 }
 
-/// What LIGGGHTS reads back (zero steps, liggghts_inputs/readback.in): count, types, radii,
-/// positions bit for bit, and the disk mass rho pi r^2 (2D) / sphere mass (3D).
+/// What LIGGGHTS and LAMMPS read back (zero steps, `*_inputs/readback.in`): count, types, radii,
+/// positions bit for bit, and the disk mass rho pi r^2 (2D) / sphere mass (3D): the two codes take
+/// different masses from the same density in 2D, so the export writes each its own.
 #[test]
-fn liggghts_reads_back_what_bimix_exported() {
-    if !peers_or_explain("liggghts_reads_back_what_bimix_exported") {
+fn lammps_family_reads_back_what_bimix_exported() {
+    if !peers_or_explain("lammps_family_reads_back_what_bimix_exported") {
         return;
     }
-    for dim in [2u32, 3] {
-        let dir = tempfile::tempdir().unwrap();
-        let (ex, out) = (dir.path().join("ex"), dir.path().join("out"));
-        let mut s = tiny_scene(dim);
-        s.mixture.alpha = 2.0;
-        s.mixture.p_percent = 50.0;
-        s.measure.clearance_large_diameters = 0.0;
-        s.box_.width = bimix::scene::units::Quantity::new(if dim == 2 { 24.0 } else { 9.0 }, "mm");
-        let spec = export_scene(&s, Peer::Liggghts, &ex).unwrap();
-        std::fs::create_dir_all(&out).unwrap();
-        let deck = Path::new(env!("CARGO_MANIFEST_DIR")).join("liggghts_inputs/readback.in");
-        let st = Command::new("liggghts")
-            .arg("-in").arg(&deck).arg("-var").arg("export").arg(&ex).arg("-var").arg("out").arg(&out).arg("-log").arg("none")
-            .stdout(std::process::Stdio::null())
-            .status()
-            .unwrap();
-        assert!(st.success(), "liggghts readback failed");
-        let rows = bimix::io::read_particles(&ex.join("particles.csv")).unwrap();
-        let dump = std::fs::read_to_string(out.join("readback.dump")).unwrap();
-        let atoms: Vec<Vec<f64>> = dump.lines().skip(9).map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect()).collect();
-        assert_eq!(atoms.len(), rows.len(), "{dim}D count");
-        assert_eq!(spec.n_particles, rows.len());
-        let rho = spec.density;
-        for (a, r) in atoms.iter().zip(&rows) {
-            assert_eq!(a[0] as usize, r.id + 1, "ids are bimix's + 1");
-            let large = r.kind == bimix::model::Kind::Large;
-            assert_eq!(a[1] as u32, if large { 2 } else { 1 }, "type of {}", r.id);
-            assert_eq!(a[2], r.radius, "radius of {}", r.id);
-            let m = if dim == 2 { rho * std::f64::consts::PI * r.radius.powi(2) } else { rho * 4.0 / 3.0 * std::f64::consts::PI * r.radius.powi(3) };
-            assert!((a[3] - m).abs() <= 1e-12 * m, "{dim}D mass of {}: {} vs {m}", r.id, a[3]);
-            assert_eq!((a[4], a[5]), (r.x, r.y), "position of {}", r.id);
-            if dim == 3 {
-                assert_eq!(a[6], r.z.unwrap());
+    for (code, exe) in [(Peer::Liggghts, "liggghts"), (Peer::Lammps, "lmp")] {
+        for dim in [2u32, 3] {
+            let dir = tempfile::tempdir().unwrap();
+            let (ex, out) = (dir.path().join("ex"), dir.path().join("out"));
+            let mut s = tiny_scene(dim);
+            s.mixture.alpha = 2.0;
+            s.mixture.p_percent = 50.0;
+            s.measure.clearance_large_diameters = 0.0;
+            s.box_.width = bimix::scene::units::Quantity::new(if dim == 2 { 24.0 } else { 9.0 }, "mm");
+            let spec = export_scene(&s, code, &ex).unwrap();
+            std::fs::create_dir_all(&out).unwrap();
+            let drivers = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("{code}_inputs"));
+            let st = Command::new(exe)
+                .arg("-in").arg(drivers.join("readback.in")).arg("-var").arg("drivers").arg(&drivers)
+                .arg("-var").arg("export").arg(&ex).arg("-var").arg("out").arg(&out).arg("-log").arg("none")
+                .current_dir(&out)
+                .stdout(std::process::Stdio::null())
+                .status()
+                .unwrap();
+            assert!(st.success(), "{code} readback failed");
+            let rows = bimix::io::read_particles(&ex.join("particles.csv")).unwrap();
+            let dump = std::fs::read_to_string(out.join("readback.dump")).unwrap();
+            let atoms: Vec<Vec<f64>> = dump.lines().skip(9).map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect()).collect();
+            assert_eq!(atoms.len(), rows.len(), "{code} {dim}D count");
+            assert_eq!(spec.n_particles, rows.len());
+            let rho = spec.density;
+            for (a, r) in atoms.iter().zip(&rows) {
+                assert_eq!(a[0] as usize, r.id + 1, "ids are bimix's + 1");
+                let large = r.kind == bimix::model::Kind::Large;
+                assert_eq!(a[1] as u32, if large { 2 } else { 1 }, "type of {}", r.id);
+                assert_eq!(a[2], r.radius, "radius of {}", r.id);
+                let m = if dim == 2 { rho * std::f64::consts::PI * r.radius.powi(2) } else { rho * 4.0 / 3.0 * std::f64::consts::PI * r.radius.powi(3) };
+                assert!((a[3] - m).abs() <= 1e-12 * m, "{code} {dim}D mass of {}: {} vs {m}", r.id, a[3]);
+                assert_eq!((a[4], a[5]), (r.x, r.y), "position of {}", r.id);
+                if dim == 3 {
+                    assert_eq!(a[6], r.z.unwrap());
+                }
             }
         }
     }
 }
 
 /// The race's plumbing, live, on a small settled scene (2D alpha 2, ~1,000 disks, 300 steps, 1 and
-/// 2 threads/ranks): every code reports its rows, and all three move the same packing the same way
+/// 2 threads/ranks): every code reports its rows, and all four move the same packing the same way
 /// in those steps (largest displacement within 5 % of bimix's: released from its servo, the
 /// packing creeps by ~2e-5 m under the fixed lid; a peer that built another scene, stiffness or
 /// timestep would not match it). Speed itself is measured by `bimix bench --vs`, not asserted.
 #[test]
-fn race_runs_the_same_scene_in_all_three_codes() {
-    if !peers_or_explain("race_runs_the_same_scene_in_all_three_codes") {
+fn race_runs_the_same_scene_in_all_four_codes() {
+    if !peers_or_explain("race_runs_the_same_scene_in_all_four_codes") {
         return;
     }
     use bimix::bench::race::{race, RaceOptions, RaceScene};
     let out = tempfile::tempdir().unwrap();
     let opts = RaceOptions {
         scenes: vec![RaceScene::new(2, 2.0, 1000)],
-        peers: vec![Peer::Yade, Peer::Liggghts],
+        peers: Peer::ALL.to_vec(),
         threads: vec![1, 2],
         steps: 300,
         repeats: 2,
@@ -342,9 +347,9 @@ fn race_runs_the_same_scene_in_all_three_codes() {
         processes_exe: Some(env!("CARGO_BIN_EXE_bimix").into()),
     };
     let rows = race(&opts, &bimix::protocol::Silent).unwrap();
-    assert_eq!(rows.len(), 12, "3 codes x 2 thread counts x 2 rounds: {rows:#?}");
+    assert_eq!(rows.len(), 16, "4 codes x 2 thread counts x 2 rounds: {rows:#?}");
     for k in 0..2 {
-        assert_eq!(rows.iter().filter(|r| r.repeat == k).count(), 6, "round {k}: {rows:#?}");
+        assert_eq!(rows.iter().filter(|r| r.repeat == k).count(), 8, "round {k}: {rows:#?}");
     }
     let bimix_d = rows.iter().find(|r| r.code == Code::Bimix && r.threads == 1).unwrap().max_displacement_m;
     assert!(bimix_d > 1e-7, "the packing should creep a little: {bimix_d}");
@@ -384,7 +389,7 @@ fn race_runs_the_same_scene_in_all_three_codes() {
     let back = bimix::bench::race::read_rows(&out.path().join("bench.json"));
     assert_eq!(back, rows);
     let md = std::fs::read_to_string(out.path().join("bench.md")).unwrap();
-    for c in ["| bimix |", "| yade |", "| liggghts |", "| host x2 |", "| 2 processes |"] {
+    for c in ["| bimix |", "| yade |", "| liggghts |", "| lammps |", "| host x2 |", "| 2 processes |"] {
         assert!(md.contains(c), "{md}");
     }
 }
@@ -429,7 +434,7 @@ fn a_signalled_liggghts_run_writes_no_restart_file() {
 }
 
 /// The README's peer flow, run as the README writes it (its lines read from README.md, with
-/// `yade|liggghts` taken one way then the other), from a fresh folder that holds only the
+/// `yade|liggghts|lammps` taken each way), from a fresh folder that holds only the
 /// driver folders: every step succeeds, `bimix measure` writes a timed summary, and nothing is
 /// left beside `ex` and `res`. (The LIGGGHTS flow failed: no scene.toml in its result folder,
 /// wall_seconds -1, log.liggghts in the caller's folder.)
@@ -444,16 +449,21 @@ fn the_readme_peer_flows_work_from_any_folder_and_leave_nothing_behind() {
         let l = readme.lines().find(|l| l.starts_with(start)).unwrap_or_else(|| panic!("README has no line starting {start:?}"));
         l.split('#').next().unwrap().trim().to_string()
     };
-    let export = line("bimix export --to yade|liggghts --dim");
+    let export = line("bimix export --to yade|liggghts|lammps --dim");
     let measure = line("bimix measure --from res");
     let bin = Path::new(env!("CARGO_BIN_EXE_bimix")).parent().unwrap().to_path_buf();
     let path = format!("{}:{}", bin.display(), std::env::var("PATH").unwrap_or_default());
-    for (code, run) in [("yade", line("yade -n -x yade_scripts/prepare.py")), ("liggghts", line("liggghts -log none -in liggghts_inputs/prepare.in"))] {
+    let flows = [
+        ("yade", line("yade -n -x yade_scripts/prepare.py")),
+        ("liggghts", line("liggghts -log none -in liggghts_inputs/prepare.in")),
+        ("lammps", line("lmp -log none -in lammps_inputs/prepare.in")),
+    ];
+    for (code, run) in flows {
         let cwd = tempfile::tempdir().unwrap();
-        for d in ["yade_scripts", "liggghts_inputs"] {
+        for d in ["yade_scripts", "liggghts_inputs", "lammps_inputs"] {
             std::os::unix::fs::symlink(root.join(d), cwd.path().join(d)).unwrap();
         }
-        for cmd in [export.replace("yade|liggghts", code), run.clone(), measure.clone()] {
+        for cmd in [export.replace("yade|liggghts|lammps", code), run.clone(), measure.clone()] {
             let o = Command::new("sh").arg("-c").arg(&cmd).current_dir(cwd.path()).env("PATH", &path).output().unwrap();
             assert!(o.status.success(), "{code}: `{cmd}` failed:\n{}\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
         }
@@ -463,6 +473,85 @@ fn the_readme_peer_flows_work_from_any_folder_and_leave_nothing_behind() {
         assert!(v["porosity"].as_f64().unwrap() > 0.05 && v["porosity"].as_f64().unwrap() < 0.3, "{code}: {v}");
         let mut left: Vec<String> = std::fs::read_dir(cwd.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
         left.sort();
-        assert_eq!(left, ["ex", "liggghts_inputs", "res", "yade_scripts"], "{code}: the flow left files in the caller's folder");
+        assert_eq!(left, ["ex", "lammps_inputs", "liggghts_inputs", "res", "yade_scripts"], "{code}: the flow left files in the caller's folder");
     }
+}
+
+/// LAMMPS has no local damping style in this version; its decks emulate bimix's (F - c |F| sign v
+/// per component, fix addforce). Measured in free fall, where the answer is known: over 2,000 raw
+/// steps the top particle of a 2D cloud (nothing below it stops in that time) drops by
+/// (1 - c) g t^2 / 2 in both codes, to within the first half-step, which neither damps (v = 0):
+/// a relative excess c / ((1 - c) n) = 0.12 %. Undamped it would drop 1 / (1 - c) = 3.3x as far.
+#[test]
+fn lammps_damping_emulation_matches_bimix_in_free_fall() {
+    if !peers_or_explain("lammps_damping_emulation_matches_bimix_in_free_fall") {
+        return;
+    }
+    let steps = 2000u64;
+    let s = tiny_scene(2);
+    let dir = tempfile::tempdir().unwrap();
+    let (ex, out) = (dir.path().join("ex"), dir.path().join("out"));
+    let spec = export_scene(&s, Peer::Lammps, &ex).unwrap();
+    std::fs::create_dir_all(&out).unwrap();
+    let drivers = Path::new(env!("CARGO_MANIFEST_DIR")).join("lammps_inputs");
+    let st = Command::new("lmp")
+        .arg("-in").arg(drivers.join("readback.in")).arg("-var").arg("drivers").arg(&drivers)
+        .arg("-var").arg("export").arg(&ex).arg("-var").arg("out").arg(&out).arg("-var").arg("steps").arg(steps.to_string())
+        .arg("-log").arg("none")
+        .current_dir(&out)
+        .stdout(std::process::Stdio::null())
+        .status()
+        .unwrap();
+    assert!(st.success(), "lammps probe failed");
+    let rows = bimix::io::read_particles(&ex.join("particles.csv")).unwrap();
+    let top = (0..rows.len()).max_by(|&a, &b| rows[a].y.total_cmp(&rows[b].y)).unwrap();
+    let dump = std::fs::read_to_string(out.join("readback.dump")).unwrap();
+    let atom: Vec<f64> = dump.lines().skip(9).nth(top).unwrap().split_whitespace().map(|x| x.parse().unwrap()).collect();
+    let lammps_drop = rows[top].y - atom[5];
+    let mut sim = bimix::protocol::build::build::<bimix::dim::D2>(&s).unwrap();
+    sim.run(steps).unwrap();
+    let bimix_drop = rows[top].y - sim.particles.pos[top].y;
+    let t = steps as f64 * spec.dt;
+    let c = spec.local_damping;
+    let expected = (1.0 - c) * spec.gravity * t * t / 2.0;
+    eprintln!("free fall over {steps} steps: LAMMPS {lammps_drop:.6e} m, bimix {bimix_drop:.6e} m, (1 - c) g t^2 / 2 = {expected:.6e} m");
+    assert!(c > 0.5, "the scene damps (c = {c})");
+    for (code, d) in [("lammps", lammps_drop), ("bimix", bimix_drop)] {
+        assert!(((d - expected) / expected).abs() < 3e-3, "{code}: drop {d} m against {expected} m");
+    }
+    assert!(((lammps_drop - bimix_drop) / bimix_drop).abs() < 3e-3, "LAMMPS {lammps_drop} vs bimix {bimix_drop}");
+}
+
+/// True disks (`fix nve/sphere disc`, I = m r^2 / 2) against spheres held in the plane (I = 2/5 m
+/// r^2, what YADE and LIGGGHTS run) in LAMMPS, on the same exported cloud: the frictionless
+/// preparation never loads a rotation (no tangential force, so no torque), so the inertia cannot
+/// enter and the two runs write the same packing, byte for byte. The question is the shear's.
+#[test]
+fn lammps_disks_and_spheres_in_the_plane_prepare_the_same_packing() {
+    if !peers_or_explain("lammps_disks_and_spheres_in_the_plane_prepare_the_same_packing") {
+        return;
+    }
+    let mut s = bimix::crosscheck::scene(2, 2.0, Some(24.0), None, 1).unwrap();
+    s.mixture.p_percent = 50.0;
+    let dir = tempfile::tempdir().unwrap();
+    let ex = dir.path().join("ex");
+    export_scene(&s, Peer::Lammps, &ex).unwrap();
+    let (exe, deck) = bimix::crosscheck::peers::locate(Peer::Lammps).unwrap();
+    let mut dumps = vec![];
+    for disc in ["1", "0"] {
+        let out = dir.path().join(format!("disc{disc}"));
+        let o = Command::new(&exe)
+            .arg("-in").arg(&deck).arg("-var").arg("drivers").arg(deck.parent().unwrap())
+            .arg("-var").arg("export").arg(&ex).arg("-var").arg("out").arg(&out).arg("-var").arg("disc").arg(disc)
+            .arg("-log").arg("none")
+            .current_dir(dir.path())
+            .output()
+            .unwrap();
+        assert!(o.status.success() && out.join("run.json").exists(), "disc {disc}: {}", String::from_utf8_lossy(&o.stdout));
+        let log = std::fs::read_to_string(out.join("log.lammps")).unwrap();
+        assert!(log.contains(if disc == "1" { "nve/sphere disc" } else { "fix integr grains nve/sphere\n" }), "disc {disc}: the integrator it asked for");
+        dumps.push(std::fs::read(out.join("atoms.dump")).unwrap());
+    }
+    assert!(dumps[0].len() > 1000);
+    assert!(dumps[0] == dumps[1], "disks and spheres in the plane prepared different packings");
 }

@@ -257,7 +257,7 @@ fn benign(flag: &str, k: usize) -> &'static str {
         "--steps" => &["10"],
         "--table" => &["6", "7"],
         "--scale" => &["reduced"],
-        "--to" => &["yade", "liggghts"],
+        "--to" => &["yade", "liggghts", "lammps"],
         "--codes" => &["yade"],
         _ => &["1"],
     };

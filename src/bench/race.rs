@@ -5,7 +5,7 @@
 //! its scene.toml is unchanged), exported with `export_prepared`, and run with every wall fixed where
 //! the preparation left it (no servo: in YADE it is a Python call per step, which would time Python,
 //! not the engine). Gravity, local damping, contact law, timestep and skin are the exported scene's.
-//! Only the stepping loop is timed, after 10 warm-up steps, in all three codes. Every cell (scene,
+//! Only the stepping loop is timed, after 10 warm-up steps, in every code. Every cell (scene,
 //! code, threads) is run `repeats` times in rounds (round k runs every code once before round k + 1
 //! starts), so that a burst of load on a shared machine hits one round, not one code; the table
 //! gives each cell's median and range, and ratios as the median of the same round's ratios. Rows
@@ -38,7 +38,7 @@ impl RaceScene {
     }
     /// In 3D the contact-modulus rule (kn = 4 Ec R_min) is replaced by its value for two small
     /// spheres as a per-particle constant (4e4 N/m, 2e4 per contact): the peers take one
-    /// stiffness per contact type, and the race must run the same model in all three codes.
+    /// stiffness per contact type, and the race must run the same model in every code.
     pub fn scene(&self) -> Result<Scene> {
         let mut s = bench_scene(self.dim, self.alpha, self.n)?;
         if self.dim == 3 {

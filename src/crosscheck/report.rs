@@ -91,7 +91,7 @@ pub fn charts(out: &Path, rows: &[Row], dim: u32, verdicts: &[Verdict]) -> Resul
     };
     let (lv_l, lv_s) = crate::sweep::curves::zl_levels(dim);
     Chart {
-        title: format!("{dim}D: ZL against P, three codes"),
+        title: format!("{dim}D: ZL against P, {}", codes_named(rows)),
         x_label: "P (%)".into(),
         y_label: "ZL".into(),
         series: series(|r| r.zl),
@@ -100,7 +100,7 @@ pub fn charts(out: &Path, rows: &[Row], dim: u32, verdicts: &[Verdict]) -> Resul
     }
     .save(&out.join("crosscheck_zl_vs_p"))?;
     Chart {
-        title: format!("{dim}D: porosity against P, three codes"),
+        title: format!("{dim}D: porosity against P, {}", codes_named(rows)),
         x_label: "P (%)".into(),
         y_label: format!("porosity (measurement {})", crate::measure::porosity::ball_name(dim)),
         series: series(|r| r.porosity),
@@ -143,4 +143,15 @@ pub fn charts(out: &Path, rows: &[Row], dim: u32, verdicts: &[Verdict]) -> Resul
         .save(&out.join(format!("crosscheck_diff_{q}")))?;
     }
     Ok(())
+}
+
+/// "bimix and yade" or "4 codes": how many codes a chart's rows hold.
+fn codes_named(rows: &[Row]) -> String {
+    let mut codes: Vec<Code> = rows.iter().map(|r| r.code).collect();
+    codes.sort();
+    codes.dedup();
+    match codes.as_slice() {
+        [a, b] => format!("{a} and {b}"),
+        c => format!("{} codes", c.len()),
+    }
 }

@@ -1,4 +1,4 @@
-//! Files: bimix's result schema (shared by all three codes), written atomically ([`crate::atomic`]).
+//! Files: bimix's result schema (shared by every code), written atomically ([`crate::atomic`]).
 
 pub mod results;
 pub mod vtk;

@@ -125,7 +125,7 @@ pub(super) fn section(md: &mut String, judgements: &[Judgement], out: &Path, box
         let differ: usize = peers.iter().map(|p| p.2).sum();
         let _ = writeln!(
             md,
-            "\nThe three codes (bimix, YADE, LIGGGHTS) on the same scenes, recorded sets (reference/crosscheck/, porosity, ZL and Z per P and code against \
+            "\nThe codes (bimix, YADE, LIGGGHTS, LAMMPS where recorded) on the same scenes, recorded sets (reference/crosscheck/, porosity, ZL and Z per P and code against \
              the cross-code margins): {}. {}\n",
             list.join("; "),
             if differ == 0 {
