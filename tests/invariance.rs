@@ -134,6 +134,25 @@ fn the_deposit_skin_changes_no_bit() {
     }
 }
 
+/// The compression's skin (compress.skin_fraction) likewise: a wider one rebuilds less and
+/// changes no bit of the prepared packing (2D and 3D).
+#[test]
+fn the_compression_skin_changes_no_bit() {
+    for (dim, alpha, b) in [(2, 2.0, 24.0), (3, 1.4, 10.0)] {
+        let mut wide = Scene::default_for(dim, alpha, 50.0);
+        wide.box_.width = Quantity::new(b, "mm");
+        assert_eq!(wide.compress.skin_fraction, if dim == 2 { 0.5 } else { 0.0 }, "the default");
+        wide.compress.skin_fraction = 0.5;
+        let mut same = wide.clone();
+        same.compress.skin_fraction = 0.0;
+        let (a, c) = (prepare(&wide, 2, &Silent).unwrap(), prepare(&same, 2, &Silent).unwrap());
+        assert_eq!(a.assembly.pos, c.assembly.pos, "{dim}D positions");
+        assert_eq!(a.assembly.contacts, c.assembly.contacts, "{dim}D contacts");
+        assert_eq!((a.summary.steps_deposit, a.summary.steps_compress), (c.summary.steps_deposit, c.summary.steps_compress));
+        assert!(a.summary.neighbour_rebuilds < c.summary.neighbour_rebuilds, "{dim}D: {} rebuilds against {}", a.summary.neighbour_rebuilds, c.summary.neighbour_rebuilds);
+    }
+}
+
 /// The recordings predate the settling schedule (deposit.settle_gravity_factor) and the
 /// compression's density scaling (compress.density_scale): they run without them, as they were
 /// made (they gate the engine's arithmetic, not the protocol).

@@ -23,6 +23,19 @@ pub struct Compressed {
 }
 
 pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor) -> Result<Compressed> {
+    // The stage's own Verlet skin (a speed knob: the same bits), the scene's again after it.
+    let skin = sim.neighbours().skin();
+    if s.compress.skin_fraction > 0.0 {
+        sim.set_skin(s.compress.skin_fraction * s.mixture.d_small.value());
+    }
+    let done = compress_with_skin(sim, s, monitor);
+    if sim.neighbours().skin() != skin {
+        sim.set_skin(skin);
+    }
+    done
+}
+
+fn compress_with_skin<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor) -> Result<Compressed> {
     let width = s.box_.width.value();
     let v = D::D - 1;
     // Bring the lid down to just above the pile before the servo takes over (no contact is made).

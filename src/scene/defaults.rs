@@ -97,6 +97,11 @@ impl Scene {
                 friction_case: 0,
                 friction_after_servo: false,
                 settle_method: SettleMethod::Damped,
+                // 2D: 0.5 DS rebuilds 2.5-3x less under the density-scaled step, the same bits, whole
+                // preparations x0.93-0.94 (2D alpha 2 B 100 mm, alpha 9.5 B 133 mm); 3D keeps the
+                // integration's 0.2 DS, where the wider shell's pairs cost what the rebuilds save
+                // (x1.06 at 0.5, x0.91-0.99 at 0.3: reference/methods/bench/protocol.md).
+                skin_fraction: if three { 0.0 } else { 0.5 },
             },
             measure: MeasureSpec {
                 clearance_large_diameters: if three { 2.0 } else { 4.0 },

@@ -353,6 +353,13 @@ pub struct CompressSpec {
     /// ("damped" in scene files written before it existed.)
     #[serde(default)]
     pub settle_method: SettleMethod,
+    /// Verlet skin during the compression, fraction of the nominal small diameter (0: the
+    /// integration's skin_fraction). A speed knob only, as deposit.skin_fraction (the same bits):
+    /// the density-scaled step moves particles 4x as far per step as the plain one, which
+    /// rebuilt the lists every ~25 steps at 0.2 DS (reference/methods/bench/protocol.md).
+    /// (0 in scene files written before it existed.)
+    #[serde(default)]
+    pub skin_fraction: f64,
 }
 
 

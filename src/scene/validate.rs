@@ -156,6 +156,9 @@ impl Scene {
             frac("deposit.skin_fraction", self.deposit.skin_fraction, 1e-3, 2.0)?;
         }
         frac("deposit.settle_load_fraction", self.deposit.settle_load_fraction, 1e-3, 10.0)?;
+        if self.compress.skin_fraction != 0.0 {
+            frac("compress.skin_fraction", self.compress.skin_fraction, 1e-3, 2.0)?;
+        }
         pos("compress.target_stress", self.compress.target_stress.value())?;
         // The servo multiplies the stress error by about (1 - gain) per step: 2 or more diverges.
         if !(self.compress.servo_gain > 0.0 && self.compress.servo_gain < 2.0) {
