@@ -3,7 +3,7 @@
 
 use std::path::Path;
 
-const ROOTS: [&str; 9] = ["reference/", "src/", "tests/", "yade_scripts/", "liggghts_inputs/", "benches/", ".ci/", "ARCHITECTURE.md", "pyproject.toml"];
+const ROOTS: [&str; 10] = ["reference/", "src/", "tests/", "yade_scripts/", "liggghts_inputs/", "lammps_inputs/", "benches/", ".ci/", "ARCHITECTURE.md", "pyproject.toml"];
 
 /// The repository paths a Markdown text names: backticked spans and link targets that start
 /// at one of the top-level folders (patterns with braces or wildcards are left out).
