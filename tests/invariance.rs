@@ -112,47 +112,41 @@ fn same_bits_as_recorded(name: &str, now: &[f64]) {
     );
 }
 
+/// A preparation under `wide` and under the same scene with `set(scene, 0)` (the knob off) gives
+/// the same bits, with fewer rebuilds under `wide` (2D and 3D); `default` is the knob's default.
+fn a_skin_changes_no_bit(set: fn(&mut Scene, f64), default: fn(u32) -> f64, get: fn(&Scene) -> f64) {
+    for (dim, alpha, b) in [(2, 2.0, 24.0), (3, 1.4, 10.0)] {
+        let mut wide = Scene::default_for(dim, alpha, 50.0);
+        wide.box_.width = Quantity::new(b, "mm");
+        assert_eq!(get(&wide), default(dim), "the default");
+        set(&mut wide, 0.5);
+        let mut same = wide.clone();
+        set(&mut same, 0.0);
+        let (a, c) = (prepare(&wide, 2, &Silent).unwrap(), prepare(&same, 2, &Silent).unwrap());
+        assert_eq!(a.assembly.pos, c.assembly.pos, "{dim}D positions");
+        assert_eq!(a.assembly.contacts, c.assembly.contacts, "{dim}D contacts");
+        assert_eq!((a.summary.steps_deposit, a.summary.steps_compress), (c.summary.steps_deposit, c.summary.steps_compress));
+        assert!(a.summary.neighbour_rebuilds < c.summary.neighbour_rebuilds, "{dim}D: {} rebuilds against {}", a.summary.neighbour_rebuilds, c.summary.neighbour_rebuilds);
+    }
+}
+
+/// The deposit's skin (deposit.skin_fraction) is a speed knob only: the lists hold every touching
+/// pair at any skin, so a preparation with it and one without give the same bits.
+#[test]
+fn the_deposit_skin_changes_no_bit() {
+    a_skin_changes_no_bit(|s, k| s.deposit.skin_fraction = k, |_| 0.5, |s| s.deposit.skin_fraction);
+}
+
+/// The compression's skin (compress.skin_fraction, 0.5 DS in 2D, off in 3D) likewise.
+#[test]
+fn the_compression_skin_changes_no_bit() {
+    a_skin_changes_no_bit(|s, k| s.compress.skin_fraction = k, |dim| if dim == 2 { 0.5 } else { 0.0 }, |s| s.compress.skin_fraction);
+}
+
 /// The same bits as the build that recorded reference/regression/bits_*.hex (commit 7a56542,
 /// before the hot loops got AVX2 clones chosen at run time): the clones must not change a bit
 /// (Rust never fuses a multiply and an add on its own), and neither may the next speed lever
 /// unless it says so.
-/// The deposit's skin (deposit.skin_fraction) is a speed knob only: the lists hold every touching
-/// pair at any skin, so a preparation with it and one without give the same bits (2D and 3D).
-#[test]
-fn the_deposit_skin_changes_no_bit() {
-    for (dim, alpha, b) in [(2, 2.0, 24.0), (3, 1.4, 10.0)] {
-        let mut wide = Scene::default_for(dim, alpha, 50.0);
-        wide.box_.width = Quantity::new(b, "mm");
-        assert_eq!(wide.deposit.skin_fraction, 0.5, "the default");
-        let mut same = wide.clone();
-        same.deposit.skin_fraction = 0.0;
-        let (a, c) = (prepare(&wide, 2, &Silent).unwrap(), prepare(&same, 2, &Silent).unwrap());
-        assert_eq!(a.assembly.pos, c.assembly.pos, "{dim}D positions");
-        assert_eq!(a.assembly.contacts, c.assembly.contacts, "{dim}D contacts");
-        assert_eq!((a.summary.steps_deposit, a.summary.steps_compress), (c.summary.steps_deposit, c.summary.steps_compress));
-        assert!(a.summary.neighbour_rebuilds < c.summary.neighbour_rebuilds, "{dim}D: {} rebuilds against {}", a.summary.neighbour_rebuilds, c.summary.neighbour_rebuilds);
-    }
-}
-
-/// The compression's skin (compress.skin_fraction) likewise: a wider one rebuilds less and
-/// changes no bit of the prepared packing (2D and 3D).
-#[test]
-fn the_compression_skin_changes_no_bit() {
-    for (dim, alpha, b) in [(2, 2.0, 24.0), (3, 1.4, 10.0)] {
-        let mut wide = Scene::default_for(dim, alpha, 50.0);
-        wide.box_.width = Quantity::new(b, "mm");
-        assert_eq!(wide.compress.skin_fraction, if dim == 2 { 0.5 } else { 0.0 }, "the default");
-        wide.compress.skin_fraction = 0.5;
-        let mut same = wide.clone();
-        same.compress.skin_fraction = 0.0;
-        let (a, c) = (prepare(&wide, 2, &Silent).unwrap(), prepare(&same, 2, &Silent).unwrap());
-        assert_eq!(a.assembly.pos, c.assembly.pos, "{dim}D positions");
-        assert_eq!(a.assembly.contacts, c.assembly.contacts, "{dim}D contacts");
-        assert_eq!((a.summary.steps_deposit, a.summary.steps_compress), (c.summary.steps_deposit, c.summary.steps_compress));
-        assert!(a.summary.neighbour_rebuilds < c.summary.neighbour_rebuilds, "{dim}D: {} rebuilds against {}", a.summary.neighbour_rebuilds, c.summary.neighbour_rebuilds);
-    }
-}
-
 /// The recordings predate the settling schedule (deposit.settle_gravity_factor) and the
 /// compression's density scaling (compress.density_scale): they run without them, as they were
 /// made (they gate the engine's arithmetic, not the protocol).
