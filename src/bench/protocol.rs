@@ -131,9 +131,10 @@ mod tests {
         // The same preparation as `prepare` (the clock does not change a bit of it).
         let p = crate::protocol::prepare::prepare(&s, 1, &crate::protocol::Silent).unwrap();
         assert_eq!(b.stages.iter().map(|c| c.steps).sum::<u64>(), p.summary.steps);
-        // Outside the stages' steps `prepare` rebuilds three times: to the deposit's skin and back
-        // (`Simulation::set_skin`), and for its final force pass (frictionless).
-        assert_eq!(b.stages.iter().map(|c| c.times.unwrap().rebuilds).sum::<u64>() + 3, p.summary.neighbour_rebuilds);
+        // Outside the stages' steps `prepare` rebuilds five times in 2D: to the deposit's skin and
+        // back, to the compression's and back (`Simulation::set_skin`), and for its final force
+        // pass (frictionless).
+        assert_eq!(b.stages.iter().map(|c| c.times.unwrap().rebuilds).sum::<u64>() + 5, p.summary.neighbour_rebuilds);
         for c in &b.stages {
             let t = c.times.unwrap();
             assert_eq!(t.steps, c.steps, "{}", c.stage);
