@@ -203,13 +203,16 @@ pub fn run(code: Peer, export: &Path, out: &Path, log: &Path) -> Result<()> {
     let secs = run_logged(&exe, cmd, out, log)?;
     let run = out.join("run.json");
     let mut v = driver_output(&exe, &run, log)?;
-    // The measurement needs the scene; LIGGGHTS cannot time itself (wall_seconds = -1): fill both in.
+    // The measurement needs the scene; the LAMMPS-family decks cannot time themselves
+    // (wall_seconds = -1) and LAMMPS' cannot name its version ("log"): fill them in.
     std::fs::copy(export.join("scene.toml"), out.join("scene.toml")).map_err(|e| BimixError::io(out.join("scene.toml"), e))?;
-    if v["wall_seconds"].as_f64().unwrap_or(-1.0) < 0.0 || v["version"] == "log" {
-        if v["wall_seconds"].as_f64().unwrap_or(-1.0) < 0.0 {
-            v["wall_seconds"] = serde_json::json!(secs);
-        }
-        fill_version(&mut v, out);
+    let untimed = v["wall_seconds"].as_f64().unwrap_or(-1.0) < 0.0;
+    let unversioned = v["version"] == "log";
+    if untimed {
+        v["wall_seconds"] = serde_json::json!(secs);
+    }
+    fill_version(&mut v, out);
+    if untimed || unversioned {
         crate::io::write_atomic(&run, serde_json::to_string_pretty(&v).expect("json").as_bytes())?;
     }
     Ok(())
