@@ -275,6 +275,18 @@ fn peers_measure_a_bimix_packing_as_bimix_does() {
     }
 }
 
+/// Run a LAMMPS-family deck (`-in DECK`, its folder as `drivers`, `export` and `out` set, then
+/// `vars`, no log file) in `cwd`; its output, for the caller's assertions.
+fn run_deck(exe: &str, deck: &Path, ex: &Path, out: &Path, vars: &[(&str, &str)], cwd: &Path) -> std::process::Output {
+    let mut c = Command::new(exe);
+    c.arg("-in").arg(deck).arg("-var").arg("drivers").arg(deck.parent().unwrap());
+    c.arg("-var").arg("export").arg(ex).arg("-var").arg("out").arg(out);
+    for (k, v) in vars {
+        c.arg("-var").arg(k).arg(v);
+    }
+    c.arg("-log").arg("none").current_dir(cwd).output().unwrap()
+}
+
 /// What LIGGGHTS and LAMMPS read back (zero steps, `*_inputs/readback.in`): count, types, radii,
 /// positions bit for bit, and the disk mass rho pi r^2 (2D) / sphere mass (3D): the two codes take
 /// different masses from the same density in 2D, so the export writes each its own.
@@ -294,15 +306,9 @@ fn lammps_family_reads_back_what_bimix_exported() {
             s.box_.width = bimix::scene::units::Quantity::new(if dim == 2 { 24.0 } else { 9.0 }, "mm");
             let spec = export_scene(&s, code, &ex).unwrap();
             std::fs::create_dir_all(&out).unwrap();
-            let drivers = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("{code}_inputs"));
-            let st = Command::new(exe)
-                .arg("-in").arg(drivers.join("readback.in")).arg("-var").arg("drivers").arg(&drivers)
-                .arg("-var").arg("export").arg(&ex).arg("-var").arg("out").arg(&out).arg("-log").arg("none")
-                .current_dir(&out)
-                .stdout(std::process::Stdio::null())
-                .status()
-                .unwrap();
-            assert!(st.success(), "{code} readback failed");
+            let deck = Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("{code}_inputs/readback.in"));
+            let o = run_deck(exe, &deck, &ex, &out, &[], &out);
+            assert!(o.status.success(), "{code} readback failed");
             let rows = bimix::io::read_particles(&ex.join("particles.csv")).unwrap();
             let dump = std::fs::read_to_string(out.join("readback.dump")).unwrap();
             let atoms: Vec<Vec<f64>> = dump.lines().skip(9).map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect()).collect();
@@ -493,16 +499,9 @@ fn lammps_damping_emulation_matches_bimix_in_free_fall() {
     let (ex, out) = (dir.path().join("ex"), dir.path().join("out"));
     let spec = export_scene(&s, Peer::Lammps, &ex).unwrap();
     std::fs::create_dir_all(&out).unwrap();
-    let drivers = Path::new(env!("CARGO_MANIFEST_DIR")).join("lammps_inputs");
-    let st = Command::new("lmp")
-        .arg("-in").arg(drivers.join("readback.in")).arg("-var").arg("drivers").arg(&drivers)
-        .arg("-var").arg("export").arg(&ex).arg("-var").arg("out").arg(&out).arg("-var").arg("steps").arg(steps.to_string())
-        .arg("-log").arg("none")
-        .current_dir(&out)
-        .stdout(std::process::Stdio::null())
-        .status()
-        .unwrap();
-    assert!(st.success(), "lammps probe failed");
+    let deck = Path::new(env!("CARGO_MANIFEST_DIR")).join("lammps_inputs/readback.in");
+    let o = run_deck("lmp", &deck, &ex, &out, &[("steps", &steps.to_string())], &out);
+    assert!(o.status.success(), "lammps probe failed");
     let rows = bimix::io::read_particles(&ex.join("particles.csv")).unwrap();
     let top = (0..rows.len()).max_by(|&a, &b| rows[a].y.total_cmp(&rows[b].y)).unwrap();
     let dump = std::fs::read_to_string(out.join("readback.dump")).unwrap();
@@ -540,13 +539,7 @@ fn lammps_disks_and_spheres_in_the_plane_prepare_the_same_packing() {
     let mut dumps = vec![];
     for disc in ["1", "0"] {
         let out = dir.path().join(format!("disc{disc}"));
-        let o = Command::new(&exe)
-            .arg("-in").arg(&deck).arg("-var").arg("drivers").arg(deck.parent().unwrap())
-            .arg("-var").arg("export").arg(&ex).arg("-var").arg("out").arg(&out).arg("-var").arg("disc").arg(disc)
-            .arg("-log").arg("none")
-            .current_dir(dir.path())
-            .output()
-            .unwrap();
+        let o = run_deck(exe.to_str().unwrap(), &deck, &ex, &out, &[("disc", disc)], dir.path());
         assert!(o.status.success() && out.join("run.json").exists(), "disc {disc}: {}", String::from_utf8_lossy(&o.stdout));
         let log = std::fs::read_to_string(out.join("log.lammps")).unwrap();
         assert!(log.contains(if disc == "1" { "nve/sphere disc" } else { "fix integr grains nve/sphere\n" }), "disc {disc}: the integrator it asked for");

@@ -121,20 +121,11 @@ fn command(code: Peer, driver: Driver, export: &Path, out: &Path, threads: usize
             if driver == Driver::Race {
                 c.arg("-var").arg("steps").arg(steps.to_string()).arg("-var").arg("ranks").arg(threads.to_string());
             }
-            c.arg("-log").arg(out.join(log_name(code)));
+            c.arg("-log").arg(out.join(crate::protocol::load::log_file(code.code())));
             c
         }
     };
     Ok((exe, cmd))
-}
-
-/// The log file a LAMMPS-family run writes into its output folder.
-fn log_name(code: Peer) -> &'static str {
-    if code == Peer::Lammps {
-        "log.lammps"
-    } else {
-        "log.liggghts"
-    }
 }
 
 /// LAMMPS' decks cannot print their own version: they write "log", and this puts in the one
@@ -240,7 +231,7 @@ pub fn race(code: Peer, export: &Path, out: &Path, steps: u64, threads: usize) -
     let mut v = driver_output(&exe, &out.join("race.json"), &log)?;
     fill_version(&mut v, out);
     if v["wall_seconds"].as_f64().unwrap_or(-1.0) < 0.0 {
-        let log = out.join(log_name(code));
+        let log = out.join(crate::protocol::load::log_file(code.code()));
         let text = std::fs::read_to_string(&log).unwrap_or_default();
         v["wall_seconds"] = serde_json::json!(loop_time(&text, steps).ok_or_else(|| BimixError::External {
             code: exe.display().to_string(),

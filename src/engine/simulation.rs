@@ -98,6 +98,20 @@ impl<D: Dim> Simulation<D> {
         self.rebuild_neighbours();
     }
 
+    /// Run `f` under the Verlet skin `skin` (m; None: the current one), the skin before it back
+    /// afterwards, whatever `f` returns: a stage's own skin (deposit, compression).
+    pub fn with_skin<R>(&mut self, skin: Option<f64>, f: impl FnOnce(&mut Self) -> R) -> R {
+        let before = self.neighbours.skin;
+        if let Some(k) = skin {
+            self.set_skin(k);
+        }
+        let out = f(self);
+        if self.neighbours.skin != before {
+            self.set_skin(before);
+        }
+        out
+    }
+
     /// The Verlet lists as last rebuilt.
     pub fn neighbours(&self) -> &NeighbourList<D> {
         &self.neighbours

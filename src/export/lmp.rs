@@ -24,10 +24,10 @@ fn density_for(spec: &ExportSpec, code: Peer, r: f64) -> f64 {
     }
 }
 
-/// A LAMMPS `tangential` model for one friction: none at all when it is 0 (the frictionless
-/// protocol), else the linear spring with history and Coulomb's limit.
+/// A LAMMPS `tangential` model for one friction: none at all in a frictionless scene (the
+/// preparation protocol), else the linear spring with history and Coulomb's limit.
 fn lammps_tangential(spec: &ExportSpec, kt: f64, mu: f64) -> String {
-    if mu == 0.0 && spec.frictionless() {
+    if spec.frictionless() {
         "linear_nohistory 0.0 0.0".into()
     } else {
         format!("linear_history {kt:e} 0.0 {mu:e}")

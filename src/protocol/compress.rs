@@ -24,15 +24,7 @@ pub struct Compressed {
 
 pub fn compress<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor) -> Result<Compressed> {
     // The stage's own Verlet skin (a speed knob: the same bits), the scene's again after it.
-    let skin = sim.neighbours().skin();
-    if s.compress.skin_fraction > 0.0 {
-        sim.set_skin(s.compress.skin_fraction * s.mixture.d_small.value());
-    }
-    let done = compress_with_skin(sim, s, monitor);
-    if sim.neighbours().skin() != skin {
-        sim.set_skin(skin);
-    }
-    done
+    sim.with_skin(s.stage_skin(s.compress.skin_fraction), |sim| compress_with_skin(sim, s, monitor))
 }
 
 fn compress_with_skin<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor) -> Result<Compressed> {

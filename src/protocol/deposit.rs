@@ -31,17 +31,11 @@ pub fn deposit<D: Dim>(sim: &mut Simulation<D>, s: &Scene, monitor: &dyn Monitor
     let fall = s.deposit_gravity();
     sim.gravity = g * fall;
     sim.overlap_high_water = 0.0;
-    let skin = sim.neighbours().skin();
-    if s.deposit.skin_fraction > 0.0 {
-        sim.set_skin(s.deposit.skin_fraction * s.mixture.d_small.value());
-    }
-    let steps = match (s.settle_gravity(sim.particles.mobile_mass()), s.deposit.settle_method) {
+    let settle = s.settle_gravity(sim.particles.mobile_mass());
+    let steps = sim.with_skin(s.stage_skin(s.deposit.skin_fraction), |sim| match (settle, s.deposit.settle_method) {
         (None, SettleMethod::Damped) => until_settled(sim, s, "deposit", monitor),
         (settle, method) => scheduled(sim, s, g, settle, method, monitor),
-    };
-    if sim.neighbours().skin() != skin {
-        sim.set_skin(skin);
-    }
+    });
     sim.gravity = g;
     steps
 }

@@ -173,7 +173,7 @@ pub fn measure_peer(dir: &Path) -> Result<crate::record::Summary> {
     // A run by hand (not through bimix's runner, which times the process) has no wall time:
     // LIGGGHTS' or LAMMPS' own "Loop time" lines in the folder's log give the stepping time.
     let mut run = run;
-    let log = dir.join(if run.code == crate::code::Code::Lammps { "log.lammps" } else { "log.liggghts" });
+    let log = dir.join(log_file(run.code));
     if run.wall_seconds < 0.0 {
         if let Some(t) = std::fs::read_to_string(&log).ok().and_then(|log| loop_time_total(&log)) {
             run.wall_seconds = t;
@@ -185,10 +185,20 @@ pub fn measure_peer(dir: &Path) -> Result<crate::record::Summary> {
     crate::with_dim!(s.dim, D => measure_peer_in::<D>(dir, &run))
 }
 
+/// The log a LAMMPS-family run writes into its output folder (`-log`): log.lammps for LAMMPS,
+/// log.liggghts otherwise.
+pub fn log_file(code: crate::code::Code) -> &'static str {
+    if code == crate::code::Code::Lammps {
+        "log.lammps"
+    } else {
+        "log.liggghts"
+    }
+}
+
 /// The version a LAMMPS log's first line names ("LAMMPS (29 Sep 2021 - Update 2)"): LAMMPS' decks
 /// cannot print their own, so their run.json says "log".
 pub fn lammps_version(dir: &Path) -> Option<String> {
-    let log = std::fs::read_to_string(dir.join("log.lammps")).ok()?;
+    let log = std::fs::read_to_string(dir.join(log_file(crate::code::Code::Lammps))).ok()?;
     log.lines().find_map(|l| l.strip_prefix("LAMMPS (").and_then(|r| r.strip_suffix(')'))).map(str::to_string)
 }
 

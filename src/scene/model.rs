@@ -33,6 +33,12 @@ impl Scene {
         }
     }
 
+    /// A stage's own Verlet skin (m) from its `skin_fraction` of the nominal small diameter
+    /// (deposit.skin_fraction, compress.skin_fraction); 0 means none: the integration's.
+    pub fn stage_skin(&self, fraction: f64) -> Option<f64> {
+        (fraction > 0.0).then(|| fraction * self.mixture.d_small.value())
+    }
+
     pub fn mass_convention(&self) -> MassConvention {
         self.material.mass
     }
