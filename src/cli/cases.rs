@@ -33,6 +33,14 @@ pub(super) struct ExportArgs {
     /// Export a prepared assembly (a `prepare` output folder) instead of a generated cloud.
     #[arg(long)]
     pub(super) from: Option<PathBuf>,
+    /// With --from: export the direct shear test of Table 2's case (1-4) on the prepared
+    /// assembly (the split box, the case's friction, the shear's timestep), for the peers'
+    /// shear drivers (lammps_inputs/shear.in).
+    #[arg(long = "shear-case", requires = "from")]
+    pub(super) shear_case: Option<u32>,
+    /// With --shear-case: the shear displacement in mm (default: shear.displacement_fraction x B).
+    #[arg(long = "displacement-mm", requires = "shear_case")]
+    pub(super) displacement_mm: Option<f64>,
     #[command(flatten)]
     pub(super) case: CaseArgs,
     #[arg(long)]
@@ -43,13 +51,16 @@ pub(super) struct ExportArgs {
 
 impl ExportArgs {
     pub(super) fn run(self) -> Result<()> {
-        let ExportArgs { to, from, case, scene, out } = self;
+        let ExportArgs { to, from, shear_case, displacement_mm, case, scene, out } = self;
         let spec = match from {
             Some(dir) => {
                 if case.dim.is_some() || case.alpha.is_some() || !case.p.is_empty() || scene.is_some() {
                     return Err(BimixError::invalid("--from", dir.display(), "takes the scene from the folder: drop --dim/--alpha/--p/--scene"));
                 }
-                crate::export::export_prepared(&dir, to, &out)?
+                match shear_case {
+                    Some(k) => crate::export::export_for_shear(&dir, to, k, displacement_mm.map(|d| d * 1e-3), &out)?,
+                    None => crate::export::export_prepared(&dir, to, &out)?,
+                }
             }
             None => crate::export::export_scene(&case.scene(scene.as_ref())?, to, &out)?,
         };
@@ -100,6 +111,13 @@ pub(super) struct MeasureArgs {
 impl MeasureArgs {
     pub(super) fn run(self) -> Result<()> {
         let MeasureArgs { from } = self;
+        if from.join("shear_forces.txt").exists() {
+            // A peer's direct shear test (lammps_inputs/shear.in): shear.csv and summary.json as `bimix shear` writes them.
+            let o = crate::protocol::load::measure_peer_shear(&from)?;
+            crate::io::write_shear(&from, &o)?;
+            println!("{}: {} -> {}", o.summary.code, o.summary.headline(), from.join("summary.json").display());
+            return Ok(());
+        }
         let m = crate::protocol::load::measure_peer(&from)?;
         crate::io::write_atomic(&from.join("summary.json"), serde_json::to_string_pretty(&m).unwrap().as_bytes())?;
         println!("{}: porosity {:.4}, Z {:.3}, ZL {:.3}, stress {:.1} kPa -> {}", m.code, m.porosity, m.z, m.zl, m.stress_top_pa / 1e3, from.join("summary.json").display());

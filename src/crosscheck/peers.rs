@@ -20,6 +20,8 @@ fn on_path(exe: &str) -> Option<PathBuf> {
 pub enum Driver {
     Prepare,
     Race,
+    /// The direct shear test of a prepared assembly (LAMMPS only, so far).
+    Shear,
 }
 
 /// The executable and the driver file for `code`, or an error saying how to install it.
@@ -28,7 +30,7 @@ pub fn locate(code: Peer) -> Result<(PathBuf, PathBuf)> {
 }
 
 /// The drivers, compiled in: a pip-installed bimix has no source tree to find them in.
-const DRIVERS: [(&str, &str); 11] = [
+const DRIVERS: [(&str, &str); 13] = [
     ("yade_scripts/prepare.py", include_str!("../../yade_scripts/prepare.py")),
     ("yade_scripts/race.py", include_str!("../../yade_scripts/race.py")),
     ("yade_scripts/bimix_scene.py", include_str!("../../yade_scripts/bimix_scene.py")),
@@ -36,10 +38,12 @@ const DRIVERS: [(&str, &str); 11] = [
     ("liggghts_inputs/race.in", include_str!("../../liggghts_inputs/race.in")),
     ("liggghts_inputs/readback.in", include_str!("../../liggghts_inputs/readback.in")),
     ("liggghts_inputs/setup.in", include_str!("../../liggghts_inputs/setup.in")),
+    ("lammps_inputs/lid.in", include_str!("../../lammps_inputs/lid.in")),
     ("lammps_inputs/prepare.in", include_str!("../../lammps_inputs/prepare.in")),
     ("lammps_inputs/race.in", include_str!("../../lammps_inputs/race.in")),
     ("lammps_inputs/readback.in", include_str!("../../lammps_inputs/readback.in")),
     ("lammps_inputs/setup.in", include_str!("../../lammps_inputs/setup.in")),
+    ("lammps_inputs/shear.in", include_str!("../../lammps_inputs/shear.in")),
 ];
 
 /// Where the drivers are: the source tree this bimix was built from when it is still there (so an
@@ -76,6 +80,13 @@ pub fn locate_driver(code: Peer, driver: Driver) -> Result<(PathBuf, PathBuf)> {
         (Peer::Liggghts, Driver::Race) => ("liggghts", "liggghts_inputs/race.in", "BIMIX_LIGGGHTS_RACE"),
         (Peer::Lammps, Driver::Prepare) => ("lmp", "lammps_inputs/prepare.in", "BIMIX_LAMMPS_DRIVER"),
         (Peer::Lammps, Driver::Race) => ("lmp", "lammps_inputs/race.in", "BIMIX_LAMMPS_RACE"),
+        (Peer::Lammps, Driver::Shear) => ("lmp", "lammps_inputs/shear.in", "BIMIX_LAMMPS_SHEAR"),
+        (Peer::Yade | Peer::Liggghts, Driver::Shear) => {
+            return Err(BimixError::External {
+                code: code.to_string(),
+                detail: format!("bimix has no direct shear driver for {code} yet (lammps_inputs/shear.in is the one there is)"),
+            })
+        }
     };
     let driver = std::env::var_os(env).map(PathBuf::from).unwrap_or_else(|| root.join(file));
     let package = if code == Peer::Lammps { "lammps" } else { exe };
@@ -207,6 +218,38 @@ pub fn run(code: Peer, export: &Path, out: &Path, log: &Path) -> Result<()> {
         crate::io::write_atomic(&run, serde_json::to_string_pretty(&v).expect("json").as_bytes())?;
     }
     Ok(())
+}
+
+/// Run the peer's direct shear driver on a shear export (`bimix export --from DIR --shear-case K`)
+/// and read its test back into bimix's shear schema (OUT/shear.csv, OUT/summary.json).
+pub fn shear(code: Peer, export: &Path, out: &Path) -> Result<crate::record::ShearOutcome> {
+    let log = out.join(format!("{code}.log"));
+    let _ = std::fs::remove_file(out.join("run.json"));
+    let (exe, cmd) = command(code, Driver::Shear, export, out, 1, 0)?;
+    let run = out.join("run.json");
+    let (secs, mut v) = match run_logged(&exe, cmd, out, &log).and_then(|secs| Ok((secs, driver_output(&exe, &run, &log)?))) {
+        Ok(r) => r,
+        Err(e) => {
+            // The rotations' damping is a Python callback: say which packages it needs.
+            let lammps_log = std::fs::read_to_string(out.join(crate::protocol::load::log_file(code.code()))).unwrap_or_default();
+            let text = std::fs::read_to_string(&log).unwrap_or_default() + &lammps_log;
+            if text.contains("No module named") {
+                return Err(BimixError::External {
+                    code: exe.display().to_string(),
+                    detail: "the shear driver's Python callback cannot import lammps or numpy: apt-get install -y python3-lammps python3-numpy".into(),
+                });
+            }
+            return Err(e);
+        }
+    };
+    if v["wall_seconds"].as_f64().unwrap_or(-1.0) < 0.0 {
+        v["wall_seconds"] = serde_json::json!(secs);
+    }
+    fill_version(&mut v, out);
+    crate::io::write_atomic(&run, serde_json::to_string_pretty(&v).expect("json").as_bytes())?;
+    let o = crate::protocol::load::measure_peer_shear(out)?;
+    crate::io::write_shear(out, &o)?;
+    Ok(o)
 }
 
 /// What a peer's race driver reports (race.json).

@@ -24,10 +24,11 @@ fn density_for(spec: &ExportSpec, code: Peer, r: f64) -> f64 {
     }
 }
 
-/// A LAMMPS `tangential` model for one friction: none at all in a frictionless scene (the
-/// preparation protocol), else the linear spring with history and Coulomb's limit.
-fn lammps_tangential(spec: &ExportSpec, kt: f64, mu: f64) -> String {
-    if spec.frictionless() {
+/// A LAMMPS `tangential` model for one friction: none at all without friction (the preparation
+/// protocol's contacts, the shear box's walls), else the linear spring with history and Coulomb's
+/// limit.
+fn lammps_tangential(kt: f64, mu: f64) -> String {
+    if mu == 0.0 {
         "linear_nohistory 0.0 0.0".into()
     } else {
         format!("linear_history {kt:e} 0.0 {mu:e}")
@@ -92,10 +93,15 @@ pub fn write_inputs(spec: &ExportSpec, code: Peer, a: &Assembly, out: &Path, rac
     // A race keeps the lid fixed where it is: the box then ends just above it, so that LIGGGHTS'
     // processor grid splits the particles, not empty space.
     let ceiling = if race { top * 1.02 + 2.0 * spec.skin } else { top + (2.0 * top).max(0.05) };
+    // The shear box's lower half leaves [0, B] along x by up to the flange's length.
+    let (xlo, xhi) = match &spec.shear {
+        Some(sh) => (-sh.flange, b + sh.flange),
+        None => (0.0, b),
+    };
     if spec.dim == 2 {
-        let _ = writeln!(s, "0 {b:e} xlo xhi\n0 {ceiling:e} ylo yhi\n{zlo:e} {zhi:e} zlo zhi\n");
+        let _ = writeln!(s, "{xlo:e} {xhi:e} xlo xhi\n0 {ceiling:e} ylo yhi\n{zlo:e} {zhi:e} zlo zhi\n");
     } else {
-        let _ = writeln!(s, "0 {b:e} xlo xhi\n0 {b:e} ylo yhi\n0 {ceiling:e} zlo zhi\n");
+        let _ = writeln!(s, "{xlo:e} {xhi:e} xlo xhi\n0 {b:e} ylo yhi\n0 {ceiling:e} zlo zhi\n");
     }
     let _ = writeln!(s, "Atoms\n");
     for i in 0..a.pos.len() {
@@ -160,7 +166,21 @@ pub fn write_inputs(spec: &ExportSpec, code: Peer, a: &Assembly, out: &Path, rac
     // LAMMPS' granular style takes the tangential model per type pair (types as mapped above).
     let (mu_11, mu_22) = if lt == 1 { (spec.friction_ll, spec.friction_ll) } else { (spec.friction_ss, spec.friction_ll) };
     for (k, kt, mu) in [("tang_11", spec.pair_ks, mu_11), ("tang_12", spec.pair_ks, spec.friction_ls), ("tang_22", spec.pair_ks, mu_22), ("tang_w", spec.wall_ks, spec.friction_wall)] {
-        let _ = writeln!(v, "variable {k} string \"{}\"", lammps_tangential(spec, kt, mu));
+        let _ = writeln!(v, "variable {k} string \"{}\"", lammps_tangential(kt, mu));
+    }
+    if let Some(sh) = &spec.shear {
+        for (k, val) in [
+            ("sh_case", sh.case as f64),
+            ("sh_split", sh.split),
+            ("sh_speed", sh.speed),
+            ("sh_displacement", sh.displacement),
+            ("sh_flange", sh.flange),
+            ("sh_every", sh.steps_per_row as f64),
+            ("sh_steps", sh.steps as f64),
+            ("sh_height", sh.height),
+        ] {
+            let _ = writeln!(v, "variable {k} equal {val:e}");
+        }
     }
     write_atomic(&out.join("vars.in"), v.as_bytes())
 }

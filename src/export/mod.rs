@@ -9,7 +9,7 @@
 pub mod lmp;
 mod spec;
 
-pub use spec::{ExportSpec, WallSpec};
+pub use spec::{ExportSpec, ShearExport, WallSpec};
 
 use crate::code::Peer;
 use crate::dim::Dim;
@@ -42,6 +42,37 @@ pub fn export_prepared_for_race(dir: &Path, code: Peer, out: &Path) -> Result<Ex
     export_prepared_as(dir, code, out, true)
 }
 
+/// Write a prepared assembly with the direct shear test of Table 2's `case` for `code`: the split
+/// box, the case's friction and the shear's timestep exactly as `bimix shear --from DIR` sets
+/// them up (`protocol::shear::shear_start`); `displacement` (m) replaces the scene's.
+pub fn export_for_shear(dir: &Path, code: Peer, case: u32, displacement: Option<f64>, out: &Path) -> Result<ExportSpec> {
+    use crate::protocol::shear;
+    let friction = shear::table2_case(case)?;
+    let s = crate::protocol::load::load_scene(dir)?;
+    crate::with_dim!(s.dim, D => {
+        let start = shear::shear_start::<D>(dir, friction, displacement)?;
+        let mut spec = ExportSpec::of(&start.scene, &start.sim, code)?;
+        (spec.friction_ll, spec.friction_ls, spec.friction_ss, spec.friction_wall) = (friction.ll, friction.ls, friction.ss, friction.wall);
+        let (steps_per_row, steps) = shear::step_counts(&start.setup, start.sim.dt);
+        spec.prepared = true;
+        spec.shear = Some(ShearExport {
+            case,
+            split: start.setup.split,
+            speed: start.setup.speed,
+            displacement: start.setup.displacement,
+            flange: shear::flange_length(&start.sim, start.setup.displacement),
+            steps_per_row,
+            steps,
+            height: start.sim.walls[crate::protocol::build::TOP].position(),
+            sample_height_mm: start.prepared.sample_height_mm,
+            solid: start.solid(),
+            inertial_number: start.inertial,
+            max_inertial_number: start.scene.shear.max_inertial_number,
+        });
+        write_spec(&start.scene, &start.sim, spec, code, out, false)
+    })
+}
+
 fn export_prepared_as(dir: &Path, code: Peer, out: &Path, race: bool) -> Result<ExportSpec> {
     let s = crate::protocol::load::load_scene(dir)?;
     crate::with_dim!(s.dim, D => {
@@ -58,6 +89,10 @@ fn export_in<D: Dim>(s: &Scene, code: Peer, out: &Path) -> Result<ExportSpec> {
 fn write_export<D: Dim>(s: &Scene, sim: &Simulation<D>, code: Peer, out: &Path, prepared: bool, race: bool) -> Result<ExportSpec> {
     let mut spec = ExportSpec::of(s, sim, code)?;
     spec.prepared = prepared;
+    write_spec(s, sim, spec, code, out, race)
+}
+
+fn write_spec<D: Dim>(s: &Scene, sim: &Simulation<D>, spec: ExportSpec, code: Peer, out: &Path, race: bool) -> Result<ExportSpec> {
     let a = Assembly::of(sim, vec![]);
     crate::io::write_csv(&out.join("particles.csv"), particle_rows(&a))?;
     write_atomic(&out.join("scene.toml"), s.to_toml().as_bytes())?;

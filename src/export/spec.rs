@@ -1,7 +1,7 @@
 //! What an export folder's `export.json` holds: every number a peer driver needs, in SI.
 
 use crate::code::{Code, Peer};
-use crate::dim::Dim;
+use crate::dim::{Dim, Linear};
 use crate::engine::Simulation;
 use crate::error::{BimixError, Result};
 use crate::model::{Law, StiffnessRule};
@@ -14,6 +14,17 @@ pub struct WallSpec {
     pub axis: usize,
     pub sign: f64,
     pub position: f64,
+    /// A bounded wall's extent along each axis, absolute (the wall's own axis: its position; null:
+    /// no end that way); absent for an infinite plane.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bounds: Option<Vec<[Option<f64>; 2]>>,
+    /// Velocity along x (the shear box's lower half moves; 0 otherwise).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub velocity_x: f64,
+}
+
+fn is_zero(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// Everything a peer driver needs, in SI.
@@ -83,6 +94,34 @@ pub struct ExportSpec {
     /// lid where `prepare` left it (a released compressed packing would spring apart first).
     #[serde(default)]
     pub prepared: bool,
+    /// A direct shear test of the prepared assembly (`bimix export --from DIR --shear-case K`):
+    /// the split box is in `walls`, the case's friction in `friction_*`, the shear's step in `dt`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub shear: Option<ShearExport>,
+}
+
+/// The shear stage of an export, as `protocol::shear` runs it (SI).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct ShearExport {
+    /// Table 2 case.
+    pub case: u32,
+    /// Height of the shear plane (the split) above the bottom.
+    pub split: f64,
+    /// Lower-half speed along +x.
+    pub speed: f64,
+    pub displacement: f64,
+    /// Length of the flanges that close the gaps at the split.
+    pub flange: f64,
+    /// Steps a row of shear.csv averages, and steps of the whole test.
+    pub steps_per_row: u64,
+    pub steps: u64,
+    /// Sample height when the test starts (the top wall's position), and as `prepare` measured it, mm.
+    pub height: f64,
+    pub sample_height_mm: f64,
+    /// Solid area (2D) or volume (3D) of the particles, for the bulk porosity.
+    pub solid: f64,
+    pub inertial_number: f64,
+    pub max_inertial_number: f64,
 }
 
 impl ExportSpec {
@@ -140,7 +179,18 @@ impl ExportSpec {
             walls: sim
                 .walls
                 .iter()
-                .map(|w| WallSpec { name: w.name.clone(), axis: w.axis, sign: w.sign, position: w.position() })
+                .map(|w| WallSpec {
+                    name: w.name.clone(),
+                    axis: w.axis,
+                    sign: w.sign,
+                    position: w.position(),
+                    bounds: w.bounds.map(|b| {
+                        (0..D::D)
+                            .map(|k| if k == w.axis { [Some(w.position()); 2] } else { [b[k].0, b[k].1].map(|e| Some(w.origin.comp(k) + e).filter(|x| x.is_finite())) })
+                            .collect()
+                    }),
+                    velocity_x: w.velocity.comp(0),
+                })
                 .collect(),
             top_wall: crate::protocol::build::TOP,
             target_stress: s.compress.target_stress.value(),
@@ -163,6 +213,7 @@ impl ExportSpec {
             compress_dt: sim.dt * s.compress.density_scale.sqrt(),
             skin: sim.neighbours().skin(),
             prepared: false,
+            shear: None,
         })
     }
 }

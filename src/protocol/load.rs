@@ -272,3 +272,107 @@ mod loop_time_tests {
         assert_eq!(super::loop_time_total("no run here\n"), None);
     }
 }
+
+/// What a peer's shear driver writes into run.json (lammps_inputs/shear.in).
+#[derive(Clone, Debug, serde::Deserialize)]
+pub struct PeerShearRun {
+    pub code: crate::code::Code,
+    pub version: String,
+    pub steps_shear: u64,
+    pub steps_per_row: u64,
+    pub dt_s: f64,
+    pub wall_seconds: f64,
+    pub threads: usize,
+}
+
+/// Numbers of a whitespace-separated table, `#` comments skipped; `columns` per line.
+fn read_table(path: &Path, columns: usize) -> Result<Vec<Vec<f64>>> {
+    let text = crate::io::read_text(path)?;
+    let bad = |line: usize, detail: String| BimixError::Input { what: format!("{}, line {line}", path.display()), detail };
+    let mut rows = vec![];
+    for (k, line) in text.lines().enumerate().filter(|(_, l)| !l.trim_start().starts_with('#') && !l.trim().is_empty()) {
+        let v: Vec<f64> = line.split_whitespace().map(|x| x.parse::<f64>().map_err(|e| bad(k + 1, format!("{x:?}: {e}")))).collect::<Result<_>>()?;
+        if v.len() != columns {
+            return Err(bad(k + 1, format!("{} columns, expected {columns}", v.len())));
+        }
+        rows.push(v);
+    }
+    Ok(rows)
+}
+
+/// Read a peer's direct shear test back into bimix's shear schema: the rows (the lower half's
+/// and the upper half's x reactions averaged over each row, the lid's stress and height) and the
+/// summary with bimix's peak rule (`protocol::shear::peak`). `dir` holds the driver's output
+/// (export.json, run.json, shear_start.txt, shear_forces.txt, shear_heights.txt).
+pub fn measure_peer_shear(dir: &Path) -> Result<crate::record::ShearOutcome> {
+    use crate::record::ShearRow;
+    let spec: crate::export::ExportSpec = read_json(&dir.join("export.json"))?;
+    let mut run: PeerShearRun = read_json(&dir.join("run.json"))?;
+    let sh = spec.shear.as_ref().ok_or_else(|| BimixError::invalid("export.json: shear", "absent", "not a shear export (bimix export --from DIR --shear-case K)"))?;
+    if run.wall_seconds < 0.0 {
+        if let Some(t) = std::fs::read_to_string(dir.join(log_file(run.code))).ok().and_then(|log| loop_time_total(&log)) {
+            run.wall_seconds = t;
+        }
+    }
+    if run.version == "log" {
+        run.version = lammps_version(dir).unwrap_or(run.version);
+    }
+    let area = spec.top_area;
+    let row = |step: f64, lower: f64, upper: f64, sigma: f64, height: f64| {
+        let ratio = lower / area / sigma;
+        ShearRow {
+            step: step as u64,
+            displacement_m: sh.speed * spec.dt * step,
+            tau_pa: lower / area,
+            tau_upper_pa: upper / area,
+            sigma_pa: sigma,
+            ratio,
+            phi_deg: ratio.atan().to_degrees(),
+            dilatancy_m: height - sh.height,
+            porosity_bulk: 1.0 - sh.solid / (area * height),
+        }
+    };
+    let start = read_table(&dir.join("shear_start.txt"), 5)?;
+    let s0 = start.first().ok_or_else(|| BimixError::Input { what: dir.join("shear_start.txt").display().to_string(), detail: "empty".into() })?;
+    let mut rows = vec![row(0.0, s0[1], s0[2], s0[3], s0[4])];
+    let heights: std::collections::HashMap<u64, f64> = read_table(&dir.join("shear_heights.txt"), 2)?.into_iter().map(|v| (v[0] as u64, v[1])).collect();
+    for v in read_table(&dir.join("shear_forces.txt"), 4)? {
+        let h = *heights.get(&(v[0] as u64)).ok_or_else(|| BimixError::Input {
+            what: dir.join("shear_heights.txt").display().to_string(),
+            detail: format!("no lid height at step {}", v[0]),
+        })?;
+        if !(v[3].is_finite() && v[3] > 0.0) {
+            return Err(BimixError::Unstable {
+                step: v[0] as u64,
+                particle: None,
+                cause: crate::error::Instability::Servo,
+                what: format!("{}: the top wall lost contact with the sample (vertical stress {:.1} Pa)", run.code, v[3]),
+                advice: "Lower shear.speed or raise compress.max_wall_speed so the servo can follow".into(),
+            });
+        }
+        rows.push(row(v[0], v[1], v[2], v[3], h));
+    }
+    let c = crate::protocol::shear::ShearContext {
+        dim: spec.dim,
+        alpha: spec.alpha,
+        p_percent: spec.p_percent,
+        seed: spec.seed,
+        case: sh.case,
+        friction: crate::model::FrictionTable { ll: spec.friction_ll, ls: spec.friction_ls, ss: spec.friction_ss, wall: spec.friction_wall },
+        speed: sh.speed,
+        displacement: sh.displacement,
+        width: spec.box_width,
+        sample_height_mm: sh.sample_height_mm,
+        inertial: sh.inertial_number,
+        max_inertial: sh.max_inertial_number,
+        n_particles: spec.n_particles,
+        dt: run.dt_s,
+    };
+    let summary = crate::protocol::shear::summarise(&c, &rows, run.code, (run.wall_seconds, run.threads), dir, run.version)?;
+    Ok(crate::record::ShearOutcome { summary, rows })
+}
+
+fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = crate::io::read_text(path)?;
+    serde_json::from_str(&text).map_err(|e| BimixError::Input { what: path.display().to_string(), detail: e.to_string() })
+}

@@ -125,6 +125,11 @@ pub fn drive_lower_half<D: Dim>(sim: &mut Simulation<D>, speed: f64) {
     }
 }
 
+/// Length of the flanges: the displacement and a largest particle's diameter beyond it.
+pub fn flange_length<D: Dim>(sim: &Simulation<D>, displacement: f64) -> f64 {
+    displacement + 2.0 * sim.particles.radius.iter().cloned().fold(0.0, f64::max)
+}
+
 /// Replace the preparation box by the split shear box around the sample (top wall kept at its
 /// height), reset friction, and hand the top wall to the servo.
 pub fn install_shear_box<D: Dim>(sim: &mut Simulation<D>, setup: &ShearSetup) -> Result<()> {
@@ -141,7 +146,7 @@ pub fn install_shear_box<D: Dim>(sim: &mut Simulation<D>, setup: &ShearSetup) ->
         bounds[axis] = (lo, hi);
         Wall { bounds: Some(bounds), ..w }
     };
-    let flange = setup.displacement + 2.0 * sim.particles.radius.iter().cloned().fold(0.0, f64::max);
+    let flange = flange_length(sim, setup.displacement);
     let mut walls = vec![
         Wall::plane("bottom", v, 1.0, 0.0),
         Wall::plane("top", v, -1.0, height),
@@ -186,8 +191,7 @@ pub fn run_shear<D: Dim>(sim: &mut Simulation<D>, setup: &ShearSetup, monitor: &
     let h0 = sim.walls[TOP].position();
     let solid: f64 = sim.particles.radius.iter().map(|&r| D::ball_measure(r)).sum();
     let porosity = |h: f64| 1.0 - solid / (area * h);
-    let per_row = ((setup.record_every / (setup.speed * sim.dt)).round() as u64).max(1);
-    let total = (setup.displacement / (setup.speed * sim.dt)).ceil() as u64;
+    let (per_row, total) = step_counts(setup, sim.dt);
     let start = sim.step;
     let row = |sim: &Simulation<D>, lower: f64, upper: f64, sigma: f64| {
         let tau = lower / area;
@@ -269,15 +273,20 @@ pub fn shear_prepared_on_current_pool(dir: &Path, case: u32, displacement: Optio
     crate::with_dim!(s.dim, D => shear_in::<D>(dir, case, friction, displacement, used, monitor))
 }
 
-fn shear_in<D: Dim>(
-    dir: &Path,
-    case: u32,
-    friction: FrictionTable,
-    displacement: Option<f64>,
-    threads: usize,
-    monitor: &dyn Monitor,
-) -> Result<ShearOutcome> {
-    let t0 = Instant::now();
+/// A prepared assembly with its shear box installed: what the shear stage starts from, in bimix
+/// and in the peers' exports (one source for the box, the friction and the timestep).
+pub struct ShearStart<D: Dim> {
+    pub scene: crate::scene::Scene,
+    pub sim: Simulation<D>,
+    pub setup: ShearSetup,
+    pub prepared: crate::record::Summary,
+    /// The test's inertial number (`inertial_number` at the sample's height and mean diameter).
+    pub inertial: f64,
+}
+
+/// Load the `prepare` folder `dir`, install the split box with `friction`, and set the shear's
+/// timestep; `displacement` (m) replaces the scene's `shear.displacement_fraction` x B.
+pub fn shear_start<D: Dim>(dir: &Path, friction: FrictionTable, displacement: Option<f64>) -> Result<ShearStart<D>> {
     let (s, mut sim) = super::load::load_prepared::<D>(dir)?;
     let prepared = crate::io::read_summary(&dir.join("summary.json"))?;
     let width = s.box_.width.value();
@@ -298,56 +307,129 @@ fn shear_in<D: Dim>(
     let p = &sim.particles;
     let d_mean = 2.0 * p.radius.iter().sum::<f64>() / p.len() as f64;
     let inertial = inertial_number(setup.speed, height, d_mean, s.material.density.value(), setup.target_stress);
+    Ok(ShearStart { scene: s, sim, setup, prepared, inertial })
+}
+
+/// Steps of a shear row and of the whole test (`run_shear`'s rule, which the peers' drivers follow).
+pub fn step_counts(setup: &ShearSetup, dt: f64) -> (u64, u64) {
+    let per_row = ((setup.record_every / (setup.speed * dt)).round() as u64).max(1);
+    let total = (setup.displacement / (setup.speed * dt)).ceil() as u64;
+    (per_row, total)
+}
+
+/// What a shear summary says besides the series: the test as it was set up (from a
+/// `ShearStart` in bimix, from the export in a peer's read-back).
+#[derive(Clone, Debug)]
+pub struct ShearContext {
+    pub dim: u32,
+    pub alpha: f64,
+    pub p_percent: f64,
+    pub seed: u64,
+    pub case: u32,
+    pub friction: FrictionTable,
+    pub speed: f64,
+    pub displacement: f64,
+    pub width: f64,
+    pub sample_height_mm: f64,
+    pub inertial: f64,
+    pub max_inertial: f64,
+    pub n_particles: usize,
+    pub dt: f64,
+}
+
+impl<D: Dim> ShearStart<D> {
+    pub fn context(&self, case: u32) -> ShearContext {
+        let (s, setup) = (&self.scene, &self.setup);
+        ShearContext {
+            dim: D::D as u32,
+            alpha: s.mixture.alpha,
+            p_percent: s.mixture.p_percent,
+            seed: s.seed,
+            case,
+            friction: setup.friction,
+            speed: setup.speed,
+            displacement: setup.displacement,
+            width: setup.width,
+            sample_height_mm: self.prepared.sample_height_mm,
+            inertial: self.inertial,
+            max_inertial: s.shear.max_inertial_number,
+            n_particles: self.sim.particles.len(),
+            dt: self.sim.dt,
+        }
+    }
+
+    /// Solid area (2D) or volume (3D) of the particles: the bulk porosity's numerator.
+    pub fn solid(&self) -> f64 {
+        self.sim.particles.radius.iter().map(|&r| D::ball_measure(r)).sum()
+    }
+}
+
+/// The summary of a shear series `rows` (run by bimix or read back from a peer).
+pub fn summarise(c: &ShearContext, rows: &[ShearRow], code: crate::code::Code, run: (f64, usize), prepared_from: &Path, version: String) -> Result<ShearSummary> {
     let mut warnings = vec![];
-    if inertial > s.shear.max_inertial_number {
+    if c.inertial > c.max_inertial {
         warnings.push(format!(
-            "inertial number {inertial:.2e} exceeds {:.0e} (shear.max_inertial_number): the test is not quasi-static; \
-             lower shear.speed",
-            s.shear.max_inertial_number
+            "inertial number {:.2e} exceeds {:.0e} (shear.max_inertial_number): the test is not quasi-static; lower shear.speed",
+            c.inertial, c.max_inertial
         ));
     }
-    let rows = run_shear(&mut sim, &setup, monitor)?;
-    let pk = peak(&rows).ok_or_else(|| BimixError::invalid("--displacement-mm", displacement * 1e3, "too short to record a row"))?;
+    let pk = peak(rows).ok_or_else(|| BimixError::invalid("--displacement-mm", c.displacement * 1e3, "too short to record a row"))?;
     if pk.at_end {
         warnings.push(format!(
             "tau/sigma was still rising at the end ({:.2} mm): phi_max is a lower bound; raise --displacement-mm",
-            displacement * 1e3
+            c.displacement * 1e3
         ));
     }
     let steps = rows.last().map_or(0, |r| r.step);
-    let wall_seconds = t0.elapsed().as_secs_f64();
-    let n = sim.particles.len();
-    let summary = ShearSummary {
-        code: crate::code::Code::Bimix,
-        dim: D::D as u32,
-        alpha: s.mixture.alpha,
-        p_percent: s.mixture.p_percent,
-        seed: s.seed,
-        case,
-        f_ll: friction.ll,
-        f_ls: friction.ls,
-        f_ss: friction.ss,
-        f_wall: friction.wall,
+    let (wall_seconds, threads) = run;
+    let (n, f) = (c.n_particles, c.friction);
+    Ok(ShearSummary {
+        code,
+        dim: c.dim,
+        alpha: c.alpha,
+        p_percent: c.p_percent,
+        seed: c.seed,
+        case: c.case,
+        f_ll: f.ll,
+        f_ls: f.ls,
+        f_ss: f.ss,
+        f_wall: f.wall,
         phi_max_deg: pk.phi_max_deg,
         tau_peak_pa: pk.tau_peak_pa,
         sigma_pa: pk.sigma_pa,
         displacement_at_peak_m: pk.displacement_at_peak_m,
         peak_at_end: pk.at_end,
-        displacement_m: displacement,
-        speed_m_s: setup.speed,
-        box_mm: width * 1e3,
-        sample_height_mm: prepared.sample_height_mm,
-        inertial_number: inertial,
-        quasi_static: inertial <= s.shear.max_inertial_number,
+        displacement_m: c.displacement,
+        speed_m_s: c.speed,
+        box_mm: c.width * 1e3,
+        sample_height_mm: c.sample_height_mm,
+        inertial_number: c.inertial,
+        quasi_static: c.inertial <= c.max_inertial,
         warnings,
         n_particles: n,
         steps,
-        dt_s: sim.dt,
+        dt_s: c.dt,
         wall_seconds,
         particle_steps_per_second: if wall_seconds > 0.0 { n as f64 * steps as f64 / wall_seconds } else { 0.0 },
         threads,
-        prepared_from: dir.display().to_string(),
-        version: env!("CARGO_PKG_VERSION").into(),
-    };
+        prepared_from: prepared_from.display().to_string(),
+        version,
+    })
+}
+
+fn shear_in<D: Dim>(
+    dir: &Path,
+    case: u32,
+    friction: FrictionTable,
+    displacement: Option<f64>,
+    threads: usize,
+    monitor: &dyn Monitor,
+) -> Result<ShearOutcome> {
+    let t0 = Instant::now();
+    let mut start = shear_start::<D>(dir, friction, displacement)?;
+    let setup = start.setup.clone();
+    let rows = run_shear(&mut start.sim, &setup, monitor)?;
+    let wall_seconds = t0.elapsed().as_secs_f64();
+    let summary = summarise(&start.context(case), &rows, crate::code::Code::Bimix, (wall_seconds, threads), dir, env!("CARGO_PKG_VERSION").into())?;
     Ok(ShearOutcome { summary, rows })
 }
