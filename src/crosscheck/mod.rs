@@ -11,6 +11,7 @@
 
 pub mod peers;
 mod report;
+pub mod shear;
 mod row;
 mod verdict;
 
