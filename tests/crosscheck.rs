@@ -583,53 +583,58 @@ fn prepared_shear_sample(dir: &Path, seed: u64) -> std::path::PathBuf {
     prep
 }
 
-/// LAMMPS shears the exported split box as bimix does: the same packing, box, friction (case 2),
-/// servo and timestep give the same reactions at the start (the bounded walls as plates, the
-/// flanges, the lid: to 1e-6 relative), the same early curve (tau/sigma within 0.5 deg over the
-/// first 0.1 mm, before the two trajectories part), and a peak in the same place (phi_max within
-/// 3 deg: one sample, chaotic after the peak), read back in bimix's shear schema; the peer writes
-/// in its own folder only.
+/// LAMMPS and YADE shear the exported split box as bimix does: the same packing, box, friction
+/// (case 2), servo and timestep give the same reactions at the start (the bounded walls as plates
+/// or thin boxes, the flanges, the lid: to 1e-6 relative), the same early curve (tau/sigma within
+/// 0.5 deg over the first 0.1 mm, before the trajectories part), and a peak in the same place
+/// (phi_max within 3 deg: one sample, chaotic after the peak), read back in bimix's shear schema;
+/// each peer writes in its own folder only.
 #[test]
-fn lammps_shears_the_split_box_as_bimix_does() {
-    if !lammps_python_or_explain("lammps_shears_the_split_box_as_bimix_does") {
+fn peers_shear_the_split_box_as_bimix_does() {
+    if !lammps_python_or_explain("peers_shear_the_split_box_as_bimix_does") {
         return;
     }
     let dir = tempfile::tempdir().unwrap();
     let prep = prepared_shear_sample(dir.path(), 1);
     let ours = bimix::protocol::shear::shear_prepared(&prep, 2, None, 1, &bimix::protocol::Silent).unwrap();
-    let export = dir.path().join("export");
-    let spec = bimix::export::export_for_shear(&prep, Peer::Lammps, 2, None, &export).unwrap();
-    let sh = spec.shear.clone().unwrap();
-    assert_eq!((spec.friction_ll, spec.friction_ls, spec.friction_ss, spec.friction_wall), (1.0, 1.0, 1.0, 0.0));
-    assert_eq!(spec.dt, ours.summary.dt_s, "the shear's timestep, not the preparation's");
-    assert_eq!(spec.walls.len(), 8, "bottom, lid, four half walls, two flanges");
-    let out = dir.path().join("lammps");
-    let theirs = bimix::crosscheck::peers::shear(Peer::Lammps, &export, &out).unwrap();
-    assert!(out.join("shear.csv").exists() && out.join("summary.json").exists(), "read back in bimix's shear schema");
+    for (peer, version) in [(Peer::Lammps, "29 Sep 2021"), (Peer::Yade, "2023.02a")] {
+        let export = dir.path().join(format!("export_{peer}"));
+        let spec = bimix::export::export_for_shear(&prep, peer, 2, None, &export).unwrap();
+        let sh = spec.shear.clone().unwrap();
+        assert_eq!((spec.friction_ll, spec.friction_ls, spec.friction_ss, spec.friction_wall), (1.0, 1.0, 1.0, 0.0));
+        assert_eq!(spec.dt, ours.summary.dt_s, "the shear's timestep, not the preparation's");
+        assert_eq!(spec.walls.len(), 8, "bottom, lid, four half walls, two flanges");
+        let out = dir.path().join(peer.name());
+        let theirs = bimix::crosscheck::peers::shear(peer, &export, &out).unwrap();
+        assert!(out.join("shear.csv").exists() && out.join("summary.json").exists(), "{peer}: read back in bimix's shear schema");
+        let (a, b) = (&ours.rows, &theirs.rows);
+        // A row every steps_per_row steps; bimix and YADE end on a last, shorter row when the steps
+        // are no multiple of it, LAMMPS' fix ave/time writes whole rows only.
+        let rows = if peer == Peer::Lammps { 1 + sh.steps / sh.steps_per_row } else { a.len() as u64 };
+        assert_eq!(b.len() as u64, rows, "{peer}: a row every {} steps", sh.steps_per_row);
+        for (x, y) in [(a[0].tau_pa, b[0].tau_pa), (a[0].tau_upper_pa, b[0].tau_upper_pa), (a[0].sigma_pa, b[0].sigma_pa)] {
+            assert!((x - y).abs() <= 1e-6 * a[0].sigma_pa, "{peer}, step 0: bimix {x}, peer {y}");
+        }
+        let early = a.iter().zip(b).take_while(|(x, _)| x.displacement_m <= 1e-4).count();
+        assert!(early >= 5, "{early} rows in the first 0.1 mm");
+        for (x, y) in a.iter().zip(b).take(early) {
+            assert_eq!(x.step, y.step);
+            assert!((x.displacement_m - y.displacement_m).abs() < 1e-12);
+            assert!((x.phi_deg - y.phi_deg).abs() < 0.5, "{peer} at {:.3} mm: bimix {:.3} deg, peer {:.3} deg", x.displacement_m * 1e3, x.phi_deg, y.phi_deg);
+        }
+        let (m, n) = (&ours.summary, &theirs.summary);
+        eprintln!("phi_max bimix {:.2} deg at {:.3} mm, {peer} {:.2} deg at {:.3} mm", m.phi_max_deg, m.displacement_at_peak_m * 1e3, n.phi_max_deg, n.displacement_at_peak_m * 1e3);
+        assert!((m.phi_max_deg - n.phi_max_deg).abs() < 3.0, "{peer}");
+        assert_eq!(n.code, peer.code());
+        assert!(n.version.contains(version), "{peer}: the version it names: {}", n.version);
+        assert!(n.wall_seconds > 0.0 && (n.sigma_pa - 1e5).abs() < 5e3, "{peer}");
+    }
     let mut entries: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     entries.sort();
-    assert_eq!(entries, ["export", "lammps", "prepared_s1"], "the peer wrote outside its own folder");
-    let (a, b) = (&ours.rows, &theirs.rows);
-    assert_eq!(b.len() as u64, 1 + sh.steps / sh.steps_per_row, "a row every {} steps", sh.steps_per_row);
-    for (x, y) in [(a[0].tau_pa, b[0].tau_pa), (a[0].tau_upper_pa, b[0].tau_upper_pa), (a[0].sigma_pa, b[0].sigma_pa)] {
-        assert!((x - y).abs() <= 1e-6 * a[0].sigma_pa, "step 0: bimix {x} LAMMPS {y}");
-    }
-    let early = a.iter().zip(b).take_while(|(x, _)| x.displacement_m <= 1e-4).count();
-    assert!(early >= 5, "{early} rows in the first 0.1 mm");
-    for (x, y) in a.iter().zip(b).take(early) {
-        assert_eq!(x.step, y.step);
-        assert!((x.displacement_m - y.displacement_m).abs() < 1e-12);
-        assert!((x.phi_deg - y.phi_deg).abs() < 0.5, "at {:.3} mm: bimix {:.3} deg, LAMMPS {:.3} deg", x.displacement_m * 1e3, x.phi_deg, y.phi_deg);
-    }
-    let (m, n) = (&ours.summary, &theirs.summary);
-    eprintln!("phi_max bimix {:.2} deg at {:.3} mm, LAMMPS {:.2} deg at {:.3} mm", m.phi_max_deg, m.displacement_at_peak_m * 1e3, n.phi_max_deg, n.displacement_at_peak_m * 1e3);
-    assert!((m.phi_max_deg - n.phi_max_deg).abs() < 3.0);
-    assert_eq!(n.code, Code::Lammps);
-    assert!(n.version.starts_with("29 Sep 2021"), "the version its log names: {}", n.version);
-    assert!(n.wall_seconds > 0.0 && (n.sigma_pa - 1e5).abs() < 5e3);
+    assert_eq!(entries, ["export_lammps", "export_yade", "lammps", "prepared_s1", "yade"], "a peer wrote outside its own folder");
 }
 
-/// The live CI case of `crosscheck --shear`: two samples, one friction case, bimix and LAMMPS.
+/// The live CI case of `crosscheck --shear`: two samples, one friction case, bimix, LAMMPS and YADE.
 /// Two pairs decide little: the verdict is whatever the interval says against +-1 deg (checked
 /// against the pairs themselves), and the codes must not be far apart (each pair within 3 deg).
 #[test]
@@ -642,31 +647,37 @@ fn live_shear_crosscheck_on_two_samples() {
     s.mixture.p_percent = 50.0;
     let spec = SweepSpec::new(s, vec![50.0], 2).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let plan = ShearPlan { cases: vec![2], codes: vec![Peer::Lammps], displacement: None };
+    let plan = ShearPlan { cases: vec![2], codes: vec![Peer::Lammps, Peer::Yade], displacement: None };
     let (runs, v) = shear::run(&spec, dir.path(), &plan, 2, &bimix::protocol::Silent).unwrap();
-    assert_eq!(runs.len(), 4, "2 samples x (bimix, LAMMPS)");
-    assert_eq!(v.len(), 1);
-    let x = &v[0];
-    assert_eq!((x.samples, x.case, x.code), (2, 2, Code::Lammps));
-    let d: Vec<f64> = [1u64, 2]
-        .iter()
-        .map(|&seed| {
-            let of = |c: Code| runs.iter().find(|r| r.seed == seed && r.code == c).unwrap().phi_max_deg;
-            of(Code::Lammps) - of(Code::Bimix)
-        })
-        .collect();
-    assert!(d.iter().all(|d| d.abs() < 3.0), "{d:?}");
-    let (m, sd) = bimix::stats::mean_std(&d);
-    let half = bimix::stats::student_t(0.95, 1.0) * sd / 2f64.sqrt();
-    assert!((x.diff - m).abs() < 1e-12 && (x.lo - (m - half)).abs() < 1e-9 && (x.hi - (m + half)).abs() < 1e-9);
-    let expected = if x.lo > -1.0 && x.hi < 1.0 {
-        Verdict::Agree
-    } else if x.lo > 1.0 || x.hi < -1.0 {
-        Verdict::Differ
-    } else {
-        Verdict::Inconclusive
-    };
-    assert_eq!(x.verdict, expected);
+    assert_eq!(runs.len(), 6, "2 samples x (bimix, LAMMPS, YADE)");
+    assert_eq!(v.len(), 2, "one verdict per peer");
+    for x in &v {
+        assert_eq!((x.samples, x.case), (2, 2));
+        let d: Vec<f64> = [1u64, 2]
+            .iter()
+            .map(|&seed| {
+                let of = |c: Code| runs.iter().find(|r| r.seed == seed && r.code == c).unwrap().phi_max_deg;
+                of(x.code) - of(Code::Bimix)
+            })
+            .collect();
+        assert!(d.iter().all(|d| d.abs() < 3.0), "{}: {d:?}", x.code);
+        let (m, sd) = bimix::stats::mean_std(&d);
+        let half = bimix::stats::student_t(0.95, 1.0) * sd / 2f64.sqrt();
+        assert!((x.diff - m).abs() < 1e-12 && (x.lo - (m - half)).abs() < 1e-9 && (x.hi - (m + half)).abs() < 1e-9);
+        let expected = if x.lo > -1.0 && x.hi < 1.0 {
+            Verdict::Agree
+        } else if x.lo > 1.0 || x.hi < -1.0 {
+            Verdict::Differ
+        } else {
+            Verdict::Inconclusive
+        };
+        assert_eq!(x.verdict, expected, "{}", x.code);
+    }
+    let mut codes: Vec<Code> = v.iter().map(|x| x.code).collect();
+    codes.sort();
+    let mut expected = vec![Code::Lammps, Code::Yade];
+    expected.sort();
+    assert_eq!(codes, expected);
     for f in ["crosscheck_shear_runs.csv", "crosscheck_shear.csv", "crosscheck_shear.md", "crosscheck_shear_diff.png"] {
         assert!(dir.path().join(f).exists(), "{f}");
     }

@@ -21,6 +21,38 @@ class Scene(object):
     pass
 
 
+def bounded_wall(spec, w, material):
+    """A bounded wall of the export (the shear box's half walls and flanges) as a thin fixed box
+    whose face on the sample side is the wall's plane: a sphere meets its face or, past its end,
+    its edge, at the nearest point (Ig2_Box_Sphere_ScGeom), as bimix's bounded walls. Thickness
+    1e-9 B (LAMMPS' plates: lammps_inputs/shear.in); an unbounded extent (null) reaches well past
+    the sample (B below, 4 sample heights above, B beyond the box across)."""
+    b_w = spec['box_width']
+    tp = 1e-9 * b_w
+    vert = spec['dim'] - 1
+    height = spec['shear']['height'] if spec.get('shear') else spec['walls'][spec['top_wall']]['position']
+    lo, hi = [0.0] * 3, [0.0] * 3
+    ax = w['axis']
+    # The plate lies behind the plane, on the side away from the sample.
+    lo[ax], hi[ax] = (w['position'] - tp, w['position']) if w['sign'] > 0 else (w['position'], w['position'] + tp)
+    for k in range(3):
+        if k == ax:
+            continue
+        if k >= spec['dim']:
+            lo[k], hi[k] = -b_w, b_w  # across the plane of a 2D scene
+            continue
+        bk = w['bounds'][k]
+        far = (-b_w, 4.0 * height) if k == vert else (-b_w, 2.0 * b_w)
+        lo[k] = far[0] if bk[0] is None else bk[0]
+        hi[k] = far[1] if bk[1] is None else bk[1]
+        if hi[k] - lo[k] < tp:
+            # A degenerate extent (a wall reduced to a line): the plate's own thickness.
+            lo[k], hi[k] = lo[k] - 0.5 * tp, hi[k] + 0.5 * tp
+    centre = Vector3(*[0.5 * (a + b) for a, b in zip(lo, hi)])
+    half = Vector3(*[0.5 * (b - a) for a, b in zip(lo, hi)])
+    return utils.box(centre, half, fixed=True, material=material)
+
+
 def load(export, out):
     """Build the exported scene in O; returns what the drivers need (spec, rows, N, walls...)."""
     spec = json.load(open(os.path.join(export, 'export.json')))
@@ -67,17 +99,27 @@ def load(export, out):
         O.bodies.append(b)
     n = len(rows)
     wall_ids = []
+    bounded = any(w.get('bounds') for w in spec['walls'])
     for w in spec['walls']:
-        p = [0.0, 0.0, 0.0]
-        p[w['axis']] = w['position']
-        wall_ids.append(O.bodies.append(utils.wall(Vector3(*p), axis=w['axis'], sense=int(w['sign']), material=mW)))
+        if w.get('bounds'):
+            b = bounded_wall(spec, w, mW)
+        else:
+            p = [0.0, 0.0, 0.0]
+            p[w['axis']] = w['position']
+            b = utils.wall(Vector3(*p), axis=w['axis'], sense=int(w['sign']), material=mW)
+        if w.get('velocity_x'):
+            # A kinematic body: NewtonIntegrator moves it at its velocity (the shear box's lower half).
+            b.state.vel = Vector3(w['velocity_x'], 0.0, 0.0)
+        wall_ids.append(O.bodies.append(b))
 
     grav = [0.0, 0.0, 0.0]
     grav[vert] = -spec['gravity']
+    bounds = [Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()] + ([Bo1_Box_Aabb()] if bounded else [])
+    geoms = [Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()] + ([Ig2_Box_Sphere_ScGeom()] if bounded else [])
     O.engines = [
         ForceResetter(),
-        InsertionSortCollider([Bo1_Sphere_Aabb(), Bo1_Wall_Aabb()], verletDist=spec['skin']),
-        InteractionLoop([Ig2_Sphere_Sphere_ScGeom(), Ig2_Wall_Sphere_ScGeom()],
+        InsertionSortCollider(bounds, verletDist=spec['skin']),
+        InteractionLoop(geoms,
                         [Ip2_FrictMat_FrictMat_FrictPhys(kn=kn, ks=ks, frictAngle=frict)],
                         [Law2_ScGeom_FrictPhys_CundallStrack()]),
         NewtonIntegrator(damping=spec['local_damping'], gravity=Vector3(*grav)),

@@ -20,7 +20,7 @@ fn on_path(exe: &str) -> Option<PathBuf> {
 pub enum Driver {
     Prepare,
     Race,
-    /// The direct shear test of a prepared assembly (LAMMPS only, so far).
+    /// The direct shear test of a prepared assembly (LAMMPS and YADE; LIGGGHTS not yet).
     Shear,
 }
 
@@ -30,9 +30,10 @@ pub fn locate(code: Peer) -> Result<(PathBuf, PathBuf)> {
 }
 
 /// The drivers, compiled in: a pip-installed bimix has no source tree to find them in.
-const DRIVERS: [(&str, &str); 13] = [
+const DRIVERS: [(&str, &str); 14] = [
     ("yade_scripts/prepare.py", include_str!("../../yade_scripts/prepare.py")),
     ("yade_scripts/race.py", include_str!("../../yade_scripts/race.py")),
+    ("yade_scripts/shear.py", include_str!("../../yade_scripts/shear.py")),
     ("yade_scripts/bimix_scene.py", include_str!("../../yade_scripts/bimix_scene.py")),
     ("liggghts_inputs/prepare.in", include_str!("../../liggghts_inputs/prepare.in")),
     ("liggghts_inputs/race.in", include_str!("../../liggghts_inputs/race.in")),
@@ -81,10 +82,13 @@ pub fn locate_driver(code: Peer, driver: Driver) -> Result<(PathBuf, PathBuf)> {
         (Peer::Lammps, Driver::Prepare) => ("lmp", "lammps_inputs/prepare.in", "BIMIX_LAMMPS_DRIVER"),
         (Peer::Lammps, Driver::Race) => ("lmp", "lammps_inputs/race.in", "BIMIX_LAMMPS_RACE"),
         (Peer::Lammps, Driver::Shear) => ("lmp", "lammps_inputs/shear.in", "BIMIX_LAMMPS_SHEAR"),
-        (Peer::Yade | Peer::Liggghts, Driver::Shear) => {
+        (Peer::Yade, Driver::Shear) => ("yade", "yade_scripts/shear.py", "BIMIX_YADE_SHEAR"),
+        (Peer::Liggghts, Driver::Shear) => {
+            // LIGGGHTS 3.8.0 has no Python and no local damping of the rotations, which friction
+            // brings in: its emulation (fix addforce) reaches the forces only.
             return Err(BimixError::External {
                 code: code.to_string(),
-                detail: format!("bimix has no direct shear driver for {code} yet (lammps_inputs/shear.in is the one there is)"),
+                detail: format!("bimix has no direct shear driver for {code} yet (it cannot damp the rotations as bimix does: lammps_inputs/shear.in and yade_scripts/shear.py are the ones there are)"),
             })
         }
     };
