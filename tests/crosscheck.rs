@@ -93,6 +93,48 @@ fn recorded_peers_agree_with_bimix_2d_b40() {
     offline("2d_alpha2_b40", SweepSpec::new(s, vec![0.0, 20.0, 40.0, 60.0, 80.0, 100.0], 8).unwrap());
 }
 
+/// The recorded direct shear set (reference/crosscheck/shear_2d_alpha2_b40/: one packing per P and
+/// seed prepared by bimix, sheared by bimix, LAMMPS and YADE). Offline: the recorded verdicts are
+/// what the equivalence test says of the recorded rows (crosscheck_shear.csv = verdicts(runs)), and
+/// bimix, rerun on three of the samples (P 0, 50, 100 %, seed 1, case 2: prepare, then shear), gives
+/// the recorded bimix rows bit for bit, so the peers' rows still face today's bimix.
+#[test]
+fn recorded_shear_set_is_todays_bimix() {
+    use bimix::crosscheck::shear::{read_runs, verdicts as shear_verdicts, ShearRun, ShearVerdict};
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("reference/crosscheck/shear_2d_alpha2_b40");
+    let runs = read_runs(&dir.join("crosscheck_shear_runs.csv")).unwrap();
+    let recorded: Vec<ShearVerdict> = csv::Reader::from_path(dir.join("crosscheck_shear.csv")).unwrap().deserialize().map(|r| r.unwrap()).collect();
+    let now = shear_verdicts(&runs);
+    assert_eq!(now.len(), recorded.len());
+    for (a, b) in now.iter().zip(&recorded) {
+        assert_eq!((a.p_percent, a.case, a.code, a.samples, a.verdict), (b.p_percent, b.case, b.code, b.samples, b.verdict));
+        for (x, y) in [(a.diff, b.diff), (a.lo, b.lo), (a.hi, b.hi)] {
+            assert!((x - y).abs() < 1e-9, "P {} case {} {}: {x} now, {y} recorded", a.p_percent, a.case, a.code);
+        }
+    }
+    let spec = SweepSpec::new(bimix::crosscheck::scene(2, 2.0, Some(40.0), None, 1).unwrap(), vec![0.0, 50.0, 100.0], 1).unwrap();
+    let out = tempfile::tempdir().unwrap();
+    spec.claim(out.path()).unwrap();
+    let cases = spec.cases();
+    let order: Vec<usize> = (0..cases.len()).collect();
+    let again = bimix::protocol::run_queue(&cases, &order, 2, |c| {
+        bimix::crosscheck::run_case(&spec, out.path(), c, Code::Bimix).unwrap();
+        let prepared = spec.case_dir(out.path(), c).join("bimix");
+        ShearRun::of(&bimix::protocol::shear::shear_prepared(&prepared, 2, None, 1, &bimix::protocol::Silent).unwrap().summary)
+    })
+    .unwrap();
+    for r in &again {
+        let rec = runs.iter().find(|x| x.code == Code::Bimix && x.case == 2 && x.seed == r.seed && x.p_percent == r.p_percent).unwrap();
+        assert_eq!(
+            (r.n_particles, r.steps, r.phi_max_deg, r.displacement_at_peak_mm, r.tau_peak_kpa, r.sigma_kpa),
+            (rec.n_particles, rec.steps, rec.phi_max_deg, rec.displacement_at_peak_mm, rec.tau_peak_kpa, rec.sigma_kpa),
+            "P {} seed {}: bimix's shear moved since the set was recorded (rerun it: reference/crosscheck/shear_2d_alpha2_b40/recorded.toml)",
+            r.p_percent,
+            r.seed
+        );
+    }
+}
+
 /// 2D alpha 5 in Table 6's reduced box (B 50 mm, circle 2 DL from the walls), 24 seeds per P per code.
 #[test]
 fn recorded_peers_agree_with_bimix_2d_alpha5() {

@@ -1,6 +1,7 @@
 # The scene half of bimix's YADE drivers: reads a folder written by `bimix export --to yade`
-# (export.json, particles.csv) into O.bodies and sets the engine list. Shared by prepare.py (the
-# preparation protocol) and race.py (the timed benchmark), so both run the same model.
+# (export.json, particles.csv) into O.bodies and sets the engine list, and holds the servo lid.
+# Shared by prepare.py (the preparation protocol), shear.py (the direct shear test) and race.py
+# (the timed benchmark), so all run the same model.
 #
 # Mapping (README, "Cross-code"): 2D disks are spheres held in the plane (blockedDOFs 'zXY') with
 # the disk mass and inertia set by hand; contact stiffnesses are the series values bimix uses, set
@@ -133,3 +134,29 @@ def load(export, out):
     sc.mass = [O.bodies[k].state.mass for k in range(n)]
     sc.gvec = Vector3(*grav)
     return sc
+
+
+def top_stress(sc):
+    """The vertical stress on the lid: the particles push it up (+vertical), force / area."""
+    return O.forces.f(sc.top)[sc.vert] / sc.spec['top_area']
+
+
+def servo(sc):
+    """PFC's servo rule, as bimix's engine: the lid's speed into the sample v = gain A / (sum kn dt)
+    (sigma0 - sigma), at most vmax, vmax with no contact. Runs after the interaction loop (this
+    step's wall force), before Newton moves the lid."""
+    spec, top = sc.spec, sc.top
+    ksum = 0.0
+    for it in O.interactions.withBody(top):
+        if it.isReal and it.geom.penetrationDepth > 0:
+            ksum += it.phys.kn
+    stress = top_stress(sc)
+    vmax = spec['max_wall_speed']
+    if ksum > 0:
+        v = spec['servo_gain'] * spec['top_area'] / (ksum * O.dt) * (spec['target_stress'] - stress)
+    else:
+        v = vmax
+    v = max(-vmax, min(vmax, v))
+    vel = Vector3(0, 0, 0)
+    vel[sc.vert] = -v  # the top wall's normal points down, into the sample
+    O.bodies[top].state.vel = vel

@@ -13,7 +13,7 @@
 # --from OUT_DIR` then computes porosity and coordination with bimix's own code.
 #
 # The model (materials, stiffness mapping, 2D disks, damping) is built by bimix_scene.py, shared with
-# race.py; the servo here is a PyRunner every step (PFC rule, as bimix).
+# race.py; the servo (bimix_scene.servo) is a PyRunner every step (PFC rule, as bimix).
 import csv
 import json
 import math
@@ -72,8 +72,7 @@ def floating_fraction():
 
 
 def top_stress():
-    # Particles push the top wall up (+vertical); stress = that force / area.
-    return O.forces.f(top)[vert] / spec['top_area']
+    return bimix_scene.top_stress(sc)
 
 
 if PROBE_STEPS is not None:
@@ -188,26 +187,9 @@ if DENSITY != 1.0:
     O.dt = spec['compress_dt']
 
 
-def servo():
-    ksum = 0.0
-    for it in O.interactions.withBody(top):
-        if it.isReal and it.geom.penetrationDepth > 0:
-            ksum += it.phys.kn
-    stress = top_stress()
-    vmax = spec['max_wall_speed']
-    if ksum > 0:
-        v = spec['servo_gain'] * spec['top_area'] / (ksum * O.dt) * (spec['target_stress'] - stress)
-    else:
-        v = vmax
-    v = max(-vmax, min(vmax, v))
-    vel = Vector3(0, 0, 0)
-    vel[vert] = -v  # the top wall's normal points down, into the sample
-    O.bodies[top].state.vel = vel
-
-
 # The servo reads this step's wall force: it runs after the interaction loop, before Newton moves
 # the wall (bimix: wall motion after the law of motion, from the same step's force).
-O.engines = O.engines[:3] + [PyRunner(command='servo()', iterPeriod=1)] + O.engines[3:]
+O.engines = O.engines[:3] + [PyRunner(command='bimix_scene.servo(sc)', iterPeriod=1)] + O.engines[3:]
 state['stage'], state['start'] = 'compress', O.iter
 O.run(); O.wait()
 if state['failed']:

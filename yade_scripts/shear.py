@@ -5,7 +5,7 @@
 # Reads a folder written by `bimix export --to yade --from PREPARED --shear-case K` (the prepared
 # assembly, the split box, Table 2's friction case, the shear's timestep: what `bimix shear` runs)
 # and shears it as bimix does: the lower half moves along +x at the export's speed for its number
-# of steps while the servo lid holds the vertical stress (PFC's rule, as prepare.py). Writes
+# of steps while the servo lid holds the vertical stress (bimix_scene.servo, as prepare.py). Writes
 # OUT_DIR/shear_forces.txt (per row of steps_per_row steps: the mean x reaction of the lower half's
 # walls on the grains, of the upper half's, the lid's stress), shear_heights.txt (the lid's height
 # at each row's end), shear_start.txt (the same at step 0) and run.json: the files of LAMMPS' shear
@@ -46,11 +46,10 @@ if len(lower) != 3 or len(upper) != 3:
     sys.stderr.write("export.json: walls %s are not bimix's split box\n" % names)
     sys.exit(2)
 EVERY, STEPS = int(sh['steps_per_row']), int(sh['steps'])
-area = spec['top_area']
 
 
 def top_stress():
-    return O.forces.f(top)[vert] / area
+    return bimix_scene.top_stress(sc)
 
 
 def reactions():
@@ -59,23 +58,6 @@ def reactions():
     lo = -sum(O.forces.f(i)[0] for i in lower)
     up = sum(O.forces.f(i)[0] for i in upper)
     return lo, up
-
-
-def servo():
-    ksum = 0.0
-    for it in O.interactions.withBody(top):
-        if it.isReal and it.geom.penetrationDepth > 0:
-            ksum += it.phys.kn
-    stress = top_stress()
-    vmax = spec['max_wall_speed']
-    if ksum > 0:
-        v = spec['servo_gain'] * area / (ksum * O.dt) * (spec['target_stress'] - stress)
-    else:
-        v = vmax
-    v = max(-vmax, min(vmax, v))
-    vel = Vector3(0, 0, 0)
-    vel[vert] = -v
-    O.bodies[top].state.vel = vel
 
 
 acc = {'l': 0.0, 'u': 0.0, 's': 0.0, 'n': 0}
@@ -105,7 +87,7 @@ def row():
             forces.write("%d %r %r %r\n" % (k, acc['l'] / n, acc['u'] / n, acc['s'] / n))
             heights.write("%d %r\n" % (k, h))
             acc.update(l=0.0, u=0.0, s=0.0, n=0)
-    servo()
+    bimix_scene.servo(sc)
 
 
 # After the interaction loop (this step's forces), before Newton moves the grains and the walls.

@@ -40,7 +40,7 @@ pub struct ShearRun {
 }
 
 impl ShearRun {
-    fn of(s: &ShearSummary) -> ShearRun {
+    pub fn of(s: &ShearSummary) -> ShearRun {
         ShearRun {
             p_percent: s.p_percent,
             seed: s.seed,
