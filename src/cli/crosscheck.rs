@@ -107,6 +107,10 @@ fn shear_run(
         Some(dir) => {
             let runs = shear::read_runs(&dir.join("crosscheck_shear_runs.csv"))?;
             let v = shear::write_judgement(&dir, &runs, &title)?;
+            let curves = dir.join("crosscheck_shear_curves.csv");
+            if curves.exists() {
+                shear::curves_chart(&dir, &crate::io::read_csv(&curves)?, &title)?;
+            }
             (dir, v)
         }
         None => {

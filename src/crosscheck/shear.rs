@@ -195,8 +195,82 @@ pub fn run(spec: &SweepSpec, out: &Path, plan: &ShearPlan, jobs: usize, monitor:
     let runs: Vec<ShearRun> = results.into_iter().collect::<Result<_>>()?;
     crate::io::write_csv(&out.join("crosscheck_shear_runs.csv"), &runs)?;
     let title = format!("{}D alpha {}, B = {}", spec.scene.dim, spec.scene.mixture.alpha, spec.scene.box_.width);
+    curves(spec, out, plan, &title)?;
     let v = write_judgement(out, &runs, &title)?;
     Ok((runs, v))
+}
+
+/// One point of crosscheck_shear_curves.csv: the mobilised friction angle of one test.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct CurvePoint {
+    pub p_percent: f64,
+    pub seed: u64,
+    pub case: u32,
+    pub code: Code,
+    pub displacement_mm: f64,
+    pub phi_deg: f64,
+}
+
+/// The curves behind the verdicts, as a reader would look at them: phi = atan(tau / sigma)
+/// against displacement for the first sample of each P, every code, one chart per case
+/// (crosscheck_shear_curves.csv and crosscheck_shear_curves_caseK.png).
+fn curves(spec: &SweepSpec, out: &Path, plan: &ShearPlan, title: &str) -> Result<()> {
+    let samples = spec.cases();
+    let mut firsts: Vec<&crate::sweep::Case> = vec![];
+    for s in &samples {
+        if !firsts.iter().any(|f| f.p_percent == s.p_percent) {
+            firsts.push(s);
+        }
+    }
+    let mut codes = vec![Code::Bimix];
+    codes.extend(plan.codes.iter().map(|p| p.code()));
+    let mut points = vec![];
+    for &case in &plan.cases {
+        for s in &firsts {
+            for &code in &codes {
+                let base = spec.case_dir(out, s);
+                let file = match code.peer() {
+                    None => base.join(Code::Bimix.name()).join(format!("shear_case{case}/shear.csv")),
+                    Some(p) => base.join(p.name()).join(format!("shear_case{case}/result/shear.csv")),
+                };
+                let rows: Vec<crate::record::ShearRow> = crate::io::read_csv(&file)?;
+                points.extend(rows.iter().map(|r| CurvePoint { p_percent: s.p_percent, seed: s.seed, case, code, displacement_mm: r.displacement_m * 1e3, phi_deg: r.phi_deg }));
+            }
+        }
+    }
+    crate::io::write_csv(&out.join("crosscheck_shear_curves.csv"), &points)?;
+    curves_chart(out, &points, title)
+}
+
+/// One chart per case from crosscheck_shear_curves.csv's points.
+pub fn curves_chart(out: &Path, points: &[CurvePoint], title: &str) -> Result<()> {
+    let mut cases: Vec<u32> = points.iter().map(|x| x.case).collect();
+    cases.sort();
+    cases.dedup();
+    for case in cases {
+        let mut keys: Vec<(f64, u64, Code)> = points.iter().filter(|x| x.case == case).map(|x| (x.p_percent, x.seed, x.code)).collect();
+        keys.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        keys.dedup();
+        let series = keys
+            .iter()
+            .map(|&(p, seed, code)| Series {
+                name: format!("P {p} %, seed {seed}: {code}"),
+                points: points.iter().filter(|x| x.case == case && x.p_percent == p && x.seed == seed && x.code == code).map(|x| (x.displacement_mm, x.phi_deg, 0.0)).collect(),
+                line: true,
+                hollow: false,
+            })
+            .collect();
+        Chart {
+            title: format!("Direct shear, case {case}, one packing per P in every code: {title}"),
+            x_label: "shear displacement (mm)".into(),
+            y_label: "mobilised friction angle atan(tau / sigma) (deg)".into(),
+            curves: series,
+            legend_at: crate::plot::LegendAt::Auto,
+            ..Default::default()
+        }
+        .save(&out.join(format!("crosscheck_shear_curves_case{case}")))?;
+    }
+    Ok(())
 }
 
 /// Judge `runs` and write crosscheck_shear.csv, crosscheck_shear.md and the chart into `out`.
@@ -288,7 +362,7 @@ fn chart(out: &Path, v: &[ShearVerdict], title: &str) -> Result<()> {
         x_label: "P (%)".into(),
         y_label: "difference in phi_max (deg)".into(),
         series,
-        hlines: vec![(MARGIN_DEG, format!("+{MARGIN_DEG} deg")), (-MARGIN_DEG, format!("-{MARGIN_DEG} deg")), (0.0, String::new())],
+        hlines: vec![(MARGIN_DEG, format!("margin +-{MARGIN_DEG} deg")), (-MARGIN_DEG, String::new()), (0.0, String::new())],
         legend_at: crate::plot::LegendAt::LowerLeft,
         y_range: Some((lo - 0.6 * (hi - lo), hi + 0.08 * (hi - lo))),
         ..Default::default()
