@@ -147,6 +147,11 @@ fn bad_shear_requests_name_the_problem() {
     assert!(e.contains("--displacement-mm") && e.contains("20"), "{e}");
     let e = shear_prepared(&dir.path().join("nothing"), 1, None, 1, &Silent).unwrap_err().to_string();
     assert!(e.contains("scene.toml"), "{e}");
+    // No LIGGGHTS shear driver: the export says so instead of writing files nothing will read.
+    let out = dir.path().join("export_liggghts");
+    let e = bimix::export::export_for_shear(dir.path(), bimix::code::Peer::Liggghts, 2, None, &out).unwrap_err().to_string();
+    assert!(e.contains("--to") && e.contains("liggghts") && e.contains("lammps"), "{e}");
+    assert!(!out.exists(), "a refused export wrote {}", out.display());
 }
 
 /// Table 2's cases differ only on some contact types: where a sample has none of those, two

@@ -35,7 +35,7 @@ pub(super) struct ExportArgs {
     pub(super) from: Option<PathBuf>,
     /// With --from: export the direct shear test of Table 2's case (1-4) on the prepared
     /// assembly (the split box, the case's friction, the shear's timestep), for the peers'
-    /// shear drivers (lammps_inputs/shear.in).
+    /// shear drivers (lammps_inputs/shear.in, yade_scripts/shear.py).
     #[arg(long = "shear-case", requires = "from")]
     pub(super) shear_case: Option<u32>,
     /// With --shear-case: the shear displacement in mm (default: shear.displacement_fraction x B).

@@ -20,8 +20,8 @@ pub(super) struct CrosscheckArgs {
     pub(super) seed: u64,
     #[arg(long, default_value_t = 2)]
     pub(super) seeds: u64,
-    /// Codes besides bimix (always run). Default: yade,liggghts,lammps; with --shear, the peers
-    /// that have a shear driver (lammps).
+    /// Codes besides bimix (always run). Default: yade,liggghts,lammps; with --shear, lammps (the
+    /// peers with a shear driver: lammps, yade).
     #[arg(long, value_delimiter = ',')]
     pub(super) codes: Vec<crate::code::Code>,
     /// The direct shear test instead of the preparation: each sample prepared by bimix, then

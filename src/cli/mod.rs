@@ -53,7 +53,7 @@ enum Cmd {
     Sweep(SweepArgs),
     /// Regenerate Table 4 or 5 (2D direct shear), 6 (2D) or 7 (3D) beside the paper's values.
     Tables(TablesArgs),
-    /// Write a case's scene (the generated cloud, walls, materials, stages) for YADE or LIGGGHTS.
+    /// Write a case's scene (the generated cloud, walls, materials, stages) for YADE, LIGGGHTS or LAMMPS.
     Export(ExportArgs),
     /// Run the same scenes in bimix and the peer codes and compare them case by case.
     Crosscheck(CrosscheckArgs),
