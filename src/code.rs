@@ -77,6 +77,17 @@ impl Peer {
         self.code().name()
     }
 
+    /// Why this peer has no direct shear driver, if it has none (the export and the driver
+    /// lookup refuse it with this reason).
+    pub fn no_shear_driver(self) -> Option<&'static str> {
+        match self {
+            // Friction brings in rotations, and bimix damps them (PFC's local damping); the
+            // translational emulation (fix addforce) reaches the forces only.
+            Peer::Liggghts => Some("LIGGGHTS 3.8.0 has no Python and no local damping of the rotations"),
+            Peer::Lammps | Peer::Yade => None,
+        }
+    }
+
     pub fn code(self) -> Code {
         match self {
             Peer::Lammps => Code::Lammps,

@@ -84,12 +84,11 @@ pub fn locate_driver(code: Peer, driver: Driver) -> Result<(PathBuf, PathBuf)> {
         (Peer::Lammps, Driver::Shear) => ("lmp", "lammps_inputs/shear.in", "BIMIX_LAMMPS_SHEAR"),
         (Peer::Yade, Driver::Shear) => ("yade", "yade_scripts/shear.py", "BIMIX_YADE_SHEAR"),
         (Peer::Liggghts, Driver::Shear) => {
-            // LIGGGHTS 3.8.0 has no Python and no local damping of the rotations, which friction
-            // brings in: its emulation (fix addforce) reaches the forces only.
+            let why = code.no_shear_driver().unwrap_or_default();
             return Err(BimixError::External {
                 code: code.to_string(),
-                detail: format!("bimix has no direct shear driver for {code} yet (it cannot damp the rotations as bimix does: lammps_inputs/shear.in and yade_scripts/shear.py are the ones there are)"),
-            })
+                detail: format!("bimix has no direct shear driver for {code} ({why}); lammps_inputs/shear.in and yade_scripts/shear.py are the ones there are"),
+            });
         }
     };
     let driver = std::env::var_os(env).map(PathBuf::from).unwrap_or_else(|| root.join(file));

@@ -121,28 +121,33 @@ pub fn verdicts(runs: &[ShearRun]) -> Vec<ShearVerdict> {
 /// One sample's test in one code: the bimix shear of the prepared folder, or the peer's of its
 /// export (a finished result is reused: a sweep resumes).
 fn shear_one(spec: &SweepSpec, out: &Path, sample: &crate::sweep::Case, case: u32, code: Code, displacement: Option<f64>, monitor: &dyn Monitor) -> Result<ShearSummary> {
-    let base = spec.case_dir(out, sample);
-    let prepared = base.join(Code::Bimix.name());
-    let dir = match code.peer() {
-        None => prepared.join(format!("shear_case{case}")),
-        Some(p) => base.join(p.name()).join(format!("shear_case{case}")),
-    };
-    let done = dir.join(if code.peer().is_some() { "result/summary.json" } else { "summary.json" });
+    let prepared = spec.case_dir(out, sample).join(Code::Bimix.name());
+    let (dir, results) = test_dirs(spec, out, sample, case, code);
+    let done = results.join("summary.json");
     if done.exists() {
         return read_shear_summary(&done);
     }
     match code.peer() {
         None => {
             let o = crate::protocol::shear::shear_prepared_on_current_pool(&prepared, case, displacement, monitor)?;
-            write_shear(&dir, &o)?;
+            write_shear(&results, &o)?;
             Ok(o.summary)
         }
         Some(p) => {
             let export = dir.join("export");
             crate::export::export_for_shear(&prepared, p, case, displacement, &export)?;
-            Ok(peers::shear(p, &export, &dir.join("result"))?.summary)
+            Ok(peers::shear(p, &export, &results)?.summary)
         }
     }
+}
+
+/// Where one sample's test in one code lives, and where its shear.csv and summary.json are:
+/// bimix's beside its prepared packing (as `bimix shear` writes them), a peer's in the result
+/// folder beside its export.
+fn test_dirs(spec: &SweepSpec, out: &Path, sample: &crate::sweep::Case, case: u32, code: Code) -> (PathBuf, PathBuf) {
+    let dir = spec.case_dir(out, sample).join(code.name()).join(format!("shear_case{case}"));
+    let results = if code.peer().is_some() { dir.join("result") } else { dir.clone() };
+    (dir, results)
 }
 
 /// What `crosscheck --shear` runs besides the samples: the cases, the codes, the displacement.
@@ -228,12 +233,7 @@ fn curves(spec: &SweepSpec, out: &Path, plan: &ShearPlan, title: &str) -> Result
     for &case in &plan.cases {
         for s in &firsts {
             for &code in &codes {
-                let base = spec.case_dir(out, s);
-                let file = match code.peer() {
-                    None => base.join(Code::Bimix.name()).join(format!("shear_case{case}/shear.csv")),
-                    Some(p) => base.join(p.name()).join(format!("shear_case{case}/result/shear.csv")),
-                };
-                let rows: Vec<crate::record::ShearRow> = crate::io::read_csv(&file)?;
+                let rows: Vec<crate::record::ShearRow> = crate::io::read_csv(&test_dirs(spec, out, s, case, code).1.join("shear.csv"))?;
                 points.extend(rows.iter().map(|r| CurvePoint { p_percent: s.p_percent, seed: s.seed, case, code, displacement_mm: r.displacement_m * 1e3, phi_deg: r.phi_deg }));
             }
         }

@@ -47,9 +47,9 @@ pub fn export_prepared_for_race(dir: &Path, code: Peer, out: &Path) -> Result<Ex
 /// them up (`protocol::shear::shear_start`); `displacement` (m) replaces the scene's.
 pub fn export_for_shear(dir: &Path, code: Peer, case: u32, displacement: Option<f64>, out: &Path) -> Result<ExportSpec> {
     use crate::protocol::shear;
-    if code == Peer::Liggghts {
-        // No driver to read it: LIGGGHTS 3.8.0 cannot damp the rotations that friction brings in.
-        return Err(crate::error::BimixError::invalid("--to", code, "has no direct shear driver (LIGGGHTS 3.8.0 has no Python and no rotational local damping): --to lammps or --to yade"));
+    if let Some(why) = code.no_shear_driver() {
+        // No driver would read it.
+        return Err(crate::error::BimixError::invalid("--to", code, &format!("has no direct shear driver ({why}): --to lammps or --to yade")));
     }
     let friction = shear::table2_case(case)?;
     let s = crate::protocol::load::load_scene(dir)?;
