@@ -27,8 +27,10 @@ pub fn standard_cases() -> Vec<Case> {
 }
 
 /// Any other case, written as its label `{dim}d_a{alpha}_p{P}_b{box mm}`: the default scene of that
-/// mixture in that box (e.g. the regression gate's `2d_a2_p30_b24`).
-pub(super) fn parse_case(label: &str) -> Option<Case> {
+/// mixture in that box (e.g. the regression gate's `2d_a2_p30_b24`). None where the label is not
+/// of that form; the scene's own refusal where it is but the scene does not validate (a box too
+/// small for its measurement circle, say), so that the message names the field, not the form.
+pub(super) fn parse_case(label: &str) -> Option<Result<Case>> {
     let parts: Vec<&str> = label.split('_').collect();
     let [d, a, p, b] = parts.as_slice() else { return None };
     let dim: u32 = d.strip_suffix('d')?.parse().ok().filter(|d| *d == 2 || *d == 3)?;
@@ -39,8 +41,7 @@ pub(super) fn parse_case(label: &str) -> Option<Case> {
     }
     let mut s = Scene::default_for(dim, alpha, p);
     s.box_.width = Quantity::new(b, "mm");
-    s.validate().ok()?;
-    Some(Case { label: label.into(), scene: s })
+    Some(s.validate().map(|()| Case { label: label.into(), scene: s }).map_err(|e| BimixError::invalid("--cases", label, &format!("the case's scene is refused: {e}"))))
 }
 
 /// Pick cases by label prefix (`2d_a2`, `3d`, ...); `all` or empty = every standard case.
@@ -55,7 +56,7 @@ pub fn select_cases(names: &[String]) -> Result<Vec<Case>> {
         if !hit.is_empty() {
             out.extend(hit);
         } else if let Some(c) = parse_case(n) {
-            out.push(c);
+            out.push(c?);
         } else {
             let labels: Vec<&str> = all.iter().map(|c| c.label.as_str()).collect();
             return Err(BimixError::invalid(
@@ -68,3 +69,19 @@ pub fn select_cases(names: &[String]) -> Result<Vec<Case>> {
     Ok(out)
 }
 
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_case_label_parses_and_an_invalid_scene_is_refused_by_its_field() {
+        let c = select_cases(&["2d_a9.5_p90_b100".into()]).unwrap();
+        assert_eq!((c[0].scene.mixture.alpha, c[0].scene.mixture.p_percent, c[0].scene.box_.width.value()), (9.5, 90.0, 0.1));
+        // The form is right, the box too small for Table 6's measurement circle at alpha 9.5.
+        let e = select_cases(&["2d_a9.5_p90_b64".into()]).unwrap_err().to_string();
+        assert!(e.contains("--cases") && e.contains("clearance_large_diameters"), "{e}");
+        let e = select_cases(&["2d_alpha2".into()]).unwrap_err().to_string();
+        assert!(e.contains("not of the form"), "{e}");
+    }
+}
