@@ -41,7 +41,10 @@ pub(super) fn parse_case(label: &str) -> Option<Result<Case>> {
     }
     let mut s = Scene::default_for(dim, alpha, p);
     s.box_.width = Quantity::new(b, "mm");
-    Some(s.validate().map(|()| Case { label: label.into(), scene: s }).map_err(|e| BimixError::invalid("--cases", label, &format!("the case's scene is refused: {e}"))))
+    if let Err(e) = s.validate() {
+        return Some(Err(BimixError::invalid("--cases", label, &format!("the case's scene is refused: {e}"))));
+    }
+    Some(Ok(Case { label: label.into(), scene: s }))
 }
 
 /// Pick cases by label prefix (`2d_a2`, `3d`, ...); `all` or empty = every standard case.
@@ -68,7 +71,6 @@ pub fn select_cases(names: &[String]) -> Result<Vec<Case>> {
     }
     Ok(out)
 }
-
 
 #[cfg(test)]
 mod tests {
